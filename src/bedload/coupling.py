@@ -156,7 +156,7 @@ class CoupledModel:
         self._force = [grid.zeros() for _ in range(3)]
         self.time = fluid.time
         self.iteration = fluid.iteration
-        self._place()
+        self.place_markers()
 
     # ------------------------------------------------------------------ the time loop
     def time_step(self, dt: float) -> None:
@@ -166,7 +166,7 @@ class CoupledModel:
         for k in range(3):
             sub_dt = fluid.substep_dt(k, dt)
             if k > 0 and self.params.markers_every_substep:
-                self._place()                                            # 1. markers
+                self.place_markers()                                            # 1. markers
             before = self.ibm.field_moments(fluid.velocity)
             rhs = fluid.explicit_rhs(k, dt)                              # 2. predictor
             u_tilde = fluid.predict(rhs, k, dt)
@@ -185,10 +185,11 @@ class CoupledModel:
         fluid.end_step(dt)
         self.time, self.iteration = fluid.time, fluid.iteration
         self.loads = step_loads
-        self._place()  # between steps the markers always sit at the grains' positions
+        self.place_markers()  # between steps the markers always sit at the grains' positions
 
     # ------------------------------------------------------------------ pieces of the loop
-    def _place(self) -> None:
+    def place_markers(self) -> None:
+        """Markers, α and forcing factors of every grain at its current position."""
         p = self.dem.particles
         self.ibm.place(p.position, p.radius + self.params.radius_shift * self.fluid.grid.dx)
 
@@ -277,7 +278,7 @@ class CoupledModel:
         self.loads = HydroLoads(np.array(state["loads"]["force"]), np.array(state["loads"]["torque"]),
                                 np.array(state["loads"]["stresslet"]))
         self.time, self.iteration = self.fluid.time, self.fluid.iteration
-        self._place()
+        self.place_markers()
 
     SERIES = ("q", "kinetic_energy", "particle_kinetic_energy", "particle_rotational_energy",
               "dt", "cfl", "max_overlap", "max_divergence")
@@ -343,7 +344,9 @@ def reduced_gravity(gravity: tuple[float, float, float], density_ratio: float) -
 
 # ---------------------------------------------------------------------- the bedload scene
 def build_bedload_simulation(config: Any) -> Any:
-    """The ``bedload_couette`` simulation, initialised as in the paper (Sec. II C):
+    """The ``bedload_couette`` simulation, initialised as in the paper (Sec. II C) by
+    ``Simulation.prepare`` (which ``run()`` calls unless it resumes from a checkpoint, so a
+    resumed run does not repeat the initialisation):
 
     1. dry settling of the grains on the rough wall of fixed half-grains (DEM only, full g);
     2. the bed held fixed while the Couette flow becomes steady, started from the linear
@@ -355,7 +358,6 @@ def build_bedload_simulation(config: Any) -> Any:
     """
     from bedload.dem import packing
     from bedload.dem.contacts import ContactLaw
-    from bedload.dem.particles import FIXED, FREE
     from bedload.fluid.model import FluidModel
     from bedload.fluid.stepper import choose_scheme
     from bedload.scenes._common import apply_thread_count
@@ -363,7 +365,7 @@ def build_bedload_simulation(config: Any) -> Any:
 
     derived, run = config.derived, config["run"]
     apply_thread_count(run)
-    dem_cfg, init = config["dem"], config["init"]
+    dem_cfg = config["dem"]
     g = derived["g"]
     box = tuple(config["geometry"]["box"])
     rng = np.random.default_rng(run["seed"])
@@ -372,7 +374,6 @@ def build_bedload_simulation(config: Any) -> Any:
     dem = packing.loose_bed(config["particles"]["count"], box[0], box[2], law,
                             derived["density_ratio"], rng, width=config["particles"]["dispersion"],
                             gravity=g, steps_per_contact=dem_cfg["steps_per_collision"])
-    packing.settle(dem, g, init["settle_tolerance"], max_time=init["settle_max_time"] / math.sqrt(g))
     gravity = (0.0, -g, 0.0)
     dem.gravity[:] = reduced_gravity(gravity, derived["density_ratio"])
     cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
@@ -385,11 +386,33 @@ def build_bedload_simulation(config: Any) -> Any:
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
                                 lubrication=dem_cfg["lubrication"])
     model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
+    checkpoint = None
+    if run["checkpoint_interval"] > 0:
+        checkpoint = str(run["output"]).removesuffix(".h5") + ".chk.h5"
+    sim = Simulation(model, run["t_end"], run["dt_max"], checkpoint, run["checkpoint_interval"] or None,
+                     prepare=lambda: initialise_bedload(model, config))
+    attach_run_file(sim, model, config)
+    return sim
+
+
+def initialise_bedload(model: CoupledModel, config: Any) -> None:
+    """Phases 1–3 of ``build_bedload_simulation`` on a freshly built model; clocks end at 0."""
+    from bedload.dem import packing
+    from bedload.dem.particles import FIXED
+
+    fluid, dem, derived, init = model.fluid, model.dem, config.derived, config["init"]
+    g = derived["g"]
+    reduced = dem.gravity.copy()
+    dem.gravity[:] = (0.0, -g, 0.0)
+    packing.settle(dem, g, init["settle_tolerance"], max_time=init["settle_max_time"] / math.sqrt(g))
+    dem.gravity[:] = reduced
+    model.place_markers()
     p = dem.particles
     free = p.kind == FREE
+    box, top = fluid.grid.box, fluid.grid.wall_velocity[1][1][0]
     bed_top = float(np.max(p.position[free, 1] + p.radius[free])) if free.any() else 0.0
     fluid.set_velocity((
-        lambda x, y, z: top[0] * np.clip((y - bed_top) / (box[1] - bed_top), 0.0, 1.0),
+        lambda x, y, z: top * np.clip((y - bed_top) / (box[1] - bed_top), 0.0, 1.0),
         lambda x, y, z: 0.0 * y, lambda x, y, z: 0.0 * y,
     ))
     p.kind[free] = FIXED
@@ -399,12 +422,6 @@ def build_bedload_simulation(config: Any) -> Any:
     fluid.time, fluid.iteration = 0.0, 0
     model.time, model.iteration = 0.0, 0
     dem.time = 0.0
-    checkpoint = None
-    if run["checkpoint_interval"] > 0:
-        checkpoint = str(run["output"]).removesuffix(".h5") + ".chk.h5"
-    sim = Simulation(model, run["t_end"], run["dt_max"], checkpoint, run["checkpoint_interval"] or None)
-    attach_run_file(sim, model, config)
-    return sim
 
 
 def steady_couette(model: CoupledModel, tolerance: float, max_time: float) -> float:

@@ -97,8 +97,10 @@ class Simulation:
         checkpoint_path: str | Path | None = None,
         checkpoint_interval: float | None = None,
         max_iterations: int | None = None,
+        prepare: Callable[[], None] | None = None,
     ):
         self.model = model
+        self._prepare = prepare
         self.stop_time = float(stop_time)
         self.dt_max = float(dt_max)
         self.max_iterations = max_iterations
@@ -129,11 +131,21 @@ class Simulation:
             )
         return dt
 
+    def prepare(self) -> None:
+        """Run the scene's initialisation (e.g. settling, a spin-up phase) if it has one and it has
+        not run yet. ``run()`` calls it, except when it resumes from a checkpoint: the checkpoint
+        already holds the initialised state, so a resumed run does not repeat the (long) phase."""
+        if self._prepare is not None:
+            prepare, self._prepare = self._prepare, None
+            prepare()
+
     def run(self, resume: str | Path | None = None) -> None:
         """Advance to ``stop_time`` (continuing from the checkpoint ``resume`` if given)."""
         if resume is not None:
+            self._prepare = None
             self.restore(resume)
         else:
+            self.prepare()
             self._fire_callbacks()
         while self.model.time < self.stop_time * (1 - 1e-12) - 1e-300:
             if self.max_iterations is not None and self.model.iteration >= self.max_iterations:
