@@ -16,14 +16,13 @@ Defaults are the paper's reference set-up (Sec. II; DESIGN.md §4).
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Mapping
 from typing import Any
 
 from bedload import scaling
 from bedload.config import Config, Key, Section
-from bedload.errors import ConfigError, NotAvailableError
+from bedload.errors import ConfigError
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION
 
@@ -395,16 +394,9 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
 
 def build(config: Config) -> Any:
     """The coupled IBM-DEM simulation (``bedload.coupling.build_bedload_simulation``)."""
-    try:
-        coupling = importlib.import_module("bedload.coupling")
-    except ModuleNotFoundError as exc:
-        if exc.name != "bedload.coupling":
-            raise
-        raise NotAvailableError(
-            "scene kind 'bedload_couette' has no solver yet (bedload.coupling is not written); "
-            "`bedload info` works on it"
-        ) from None
-    return coupling.build_bedload_simulation(config)
+    from bedload.coupling import build_bedload_simulation
+
+    return build_bedload_simulation(config)
 
 
 KIND = register_kind(
