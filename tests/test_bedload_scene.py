@@ -87,3 +87,49 @@ def test_resumed_run_equals_the_uninterrupted_one_and_skips_the_initialisation(t
     assert len(whole["snapshots/t"]) == 7
     for key in whole:
         np.testing.assert_array_equal(cut[key], whole[key], err_msg=key)
+
+
+def test_field_output_matches_the_plane_means_and_opens_as_xdmf(tmp_path):
+    """The 3-D fields (x fastest) averaged over x–z planes by hand give the run file's
+    ``planes/eps``, ``eps_u`` and ``eps_p``, computed by another path (``bedload.ibm.planes``);
+    the XDMF file names every field output and dataset shape."""
+    import xml.etree.ElementTree as ET
+
+    text = TINY.format(output=tmp_path / "fields.h5").replace("snapshot_interval = 0.1", "snapshot_interval = 0.3")
+    path = tmp_path / "fields.toml"
+    path.write_text(text.replace("[run]\n", "[run]\nfields_interval = 0.3\n"))
+    assert main(["run", str(path)]) == 0
+    with h5py.File(tmp_path / "fields.h5", "r") as f:
+        times = f["fields/t"][()]
+        np.testing.assert_array_equal(times, f["snapshots/t"][()])
+        assert len(times) == 3  # 0, 0.3, 0.6
+        velocity, pressure, alpha = f["fields/velocity"][()], f["fields/pressure"][()], f["fields/alpha"][()]
+        nz, ny, nx = alpha.shape[1:]
+        assert (nx, ny, nz) == (12, 16, 12)
+        fluid = 1.0 - alpha
+        for k in range(len(times)):
+            np.testing.assert_allclose(fluid[k].mean(axis=(0, 2)), f["planes/eps"][k], rtol=0, atol=1e-14)
+            eps_u = (fluid[k][..., None] * velocity[k]).mean(axis=(0, 2))
+            np.testing.assert_allclose(eps_u, f["planes/eps_u"][k], rtol=0, atol=1e-13)
+            np.testing.assert_allclose((fluid[k] * pressure[k]).mean(axis=(0, 2)), f["planes/eps_p"][k],
+                                       rtol=1e-12, atol=1e-12)
+        assert float(np.abs(velocity[-1][..., 0]).max()) > 0.5  # the sheared flow is in it
+    root = ET.parse(tmp_path / "fields.xdmf").getroot()
+    grids = root.findall("./Domain/Grid/Grid")
+    assert [float(g.find("Time").get("Value")) for g in grids] == pytest.approx(list(times))
+    assert grids[0].find("Topology").get("Dimensions") == f"{nz + 1} {ny + 1} {nx + 1}"
+    names = {a.get("Name"): a for a in grids[-1].findall("Attribute")}
+    assert sorted(names) == ["alpha", "pressure", "velocity"]
+    source = names["velocity"].findall("DataItem/DataItem")[1]
+    assert source.text == "fields.h5:/fields/velocity"
+    assert source.get("Dimensions") == f"3 {nz} {ny} {nx} 3"
+
+
+def test_fields_interval_is_refused_where_a_scene_has_no_fields(tmp_path, capsys):
+    path = tmp_path / "dem.toml"
+    text = (Path(__file__).resolve().parents[1] / "configs" / "dem_bed.toml").read_text()
+    text = text.replace('output = "runs/dem_bed.h5"', f'output = "{tmp_path / "dem.h5"}"\nfields_interval = 1.0')
+    path.write_text(text)
+    assert main(["run", str(path)]) == 2
+    assert "no 3-D fields" in capsys.readouterr().err
+    assert not (tmp_path / "dem.h5").exists()

@@ -37,6 +37,7 @@ from bedload.grid import Grid
 from bedload.ibm import ForcingSums, HydroLoads, ImmersedBoundary, Lubrication, NodeSet, hydrodynamic_loads
 from bedload.ibm.boundary import FieldMoments
 from bedload.ibm.planes import fluid_plane_means
+from bedload.io.fields import cell_fields, field_layout
 
 
 CALIBRATED_RADIUS_SHIFT = 0.124
@@ -316,14 +317,29 @@ class CoupledModel:
         return {"particles/diameter": p.diameter.copy(), "particles/mobile": p.mobile,
                 "planes/y": grid.coordinates(None, 1)[1 : grid.cells[1] + 1]}
 
+    def total_pressure(self) -> np.ndarray:
+        """ρ_f p plus the hydrostatic part referred to ``hydrostatic_reference`` (full array)."""
+        fluid = self.fluid
+        _, y, _ = fluid.grid.mesh(None)
+        hydrostatic = fluid.density * (y - self.hydrostatic_reference[1]) * self.gravity[1]
+        return fluid.density * fluid.pressure + hydrostatic
+
+    def field_layout(self) -> dict[str, Any]:
+        """The 3-D fields of the run file (``bedload.io.fields``)."""
+        return field_layout(self.fluid.grid, with_alpha=True)
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Cell-centred velocity, total pressure and α_IBM now (``bedload.io.fields``)."""
+        fluid = self.fluid
+        fluid_ops.fill_velocity_ghosts(fluid.grid, fluid.velocity)
+        return cell_fields(fluid.grid, fluid.velocity, self.total_pressure(), self.ibm.alpha[3])
+
     def snapshot(self) -> dict[str, np.ndarray]:
         """Particles (state, loads, stresslet, contact moment), contacts and the planes now."""
         fluid, p, grid = self.fluid, self.dem.particles, self.fluid.grid
         moment, contacts = self.dem.contact_moment()
         fluid_ops.fill_velocity_ghosts(grid, fluid.velocity)
-        _, y, _ = grid.mesh(None)
-        hydrostatic = fluid.density * (y - self.hydrostatic_reference[1]) * self.gravity[1]
-        planes = fluid_plane_means(grid, fluid.velocity, fluid.density * fluid.pressure + hydrostatic,
+        planes = fluid_plane_means(grid, fluid.velocity, self.total_pressure(),
                                    fluid.viscosity, self.ibm.alpha[3])
         out = {
             "particles/position": p.position.copy(), "particles/velocity": p.velocity.copy(),

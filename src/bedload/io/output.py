@@ -9,7 +9,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from bedload.errors import ConfigError
 from bedload.io.checkpoint import load_checkpoint
+from bedload.io.fields import write_xdmf
 from bedload.io.runfile import RunWriter, run_attributes
 from bedload.simulation import Schedule, Simulation
 
@@ -25,6 +27,9 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
     The series is written every ``series_interval`` (0: every model step), snapshots every
     ``snapshot_interval`` (0: only the final one; no second snapshot at the same time);
     ``on_finish(simulation)`` runs after the final snapshot, before the file is closed.
+    With ``[run] fields_interval`` > 0 the model must also provide ``field_layout()`` and
+    ``fields()`` (the coupled model does; ``bedload.io.fields``): 3-D fields are written at that
+    spacing, each time followed by the XDMF file beside the run file.
     The writer opens at the first callback: a fresh run creates the file, a run resumed from a
     checkpoint reopens it with ``RunWriter.resume`` at the checkpoint's time (so the file holds
     every entry once, as an uninterrupted run's); buffered series rows are flushed before
@@ -32,6 +37,12 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
     """
     run = config["run"]
     snapshots, ragged = model.snapshot_layout()
+    fields = None
+    if run["fields_interval"] > 0:
+        if not hasattr(model, "field_layout"):
+            raise ConfigError(f"run.fields_interval = {run['fields_interval']:g}: scene kind "
+                              f"{config.kind!r} has no 3-D fields to write (set it to 0)")
+        fields = model.field_layout()
     output: dict[str, Any] = {"writer": None, "last_snapshot": None}
 
     def writer(sim: Simulation) -> RunWriter:
@@ -44,7 +55,7 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
                     run["output"], attrs=run_attributes(config),
                     scales=scales, geometry=geometry, derived=dict(config.derived),
                     static=model.static(), snapshots=snapshots, ragged=ragged,
-                    series=type(model).SERIES,
+                    fields=fields, series=type(model).SERIES,
                 )
         return output["writer"]
 
@@ -57,6 +68,11 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
         if output["last_snapshot"] != sim.model.time:
             writer(sim).append_snapshot(sim.model.time, model.snapshot())
             output["last_snapshot"] = sim.model.time
+
+    def write_fields(sim: Simulation) -> None:
+        target = writer(sim)
+        target.append_fields(sim.model.time, model.fields())
+        write_xdmf(run["output"], target.field_times, target.layout["fields"], geometry["dx"])
 
     def flush(sim: Simulation) -> None:
         writer(sim).flush()
@@ -74,6 +90,8 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
                             series)
     if run["snapshot_interval"] > 0:
         simulation.add_callback("snapshots", Schedule(interval=run["snapshot_interval"]), snapshot)
+    if fields is not None:
+        simulation.add_callback("fields", Schedule(interval=run["fields_interval"]), write_fields)
     if run["checkpoint_interval"] > 0:  # before the checkpoint, which always runs last
         simulation.add_callback("flush", Schedule(interval=run["checkpoint_interval"]), flush)
     simulation.add_callback("finish", Schedule(every=1), finish)

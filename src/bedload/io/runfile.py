@@ -235,6 +235,16 @@ class RunWriter:
         _extend(f["fields/t"], np.array([time], np.float64))
         f.flush()
 
+    @property
+    def layout(self) -> dict[str, Any]:
+        """The declared layout (static, snapshots, ragged, fields, series)."""
+        return self._layout
+
+    @property
+    def field_times(self) -> np.ndarray:
+        """Times of the field outputs written so far."""
+        return self._file["fields/t"][()]
+
     def flush(self) -> None:
         """Write buffered series rows and flush everything to disk."""
         self._write_series()

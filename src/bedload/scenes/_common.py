@@ -16,7 +16,7 @@ RUN_SECTION = Section(
         Key("output", str, "runs/run.h5", "", "run file (HDF5) to write"),
         Key("snapshot_interval", float, 0.0, "scene time unit", "snapshot spacing; 0 = none", low=0),
         Key("series_interval", float, 0.0, "scene time unit", "time-series spacing; 0 = every step", low=0),
-        Key("fields_interval", float, 0.0, "scene time unit", "3-D field output spacing; 0 = none", low=0),
+        Key("fields_interval", float, 0.0, "scene time unit", "3-D field output spacing (cell-centred velocity, pressure, α; an XDMF file for ParaView beside the run file; docs/hdf5.md); 0 = none", low=0),
         Key("checkpoint_interval", float, 0.0, "scene time unit", "checkpoint spacing; 0 = none", low=0),
     ),
     doc="How long to run and what to write.",

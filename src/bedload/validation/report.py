@@ -3,9 +3,8 @@ map, built from the record files only (no number in them is typed by hand).
 
 - ``docs/validation.md``: a summary line, then per case a table of every record (quantity,
   value, reference, source, error, tolerance, pass/fail, resolution, wall time, form).
-- ``docs/validation/speed_accuracy.png``: error against wall time (log-log), one curve per case,
-  one point per resolution, from the records that have a relative error, a wall time and a
-  resolution; a case's error at a resolution is its worst record there.
+- ``docs/validation/speed_accuracy.png``: error against wall time (log-log), one panel per
+  topic, one curve per case, one point per resolution (``_chart_points``).
 - ``docs/stability.md`` and ``docs/validation/stability_map.png``: the records of the cases whose
   name or topic starts with "stability", placed by the values varied in their ``parameters``
   (the first two parameter names give the axes), marked stable (value 1) or unstable (0).
@@ -36,7 +35,7 @@ def write_report(
     stability = [r for r in records if _is_stability(r, cases)]
     written = [
         _write_validation_md(docs / "validation.md", records, cases),
-        _speed_accuracy_chart(figures / "speed_accuracy.png", records),
+        _speed_accuracy_chart(figures / "speed_accuracy.png", records, cases),
         _write_stability_md(docs / "stability.md", stability),
         _stability_map(figures / "stability_map.png", stability),
     ]
@@ -111,36 +110,66 @@ def _figure():
     return plt
 
 
-def _speed_accuracy_chart(path: Path, records: list[Record]) -> Path:
-    plt = _figure()
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    plotted = False
-    for name, rs in _by_case(records).items():
-        points: dict[Any, tuple[float, float]] = {}
-        for r in rs:
-            if r.rel_error is None or r.wall_s is None or r.resolution is None or r.rel_error <= 0:
-                continue
-            key = str(r.resolution)
-            wall, err = points.get(key, (0.0, 0.0))
-            points[key] = (max(wall, r.wall_s), max(err, r.rel_error))
-        if not points:
+def _chart_points(records: list[Record]) -> dict[Any, tuple[float, float]]:
+    """One case's (wall time, error) per nominal resolution.
+
+    A record with a relative error, a wall time and a scalar resolution gives a point at the
+    resolution rounded to an integer (the arrays of one case have slightly different d/Δx at
+    one nominal resolution); an ``order`` record gives its run's error at each of its
+    resolutions, when its ``parameters`` carry ``errors``, ``resolutions`` and ``walls``. At a
+    resolution the case's error is its worst record and its wall time the longest run.
+    """
+    points: dict[Any, tuple[float, float]] = {}
+
+    def add(resolution: Any, wall: float, error: float) -> None:
+        old_wall, old_error = points.get(resolution, (0.0, 0.0))
+        points[resolution] = (max(old_wall, wall), max(old_error, error))
+
+    for r in records:
+        params = r.parameters
+        if r.kind == "order":
+            if {"errors", "resolutions", "walls"} <= set(params):
+                for n, wall, error in zip(params["resolutions"], params["walls"], params["errors"],
+                                          strict=True):
+                    if error > 0:
+                        add(round(float(n)), float(wall), float(error))
             continue
-        ordered = sorted(points.items(), key=lambda kv: kv[1][0])
-        walls = [p[1][0] for p in ordered]
-        errors = [p[1][1] for p in ordered]
-        (line,) = ax.loglog(walls, errors, "o-", label=name)
-        for (resolution, _), w, e in zip(ordered, walls, errors):
-            ax.annotate(resolution, (w, e), textcoords="offset points", xytext=(4, 4),
-                        fontsize=7, color=line.get_color())
-        plotted = True
-    if plotted:
-        ax.legend(fontsize=7)
-    else:
-        ax.text(0.5, 0.5, "no records with error, wall time and resolution yet",
-                ha="center", va="center", transform=ax.transAxes)
-    ax.set_xlabel("wall time (s)")
-    ax.set_ylabel("relative error (worst record)")
-    ax.set_title("speed against accuracy")
+        if (r.rel_error is None or r.rel_error <= 0 or r.wall_s is None
+                or not isinstance(r.resolution, (int, float))):
+            continue
+        add(round(float(r.resolution)), float(r.wall_s), float(r.rel_error))
+    return points
+
+
+def _speed_accuracy_chart(path: Path, records: list[Record], cases: dict[str, ValidationCase]) -> Path:
+    """Error against wall time, one panel per topic, one curve per case (``_chart_points``)."""
+    plt = _figure()
+    curves: dict[str, list[tuple[str, dict[Any, tuple[float, float]]]]] = defaultdict(list)
+    for name, rs in _by_case(records).items():
+        points = _chart_points(rs)
+        if points:
+            topic = cases[name].topic if name in cases else name.split("_")[0]
+            curves[topic].append((name, points))
+    topics = sorted(curves) or ["(none)"]
+    fig, axes = plt.subplots(1, len(topics), figsize=(4.2 * len(topics), 4.2), squeeze=False)
+    for ax, topic in zip(axes[0], topics, strict=True):
+        for name, points in curves.get(topic, []):
+            ordered = sorted(points.items())  # along the refinement path
+            walls = [p[1][0] for p in ordered]
+            errors = [p[1][1] for p in ordered]
+            (line,) = ax.loglog(walls, errors, "o-", label=name.removeprefix(f"{topic}_"))
+            for (resolution, _), w, e in zip(ordered, walls, errors, strict=True):
+                ax.annotate(str(resolution), (w, e), textcoords="offset points", xytext=(3, 3),
+                            fontsize=6, color=line.get_color())
+        if topic in curves:
+            ax.legend(fontsize=6)
+        else:
+            ax.text(0.5, 0.5, "no records with error, wall time and resolution yet",
+                    ha="center", va="center", transform=ax.transAxes)
+        ax.set_title(topic, fontsize=9)
+        ax.set_xlabel("wall time of one run (s)")
+    axes[0][0].set_ylabel("error (worst record at a resolution)")
+    fig.suptitle("speed against accuracy; labels: resolution (cells or d/Δx)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -11,21 +11,15 @@ import contextlib
 import math
 import time
 from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
 import numba
 import numpy as np
 
 from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
+from bedload.io.checkpoint import load_checkpoint, save_checkpoint
 from bedload.validation import Record, compare, validation_case
-
-try:
-    from bedload.io.checkpoint import load_checkpoint, save_checkpoint
-
-    _ROUND_TRIP_VIA = "bedload.io.checkpoint file"
-except ImportError:  # the checkpoint module lands with the foundation branch
-    load_checkpoint = save_checkpoint = None
-    _ROUND_TRIP_VIA = "in-memory state() copy (bedload.io.checkpoint not available)"
 
 ZERO3 = (0.0, 0.0, 0.0)
 ORDER_TOL = 0.1
@@ -77,14 +71,25 @@ def max_error(model: FluidModel, exact: Sequence[Callable], component: int | Non
     return worst
 
 
-def order_records(case, quantity, resolutions, errors, source, wall, parameters) -> list[Record]:
+def order_records(case, quantity, resolutions, errors, source, walls, parameters) -> list[Record]:
+    """Observed orders of successive pairs; ``walls`` are the wall times of the runs at each
+    resolution (the speed–accuracy chart plots ``errors`` against them)."""
     out = []
     for (n0, n1), order in zip(zip(resolutions, resolutions[1:]), observed_orders(resolutions, errors), strict=True):
         out.append(compare(
             case, f"{quantity} order {n0}->{n1}", "order", order, 2.0, ORDER_TOL, source,
-            resolution=n1, wall_s=wall, parameters={**parameters, "errors": list(errors), "resolutions": list(resolutions)},
+            resolution=n1, wall_s=walls[resolutions.index(n1)],
+            parameters={**parameters, "errors": list(errors), "resolutions": list(resolutions),
+                        "walls": list(walls)},
         ))
     return out
+
+
+def timed(func: Callable, *args) -> tuple[Any, float]:
+    """(func(*args), its wall time in s)."""
+    start = time.perf_counter()
+    result = func(*args)
+    return result, time.perf_counter() - start
 
 
 def divergence_record(case: str, value_dx: float, speed: float, resolution, wall: float) -> Record:
@@ -134,16 +139,17 @@ def taylor_green(quick: bool) -> list[Record]:
 def _taylor_green_records(quick: bool) -> list[Record]:
     case = "fluid_taylor_green"
     grids = [16, 32, 64] if quick else [16, 32, 64, 128]
-    records, errors, worst_div = [], [], 0.0
-    start = time.perf_counter()
+    records, errors, walls, worst_div = [], [], [], 0.0
+    advance(_taylor_green(grids[0], "all"), TG_T)  # untimed warm-up: numba loading is no run's cost
     for n in grids:
+        start = time.perf_counter()
         model = _taylor_green(n, "all")
         worst_div = max(worst_div, advance(model, TG_T))
         errors.append(max_error(model, _tg_exact(model.time)))
-    wall = time.perf_counter() - start
-    records += order_records(case, "max velocity error (space)", grids, errors, TG_SOURCE, wall,
+        walls.append(time.perf_counter() - start)
+    records += order_records(case, "max velocity error (space)", grids, errors, TG_SOURCE, walls,
                              {"nu": TG_NU, "t": TG_T, "cfl": 0.2, "viscous": "all"})
-    records.append(divergence_record(case, worst_div, 1.0, grids[-1], wall))
+    records.append(divergence_record(case, worst_div, 1.0, grids[-1], sum(walls)))
     # Temporal order at a fixed grid against the same grid's solution with a 16x smaller step.
     steps = [10, 20, 40] if quick else [10, 20, 40, 80]
     start = time.perf_counter()
@@ -215,14 +221,13 @@ def _couette_startup_records(quick: bool) -> list[Record]:
         parameters={"times": list(late), "errors": err20[1:], "error_at_0.01": err20[0]},
     )]
     cells = [20, 40, 80] if quick else [20, 40, 80, 160]
-    start = time.perf_counter()
-    early = [err20[0]] + [_couette_errors(n, (0.01,))[0] for n in cells[1:]]
-    wall = time.perf_counter() - start
+    runs = [timed(_couette_errors, n, (0.01,)) for n in cells]
+    early, walls = [r[0][0] for r in runs], [r[1] for r in runs]
     records.append(compare(
         case, "max |u - u_exact|/U, 80 cells, nu t/H^2 = 0.01", "bound", early[2], 0.0, 1e-3,
-        COUETTE_SOURCE, resolution=80, wall_s=wall,
+        COUETTE_SOURCE, resolution=80, wall_s=walls[2],
     ))
-    records += order_records(case, "max error at nu t/H^2 = 0.01", cells, early, COUETTE_SOURCE, wall, {"t": 0.01})
+    records += order_records(case, "max error at nu t/H^2 = 0.01", cells, early, COUETTE_SOURCE, walls, {"t": 0.01})
     return records
 
 
@@ -258,23 +263,23 @@ def poiseuille(quick: bool) -> list[Record]:
 def _poiseuille_records(quick: bool) -> list[Record]:
     case = "fluid_poiseuille"
     cells = [8, 16, 32] if quick else [8, 16, 32, 64]
-    errors, discrete, worst = [], [], 0.0
-    start = time.perf_counter()
+    errors, discrete, walls, worst = [], [], [], 0.0
+    _poiseuille(cells[0])  # untimed warm-up: numba loading is no run's cost
     for n in cells:
-        model, div = _poiseuille(n)
+        (model, div), wall = timed(_poiseuille, n)
+        walls.append(wall)
         worst = max(worst, div)
         dy = 1.0 / n
         exact = [lambda x, y, z: 4.0 * y * (1.0 - y) + 0.0 * x, lambda x, y, z: 0.0 * x, lambda x, y, z: 0.0 * x]
         shifted = [lambda x, y, z, d=dy: 4.0 * y * (1.0 - y) + 8.0 * d * d / 8.0 + 0.0 * x, exact[1], exact[2]]
         errors.append(max_error(model, exact))
         discrete.append(max_error(model, shifted))
-    wall = time.perf_counter() - start
-    records = order_records(case, "max velocity error", cells, errors, POISEUILLE_SOURCE, wall, {"closure": "mirror ghost"})
+    records = order_records(case, "max velocity error", cells, errors, POISEUILLE_SOURCE, walls, {"closure": "mirror ghost"})
     records.append(compare(
         case, "max |u - (u_exact + G dy^2/(8 nu))|/u_max (mirror ghost walls)", "bound", max(discrete), 0.0, 1e-11,
-        POISEUILLE_SOURCE, resolution=cells[-1], wall_s=wall, parameters={"per_grid": discrete},
+        POISEUILLE_SOURCE, resolution=cells[-1], wall_s=sum(walls), parameters={"per_grid": discrete},
     ))
-    records.append(divergence_record(case, worst, 1.0, cells[-1], wall))
+    records.append(divergence_record(case, worst, 1.0, cells[-1], sum(walls)))
     return records
 
 
@@ -341,15 +346,15 @@ def box_manufactured(quick: bool) -> list[Record]:
 def _box_manufactured_records(quick: bool) -> list[Record]:
     case = "fluid_box_manufactured"
     cells = [8, 16] if quick else [8, 16, 32]
-    errors, worst = [], 0.0
-    start = time.perf_counter()
+    errors, walls, worst = [], [], 0.0
+    _mms_box(cells[0])  # untimed warm-up: numba loading is no run's cost
     for n in cells:
-        _, err, div = _mms_box(n)
+        (_, err, div), wall = timed(_mms_box, n)
         errors.append(err)
+        walls.append(wall)
         worst = max(worst, div)
-    wall = time.perf_counter() - start
-    records = order_records(case, "max velocity error", cells, errors, MMS_SOURCE, wall, {"nu": MMS_NU})
-    records.append(divergence_record(case, worst, 1.0, cells[-1], wall))
+    records = order_records(case, "max velocity error", cells, errors, MMS_SOURCE, walls, {"nu": MMS_NU})
+    records.append(divergence_record(case, worst, 1.0, cells[-1], sum(walls)))
     return records
 
 
@@ -393,14 +398,12 @@ def _restart_records(quick: bool) -> list[Record]:
         records.append(compare(
             case, f"max |difference| after restart (viscous = {scheme})", "bound", diff if same_time else math.inf, 0.0, 0.0,
             "bit-for-bit identity", resolution=list(cells), wall_s=time.perf_counter() - start,
-            parameters={"steps": steps, "via": _ROUND_TRIP_VIA},
+            parameters={"steps": steps, "via": "bedload.io.checkpoint file"},
         ))
     return records
 
 
 def _round_trip(state: dict) -> dict:
-    if save_checkpoint is None:
-        return {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in state.items()}
     import tempfile
     from pathlib import Path
 
