@@ -241,6 +241,29 @@ def test_couette_scene_writes_a_run_file(tmp_path):
         assert run.geometry["wall_velocity_top"][0] == 1.0
 
 
+def test_couette_scene_writes_fields_in_x_fastest_order(tmp_path):
+    """The stored (z, y, x) velocity transposed back equals the cell-centred velocity and its
+    x–z means equal ``planes/eps_u`` (fluid only, α = 0); an XDMF file sits beside the run file."""
+    from bedload.fluid import operators as ops
+    from bedload.io.runfile import open_run
+
+    config = _scene(tmp_path, "\nsnapshot_interval = 0.01\nfields_interval = 0.01")
+    config = config.replace(grid={"cells": [4, 8, 2], "box": [0.5, 1.0, 0.25]})  # nx != nz
+    sim = get_kind("couette").build_simulation(config)
+    sim.run()
+    with open_run(tmp_path / "run.h5") as run:
+        np.testing.assert_array_equal(run.field_times, run.snapshot_times)
+        last = run.fields(-1)
+        assert last["velocity"].shape == (2, 8, 4, 3) and "alpha" not in last
+        eps_u = last["velocity"].mean(axis=(0, 2))
+        np.testing.assert_allclose(eps_u, run.snapshot(-1)["planes/eps_u"], rtol=0, atol=1e-15)
+    ops.fill_velocity_ghosts(sim.model.grid, sim.model.velocity)
+    centred = ops.cell_centred(sim.model.grid, sim.model.velocity)
+    for c in range(3):
+        np.testing.assert_array_equal(last["velocity"][..., c].transpose(2, 1, 0), centred[c])
+    assert (tmp_path / "run.xdmf").read_text().count("<Time ") == 3
+
+
 def test_couette_scene_resumes_bit_for_bit(tmp_path):
     config = _scene(tmp_path, "\ncheckpoint_interval = 0.01")
     whole = get_kind("couette").build_simulation(config)
@@ -249,10 +272,9 @@ def test_couette_scene_resumes_bit_for_bit(tmp_path):
     part = get_kind("couette").build_simulation(other)
     part.max_iterations = whole.model.iteration // 2
     part.run()
-    part.output.flush(part)
-    part.write_checkpoint()
+    part.write_checkpoint()  # flushes the buffered series first (before_checkpoint)
     rest = get_kind("couette").build_simulation(other)
-    rest.run(resume=tmp_path / "b.checkpoint.h5")
+    rest.run(resume=tmp_path / "b.chk.h5")
     assert rest.model.iteration == whole.model.iteration
     for a, b in zip(whole.model.velocity, rest.model.velocity):
         np.testing.assert_array_equal(a, b)

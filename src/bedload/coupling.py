@@ -376,7 +376,7 @@ def build_bedload_simulation(config: Any) -> Any:
     from bedload.dem.contacts import ContactLaw
     from bedload.fluid.model import FluidModel
     from bedload.fluid.stepper import choose_scheme
-    from bedload.scenes._common import apply_thread_count
+    from bedload.scenes._common import apply_thread_count, checkpointing
     from bedload.simulation import Simulation
 
     derived, run = config.derived, config["run"]
@@ -402,10 +402,7 @@ def build_bedload_simulation(config: Any) -> Any:
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
                                 lubrication=dem_cfg["lubrication"])
     model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
-    checkpoint = None
-    if run["checkpoint_interval"] > 0:
-        checkpoint = str(run["output"]).removesuffix(".h5") + ".chk.h5"
-    sim = Simulation(model, run["t_end"], run["dt_max"], checkpoint, run["checkpoint_interval"] or None,
+    sim = Simulation(model, run["t_end"], run["dt_max"], **checkpointing(config),
                      prepare=lambda: initialise_bedload(model, config))
     attach_run_file(sim, model, config)
     return sim

@@ -105,6 +105,9 @@ class Simulation:
         self.dt_max = float(dt_max)
         self.max_iterations = max_iterations
         self.callbacks: list[Callback] = []
+        self.before_checkpoint: list[Callable[[Simulation], None]] = []
+        """Run by ``write_checkpoint`` before it saves (output writers flush their buffers here,
+        so that a checkpoint never gets ahead of the run file)."""
         self.checkpoint_path = Path(checkpoint_path) if checkpoint_path else None
         self.last_good_checkpoint: Path | None = None
         self.dt = math.nan
@@ -193,6 +196,8 @@ class Simulation:
         target = Path(path) if path is not None else self.checkpoint_path
         if target is None:
             raise BedloadError("no checkpoint path configured")
+        for hook in self.before_checkpoint:
+            hook(self)
         save_checkpoint(target, self.state())
         self.last_good_checkpoint = target
         return target

@@ -12,17 +12,18 @@ import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
-import numba
-
 from bedload.config import Config, Key, Section
 from bedload.errors import ConfigError
+from bedload.fluid import operators as ops
 from bedload.fluid.model import FluidModel
 from bedload.fluid.stepper import SCHEMES, choose_scheme
 from bedload.fluid.stepper import viscous_dt_limit
 from bedload.grid import Grid
 from bedload.scenes import SceneKind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count
-from bedload.simulation import Schedule, Simulation
+from bedload.io.fields import cell_fields, field_layout
+from bedload.io.output import attach_run_output
+from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.simulation import Simulation
 
 GRID_SECTION = Section(
     "grid",
@@ -113,79 +114,51 @@ SERIES = ("kinetic_energy", "max_divergence", "cfl", "dt", "max_speed")
 PLANES = {"eps": (), "eps_u": (3,), "eps_uu": (3, 3), "eps_p": (), "eps_tau": (3, 3)}
 
 
-class RunOutput:
-    """Writes a fluid scene's run file (docs/hdf5.md): the diagnostics as ``/series``, the x–z
-    plane means ``planes/*`` (fluid only: ``eps`` = 1) as snapshots.
+class FluidOutput:
+    """What ``bedload.io.output.attach_run_output`` writes for a fluid scene (docs/hdf5.md): the
+    diagnostics as ``/series``, the x–z plane means ``planes/*`` (fluid only: ``eps`` = 1) per
+    snapshot and, with ``[run] fields_interval``, the 3-D velocity and pressure
+    (``bedload.io.fields``)."""
 
-    The writer opens at the first callback: a fresh run creates the file; a run resumed from a
-    checkpoint reopens it with ``RunWriter.resume`` at the checkpoint time, so the file holds
-    every entry exactly once.
-    """
+    SERIES = SERIES
 
-    def __init__(self, config: Config, grid: Grid):
-        self.config, self.grid = config, grid
-        self.writer = None
+    def __init__(self, model: FluidModel):
+        self.model = model
 
-    def _open(self, sim: Simulation) -> None:
-        from bedload.io.checkpoint import load_checkpoint
-        from bedload.io.runfile import RunWriter, run_attributes
+    def snapshot_layout(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        ny = self.model.grid.cells[1]
+        return {f"planes/{n}": ((ny, *shape), "f8") for n, shape in PLANES.items()}, {}
 
-        path = self.config.run.output
-        if sim.model.iteration > 0 and sim.last_good_checkpoint is not None:
-            time = float(load_checkpoint(sim.last_good_checkpoint)["simulation"]["time"])
-            self.writer = RunWriter.resume(path, time)
-            return
-        g, fluid = self.grid, self.config.fluid
-        ny = g.cells[1]
-        self.writer = RunWriter.create(
-            path,
-            attrs={**run_attributes(self.config), "threads": numba.get_num_threads()},
-            scales={"rho_f": fluid.density, "eta_f": fluid.viscosity, "g": tuple(fluid.body_force)},
-            geometry={
-                "box": g.box, "dx": g.dx, "periodic": g.periodic, "ny": ny,
-                "wall_velocity_top": g.wall_velocity[1][1],
-            },
-            derived=dict(self.config.derived),
-            static={"planes/y": g.coordinates(None, 1)[1 : ny + 1]},
-            snapshots={f"planes/{n}": ((ny, *shape), "f8") for n, shape in PLANES.items()},
-            series=SERIES,
-        )
+    def static(self) -> dict[str, Any]:
+        grid = self.model.grid
+        return {"planes/y": grid.coordinates(None, 1)[1 : grid.cells[1] + 1]}
 
-    def series(self, sim: Simulation) -> None:
-        if self.writer is None:
-            self._open(sim)
-        diagnostics = sim.model.diagnostics()
-        self.writer.append_series(sim.model.time, {n: diagnostics[n] for n in SERIES})
+    def snapshot(self) -> dict[str, Any]:
+        planes = self.model.plane_means()
+        return {f"planes/{n}": planes[n] for n in PLANES}
 
-    def snapshot(self, sim: Simulation) -> None:
-        if self.writer is None:
-            self._open(sim)
-        planes = sim.model.plane_means()
-        self.writer.append_snapshot(sim.model.time, {f"planes/{n}": planes[n] for n in PLANES})
+    def field_layout(self) -> dict[str, Any]:
+        return field_layout(self.model.grid, with_alpha=False)
 
-    def flush(self, sim: Simulation) -> None:
-        if self.writer is not None:
-            self.writer.flush()
+    def fields(self) -> dict[str, Any]:
+        model = self.model
+        ops.fill_velocity_ghosts(model.grid, model.velocity)
+        return cell_fields(model.grid, model.velocity, model.density * model.pressure)
 
 
 def simulation_for(config: Config, model: FluidModel) -> Simulation:
-    """The ``Simulation`` running ``model`` to ``run.t_end``: series every step (or every
-    ``run.series_interval``), plane-mean snapshots every ``run.snapshot_interval`` (if > 0),
-    checkpoints every ``run.checkpoint_interval`` (if > 0) to ``<output>.checkpoint.h5``."""
-    run = config.run
-    checkpoint = None
-    if run.checkpoint_interval > 0:
-        checkpoint = str(run.output).removesuffix(".h5") + ".checkpoint.h5"
-    sim = Simulation(model, run.t_end, run.dt_max, checkpoint, run.checkpoint_interval or None)
-    output = RunOutput(config, model.grid)
-    sim.output = output  # type: ignore[attr-defined]
-    every = Schedule(interval=run.series_interval) if run.series_interval > 0 else Schedule(every=1)
-    sim.add_callback("series", every, output.series)
-    if run.snapshot_interval > 0:
-        sim.add_callback("snapshots", Schedule(interval=run.snapshot_interval), output.snapshot)
-    if run.checkpoint_interval > 0:  # buffered series rows reach the file before each checkpoint
-        sim.add_callback("flush", Schedule(interval=run.checkpoint_interval), output.flush)
-    sim.add_callback("finish", Schedule(interval=run.t_end, start=run.t_end), output.flush)
+    """The ``Simulation`` running ``model`` to ``run.t_end``, writing ``run.output`` through
+    ``bedload.io.output.attach_run_output`` (series every step or every ``run.series_interval``,
+    plane-mean snapshots every ``run.snapshot_interval`` and at the end, 3-D fields every
+    ``run.fields_interval``) and checkpoints every ``run.checkpoint_interval`` (if > 0)."""
+    grid, fluid = model.grid, config.fluid
+    sim = Simulation(model, config.run.t_end, config.run.dt_max, **checkpointing(config))
+    attach_run_output(
+        sim, FluidOutput(model), config,
+        scales={"rho_f": fluid.density, "eta_f": fluid.viscosity, "g": tuple(fluid.body_force)},
+        geometry={"box": grid.box, "dx": grid.dx, "periodic": grid.periodic, "ny": grid.cells[1],
+                  "wall_velocity_top": grid.wall_velocity[1][1]},
+    )
     return sim
 
 

@@ -33,7 +33,8 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
     The writer opens at the first callback: a fresh run creates the file, a run resumed from a
     checkpoint reopens it with ``RunWriter.resume`` at the checkpoint's time (so the file holds
     every entry once, as an uninterrupted run's); buffered series rows are flushed before
-    every checkpoint, so a killed run loses none that its checkpoint has passed.
+    every checkpoint (``Simulation.before_checkpoint``), so a killed run loses none that its
+    checkpoint has passed.
     """
     run = config["run"]
     snapshots, ragged = model.snapshot_layout()
@@ -43,7 +44,7 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
             raise ConfigError(f"run.fields_interval = {run['fields_interval']:g}: scene kind "
                               f"{config.kind!r} has no 3-D fields to write (set it to 0)")
         fields = model.field_layout()
-    output: dict[str, Any] = {"writer": None, "last_snapshot": None}
+    output: dict[str, Any] = {"writer": None, "last_snapshot": None, "closed": False}
 
     def writer(sim: Simulation) -> RunWriter:
         if output["writer"] is None:
@@ -75,7 +76,8 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
         write_xdmf(run["output"], target.field_times, target.layout["fields"], geometry["dx"])
 
     def flush(sim: Simulation) -> None:
-        writer(sim).flush()
+        if not output["closed"]:  # the final checkpoint comes after ``finish`` closed the file
+            writer(sim).flush()
 
     def finish(sim: Simulation) -> None:
         if sim.model.time < sim.stop_time * (1.0 - 1e-12):
@@ -84,6 +86,7 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
         if on_finish is not None:
             on_finish(sim)
         writer(sim).close()
+        output["closed"] = True
 
     every = run["series_interval"]
     simulation.add_callback("series", Schedule(interval=every) if every > 0 else Schedule(every=1),
@@ -92,6 +95,5 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
         simulation.add_callback("snapshots", Schedule(interval=run["snapshot_interval"]), snapshot)
     if fields is not None:
         simulation.add_callback("fields", Schedule(interval=run["fields_interval"]), write_fields)
-    if run["checkpoint_interval"] > 0:  # before the checkpoint, which always runs last
-        simulation.add_callback("flush", Schedule(interval=run["checkpoint_interval"]), flush)
+    simulation.before_checkpoint.append(flush)
     simulation.add_callback("finish", Schedule(every=1), finish)

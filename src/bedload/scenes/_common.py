@@ -3,7 +3,7 @@
 from collections.abc import Mapping
 from typing import Any
 
-from bedload.config import Key, Section
+from bedload.config import Config, Key, Section
 
 RUN_SECTION = Section(
     "run",
@@ -34,3 +34,14 @@ def apply_thread_count(run: Mapping[str, Any]) -> int:
     threads = int(run["threads"]) or numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     return numba.get_num_threads()
+
+
+def checkpointing(config: Config) -> dict[str, Any]:
+    """``Simulation`` keyword arguments for ``[run] checkpoint_interval``: checkpoints next to the
+    output, ``<output without .h5>.chk.h5`` (every scene kind)."""
+    run = config["run"]
+    if run["checkpoint_interval"] <= 0:
+        return {}
+    output = str(run["output"])
+    stem = output[:-3] if output.endswith(".h5") else output
+    return {"checkpoint_path": stem + ".chk.h5", "checkpoint_interval": run["checkpoint_interval"]}

@@ -41,15 +41,3 @@ def contact_derived(config: Config) -> dict[str, float]:
     law = contact_law(config)
     return {"dt_dem": law.dt(config["contact"]["steps_per_contact"]),
             "kn_per_mass": law.kn_per_mass, "cn_per_mass": law.cn_per_mass}
-
-
-
-
-def checkpointing(config: Config) -> dict[str, Any]:
-    """Simulation keyword arguments for ``[run] checkpoint_interval`` (next to the output)."""
-    run = config["run"]
-    if run["checkpoint_interval"] <= 0:
-        return {}
-    output = str(run["output"])
-    stem = output[:-3] if output.endswith(".h5") else output
-    return {"checkpoint_path": stem + ".chk.h5", "checkpoint_interval": run["checkpoint_interval"]}

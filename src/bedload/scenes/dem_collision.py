@@ -15,9 +15,8 @@ from bedload.dem import setups
 from bedload.dem.model import DemModel
 from bedload.io.output import attach_run_output
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count
-from bedload.scenes._dem import (CONTACT_DERIVED_DOC, CONTACT_SECTION,
-                                 checkpointing, contact_derived, contact_law)
+from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._dem import CONTACT_DERIVED_DOC, CONTACT_SECTION, contact_derived, contact_law
 from bedload.simulation import Simulation
 
 COLLISION = Section(
