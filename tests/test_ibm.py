@@ -60,7 +60,9 @@ def test_bounded_axis_skips_missing_nodes():
     nodes = NodeSet(h, (0.5, 0.0, 0.5), (n, n + 1, n), (True, False, True))
     m = build_markers(nodes, np.array([[1.0, 0.1, 1.0]]), np.array([0.5]), 1.3 * h)
     assert m.idx[:, 1].min() >= 0 and m.idx[:, 1].max() <= n
-    assert m.r[:, 1].min() == pytest.approx(-0.1)
+    # the wall face y = 0 (index 0) is a boundary node the forcing cannot change: left out
+    assert m.idx[:, 1].min() == 1
+    assert m.r[:, 1].min() == pytest.approx(0.0)
 
 
 def test_overlapping_shells_are_capped_and_share_forcing():

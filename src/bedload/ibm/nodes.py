@@ -77,10 +77,25 @@ def build_markers(nodes: NodeSet, centres: np.ndarray, radii: np.ndarray, thickn
         float(thickness), float(nodes.h), nodes.offset_array, nodes.count_array,
         nodes.periodic_array,
     )
+    interior = _off_boundary(nodes, idx)
+    if not interior.all():
+        idx, part, alpha, r = idx[interior], part[interior], alpha[interior], r[interior]
     if shape is None:
         shape = tuple(c + 2 * g for c, g in zip(nodes.count, nodes.ghost))
     node = _kernels.flat_nodes(idx, nodes.ghost_array, np.asarray(shape, dtype=np.int64))
     return Markers(nodes, tuple(shape), idx, node, part, alpha, r)
+
+
+def _off_boundary(nodes: NodeSet, idx: np.ndarray) -> np.ndarray:
+    """False for the entries on the boundary of a bounded axis (offset 0: the first and last node
+    of the wall-normal velocity component lie on the walls). The boundary condition fixes those
+    values, so the forcing cannot change them; a force there would only enter the particle's
+    load (−∫f) as a spurious term growing like 1/Δt_k while a shell overlaps a wall."""
+    keep = np.ones(idx.shape[0], dtype=bool)
+    for a in range(3):
+        if not nodes.periodic[a] and nodes.offset[a] == 0.0:
+            keep &= (idx[:, a] > 0) & (idx[:, a] < nodes.count[a] - 1)
+    return keep
 
 
 def solid_fraction(markers: Markers) -> np.ndarray:
