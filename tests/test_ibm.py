@@ -218,6 +218,19 @@ def test_lubrication_formula_and_cutoff():
     assert fw[0, 1] == pytest.approx(6 * np.pi * eta * R**2 / (gap + 4e-4 * R))
 
 
+def test_resolved_gap_lubrication_adds_only_the_unresolved_part():
+    """cutoff δ_c: eq. (D1) less its value at δ_c, zero at and above δ_c, for pairs and walls."""
+    eta, R, cut = 0.7, 0.5, 0.1
+    lub = Lubrication(eta, box=(10.0, 10.0, 10.0), walls=(0.0, 10.0), cutoff=cut)
+    vel = np.array([[0.2, 0.0, 0.0], [-0.1, 0.0, 0.0]])
+    for gap, factor in ((0.04, 1 / (0.04 + 2e-4) - 1 / (cut + 2e-4)), (cut, 0.0), (0.2, 0.0)):
+        pos = np.array([[1.0, 5.0, 1.0], [1.0 + 2 * R + gap, 5.0, 1.0]])
+        f = lub.forces(pos, vel, np.array([R, R]))
+        assert f[0, 0] == pytest.approx(-6 * np.pi * eta * 0.3 * factor * (R / 2) ** 2, abs=1e-12)
+        fw = lub.forces(np.array([[5.0, R + gap, 5.0]]), np.array([[0.0, -1.0, 0.0]]), np.array([R]))
+        assert fw[0, 1] == pytest.approx(6 * np.pi * eta * R**2 * factor, abs=1e-12)
+
+
 def test_stress_integral_of_linear_shear_and_uniform_pressure():
     """u = Γ̇ y, p = p0: ∫α_p σ = V_α [−p0 I + η Γ̇ (e_x⊗e_y + e_y⊗e_x)] with V_α = Σ α_p h³."""
     h, n = 0.1, 24

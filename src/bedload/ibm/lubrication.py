@@ -1,4 +1,14 @@
-"""Optional normal lubrication force of Appendix D, eq. (D1) (off by default, as in the paper)."""
+"""Optional normal lubrication force of Appendix D, eq. (D1) (off by default, as in the paper).
+
+Two forms (docs/ibm.md, "Lubrication"):
+
+- the paper's: eq. (D1) in full wherever 0 <= δ_n <= R/2 (``cutoff = None``);
+- the resolved-gap correction (``cutoff = δ_c``, a gap the grid still resolves, e.g. Δx): only
+  the part of the lubrication force the grid misses below δ_c, eq. (D1) less its value at δ_c,
+  for 0 <= δ_n <= δ_c, continuous (zero) at δ_c — the practice of Breugem (2010), Kempe &
+  Fröhlich (2012) and Costa et al. (2015). With the immersed boundary resolving the squeeze
+  flow above ~Δx, the full law on top of it counts the film's dissipation twice.
+"""
 
 from __future__ import annotations
 
@@ -17,6 +27,7 @@ class Lubrication:
     """Eq. (D1) between close grains and between grains and the plane walls normal to y.
 
     ``walls``: the y positions of the bottom and top walls (None where the axis is periodic).
+    ``cutoff``: None for the paper's form, else the gap δ_c of the resolved-gap correction.
     """
 
     viscosity: float
@@ -24,6 +35,7 @@ class Lubrication:
     box: tuple[float, float, float] = (1.0, 1.0, 1.0)
     periodic: tuple[bool, bool, bool] = (True, True, True)
     walls: tuple[float, float] | None = None
+    cutoff: float | None = None
 
     def forces(self, positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray,
                pairs: np.ndarray | None = None) -> np.ndarray:
@@ -32,16 +44,18 @@ class Lubrication:
         if pairs is None:
             i, j = np.triu_indices(count, 1)
             pairs = np.stack([i, j], axis=1).astype(np.int64)
+        # the kernels read cutoff <= 0 as the paper's range R/2 (without subtraction)
+        cutoff, subtract = (0.0, False) if self.cutoff is None else (float(self.cutoff), True)
         out = np.zeros((count, 3))
         _kernels.lubrication_forces(
             positions, velocities, radii, np.ascontiguousarray(pairs, dtype=np.int64),
             self.viscosity, self.roughness, np.asarray(self.box, float),
-            np.asarray(self.periodic, np.bool_), out,
+            np.asarray(self.periodic, np.bool_), cutoff, subtract, out,
         )
         if self.walls is not None:
             for wall, side in zip(self.walls, (1, -1)):
                 _kernels.wall_lubrication_forces(
                     positions, velocities, radii, 1, float(wall), side, self.viscosity,
-                    self.roughness, out,
+                    self.roughness, cutoff, subtract, out,
                 )
         return out
