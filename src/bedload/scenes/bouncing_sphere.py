@@ -4,15 +4,18 @@ Units d, the impact velocity scale u_in and ρ_f: ν = 1/Re, r = 9 St/Re (St = �
 Re = u_in d/ν). The sphere starts ``start_gap`` d above the bottom wall moving down at u_in, in
 a column periodic in x and z; gravity g = 18ν(1 + 0.15 Re^0.687)/(r − 1) (Schiller–Naumann)
 keeps u_in its terminal velocity. Contacts: dry restitution ``restitution`` (0.97 in the
-experiments), t_col = ``t_col``; the normal lubrication of Appendix D is on by default.
-Measured: e_wet = (largest rebound velocity)/(largest approach velocity u_a before the first
-contact), against the Stokes number of the actual impact St_a = St · u_a/u_in.
+experiments), t_col = ``t_col``; the normal lubrication of Appendix D is on, in the paper's form
+(``lubrication_cutoff = 0``) or as the resolved-gap correction below δ_c = ``lubrication_cutoff``
+Δx (``bedload.ibm.lubrication``).
+Measured: e_wet = u_r/u_a, u_a the largest approach velocity once the sphere has travelled 1 d
+(the launch transient left out) and before the first contact, u_r the largest rebound velocity
+after it; St_a = St · u_a/u_in the Stokes number of that impact.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,10 +33,13 @@ BOUNCE = Section(
         Key("stokes", float, 27.0, "", "St = ρ_p u_in d/(9η)", low=0, open_low=True),
         Key("reynolds", float, 30.0, "", "Re = u_in d/ν", low=0, open_low=True),
         Key("box", float, (5.0, 8.0, 5.0), "d", "column (periodic in x, z)", low=1.5, length=3),
-        Key("start_gap", float, 1.0, "d", "initial gap to the wall", low=0, open_low=True),
+        Key("start_gap", float, 2.0, "d", "initial gap to the wall", low=1, open_low=True),
         Key("cells_per_d", int, 8, "", "d/Δx", low=2),
         Key("restitution", float, 0.97, "", "dry restitution e_dry", low=0, open_low=True, high=1),
         Key("t_col", float, 0.02, "d/u_in", "contact duration", low=0, open_low=True),
+        Key("lubrication_cutoff", float, 0.0, "Δx",
+            "0: eq. (D1) for gaps <= R/2 (the paper); > 0: the resolved-gap correction below it",
+            low=0),
     ),
     doc="Immersed sphere bouncing on the bottom wall.",
     required=True,
@@ -50,7 +56,9 @@ class Bounce:
 
 
 def bouncing_model(stokes: float, reynolds: float, box, start_gap: float, cells_per_d: int,
-                   restitution: float, t_col: float, params: CouplingParameters):
+                   restitution: float, t_col: float, params: CouplingParameters,
+                   lubrication_cutoff: float = 0.0):
+    """The coupled model of the module docstring (``lubrication_cutoff`` in Δx, 0: eq. D1)."""
     from bedload.grid import Grid
 
     r = 9.0 * stokes / reynolds
@@ -59,23 +67,28 @@ def bouncing_model(stokes: float, reynolds: float, box, start_gap: float, cells_
     cells = tuple(round(b * cells_per_d) for b in box)
     grid = Grid(cells, 1.0 / cells_per_d, (True, False, True))
     centre = np.array([[0.5 * grid.box[0], 0.5 + start_gap, 0.5 * grid.box[2]]])
-    return coupled_model(grid, nu, params, [1.0], centre, ["free"], density_ratio=r,
-                         gravity=(0.0, -g, 0.0), law=ContactLaw(restitution, t_col), walls_y=True,
-                         velocity=np.array([[0.0, -1.0, 0.0]]))
+    model = coupled_model(grid, nu, params, [1.0], centre, ["free"], density_ratio=r,
+                          gravity=(0.0, -g, 0.0), law=ContactLaw(restitution, t_col), walls_y=True,
+                          velocity=np.array([[0.0, -1.0, 0.0]]))
+    if model.lubrication is not None and lubrication_cutoff > 0.0:
+        model.lubrication = replace(model.lubrication, cutoff=lubrication_cutoff * grid.dx)
+    return model
 
 
-def bounce(stokes: float, reynolds: float, box=(5.0, 8.0, 5.0), start_gap: float = 1.0,
+def bounce(stokes: float, reynolds: float, box=(5.0, 8.0, 5.0), start_gap: float = 2.0,
            cells_per_d: int = 8, restitution: float = 0.97, t_col: float = 0.02,
            params: CouplingParameters = CouplingParameters(lubrication=True),
-           t_end: float = 4.0) -> Bounce:
+           t_end: float = 4.0, dt_max: float = 0.02, lubrication_cutoff: float = 0.0) -> Bounce:
     """Run one bounce and measure e_wet (module docstring)."""
-    model = bouncing_model(stokes, reynolds, box, start_gap, cells_per_d, restitution, t_col, params)
-    run = settle(model, t_end, dt_max=0.02)
+    model = bouncing_model(stokes, reynolds, box, start_gap, cells_per_d, restitution, t_col, params,
+                           lubrication_cutoff)
+    run = settle(model, t_end, dt_max=dt_max)
     down = run.velocity  # positive = moving down
     # the first bounce ends the approach: the first recorded step moving up
     rising = np.nonzero(down[1:] < 0.0)[0]
     first = int(rising[0]) + 1 if rising.size else len(down)
-    approach = float(np.max(down[:first])) if first > 0 else math.nan
+    travelled = np.nonzero(run.height[:first] <= run.height[0] - 1.0)[0]
+    approach = float(np.max(down[travelled])) if travelled.size else math.nan
     rebound = float(np.max(-down[first:])) if first < len(down) else math.nan
     e_wet = rebound / approach if approach > 0 else math.nan
     return Bounce(e_wet, approach, stokes * approach, run.wall_s, run.problem)
@@ -86,7 +99,8 @@ def build(config: Config):
 
     b = config["bounce"]
     model = bouncing_model(b["stokes"], b["reynolds"], b["box"], b["start_gap"], b["cells_per_d"],
-                           b["restitution"], b["t_col"], coupling_parameters(config))
+                           b["restitution"], b["t_col"], coupling_parameters(config),
+                           b["lubrication_cutoff"])
     return Simulation(model, config["run"]["t_end"], config["run"]["dt_max"])
 
 

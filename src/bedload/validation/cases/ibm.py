@@ -197,23 +197,30 @@ def _write_history(case: str, cells: int, run) -> None:
 
 BOUNCE_SOURCE = ("Gondret, Lance & Petit (2002), Phys. Fluids 14, 643 and Joseph, Zenit, Hunt & "
                  "Rosenwinkel (2001), J. Fluid Mech. 433, 329, as summarised by the fit "
-                 "e_wet/e_dry = exp(-35/St) of Legendre, Daniel & Guiraud (2005), Phys. Fluids 17, "
-                 "097105")
-# The experimental e_wet/e_dry points are not in the shared reference folder; the comparison
-# uses the published fit through them and its scatter, about ±0.1 in e_wet/e_dry at St = 20-200.
+                 "e_wet/e_dry = exp(-35/St) attributed to Legendre, Daniel & Guiraud (2005), Phys. "
+                 "Fluids 17, 097105 (the data points themselves could not be obtained here)")
+# The experimental e_wet/e_dry points are not in the shared reference folder and could not be
+# found with the tools available; the comparison uses the published fit through them, within
+# ±0.1 in e_wet/e_dry (an estimate of the experiments' scatter about it, not verified here).
 BOUNCE_TOLERANCE = 0.1
 BOUNCE_CASES = {27.0: 30.0, 152.0: 164.0}  # St: Re (bedload/data/reference/gondret_2002_cases.csv)
+# Lubrication forms (bedload.ibm.lubrication): the paper's eq. (D1) for gaps <= R/2, and the
+# resolved-gap correction below δ_c = 1 Δx (the gap down to which the grid carries the film).
+BOUNCE_LUBRICATION = {"": 0.0, " resolved-gap lubrication": 1.0}
+BOUNCE_DT_MAX = 0.02  # d/u_in: the fluid step of every run (CFL 0.5 allows more at d/Δx <= 10)
 
 
 @validation_case(
     "ibm_bouncing_sphere",
     title="Immersed sphere bouncing on a wall, lubrication on: e_wet/e_dry against St",
     reference_source=BOUNCE_SOURCE,
-    tolerance_note="absolute 0.1 in e_wet/e_dry: the scatter of the experiments about the fit",
+    tolerance_note="absolute 0.1 in e_wet/e_dry: the estimated scatter of the experiments about "
+    "the fit (not widened); e_wet is not converged in Δt (docs/ibm.md), so a pass is not yet "
+    "evidence of accuracy",
     config="configs/validation/ibm_bouncing_sphere.toml",
     topic="ibm",
-    quick={"stokes": [27], "cells_per_d": [5]},
-    full={"stokes": [27, 152], "cells_per_d": [5, 8]},
+    quick={"stokes": [27], "cells_per_d": [5], "lubrication": ["D1"]},
+    full={"stokes": [27, 152], "cells_per_d": [5, 8, 10], "lubrication": ["D1", "resolved-gap"]},
 )
 def bouncing_sphere(quick: bool) -> list[Record]:
     from bedload.scenes.bouncing_sphere import bounce
@@ -222,14 +229,19 @@ def bouncing_sphere(quick: bool) -> list[Record]:
     for stokes, reynolds in BOUNCE_CASES.items():
         if quick and stokes != 27.0:
             continue
-        for cells in [5] if quick else [5, 8]:
-            result = bounce(stokes, reynolds, cells_per_d=cells, t_end=3.0)
-            ratio = result.e_wet / 0.97
-            records.append(compare(
-                "ibm_bouncing_sphere", f"e_wet/e_dry (St={stokes:g})", "absolute", ratio,
-                math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE, BOUNCE_SOURCE,
-                resolution=cells, wall_s=result.wall_s,
-                parameters={"stokes_nominal": stokes, "stokes_impact": result.stokes_impact,
-                            "reynolds": reynolds, "problem": result.problem or ""},
-            ))
+        for cells in [5] if quick else [5, 8, 10]:
+            for suffix, cutoff in BOUNCE_LUBRICATION.items():
+                if quick and suffix:
+                    continue
+                result = bounce(stokes, reynolds, cells_per_d=cells, t_end=3.5,
+                                dt_max=BOUNCE_DT_MAX, lubrication_cutoff=cutoff)
+                records.append(compare(
+                    "ibm_bouncing_sphere", f"e_wet/e_dry (St={stokes:g}){suffix}", "absolute",
+                    result.e_wet / 0.97, math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE,
+                    BOUNCE_SOURCE, resolution=cells, wall_s=result.wall_s,
+                    parameters={"stokes_nominal": stokes, "stokes_impact": result.stokes_impact,
+                                "approach_velocity": result.approach, "reynolds": reynolds,
+                                "lubrication_cutoff_dx": cutoff, "dt_max": BOUNCE_DT_MAX,
+                                "problem": result.problem or ""},
+                ))
     return records
