@@ -54,7 +54,7 @@ def _variants() -> list[tuple[str, CouplingParameters]]:
     config="configs/validation/ibm_periodic_array.toml",
     topic="ibm",
     quick={"solid_fractions": [0.064, 0.343], "cells_per_d": [5]},
-    full={"solid_fractions": "all", "cells_per_d": [5, 10, 20], "d/dx=20 only for": "φ >= 0.343"},
+    full={"solid_fractions": "all", "cells_per_d": [5, 10, 20], "d/dx=20 only for": "φ >= 0.125"},
 )
 def periodic_array(quick: bool) -> list[Record]:
     from bedload.scenes.periodic_array import drag_coefficient
@@ -64,7 +64,7 @@ def periodic_array(quick: bool) -> list[Record]:
     for phi, reference in sorted(table.items()):
         if quick and phi not in (0.064, 0.343):
             continue
-        resolutions = [5] if quick else [5, 10] + ([20] if phi >= 0.343 else [])
+        resolutions = [5] if quick else [5, 10] + ([20] if phi >= 0.125 else [])
         for cells in resolutions:
             for suffix, params in _variants():
                 if suffix and (quick or cells != 10):
