@@ -105,26 +105,27 @@ def test_interpolation_exact_for_linear_profile_at_a_plane_surface():
     """U_I reproduces a field linear in the normal distance that equals u_s on the surface.
 
     A huge sphere is locally a plane (oblique normal); on it ũ = u_s + G s, s the normal distance.
+    U_I is read back from the forcing of eq. (3): U_d = ũ + f Δt/α = α u_s + (1 − α) U_I.
     """
-    h, n, R, us = 0.1, 16, 1e4, 0.3
+    h, n, R, us, dt = 0.1, 16, 1e4, 0.3, 0.01
     normal = np.array([0.6, 0.0, 0.8])
     centre = np.array([0.8, 0.8, 0.8]) - R * normal
     nodes = NodeSet(h, (0.0, 0.5, 0.5), (n, n, n), (False, False, False))
-    m = build_markers(nodes, centre[None, :], np.array([R]), 1.3 * h)
+    ib = ImmersedBoundary((nodes,) * 3, nodes, ((n, n, n),) * 4, 1.3 * h)
+    ib.place(centre[None, :], np.array([R]))
     X = node_coordinates(nodes)
     field = us + 2.0 * (np.sqrt(sum((X[a] - centre[a]) ** 2 for a in range(3))) - R)
-    raw = np.zeros(n**3)
-    _kernels.set_fraction(m.node, m.alpha, raw)
-    share, total, scale, nb, beta = _kernels.forcing_geometry(
-        m.idx, m.part, m.alpha, m.r, np.array([R]), raw, nodes.ghost_array, np.array([n, n, n]),
-        nodes.count_array, nodes.periodic_array, h)
-    flat = field.reshape(-1)
+    force = [np.zeros((n, n, n)) for _ in range(3)]
+    ib.add_forcing([field] * 3, np.full((1, 3), us), np.zeros((1, 3)), dt, force, ForcingSums.zeros(1))
+    m = ib.markers[0]
     checked = 0
     for e in range(m.size):
         i, j, k = m.idx[e]
+        a = m.alpha[e]
         outside = np.linalg.norm(m.r[e]) - R > -0.25 * h  # nearer the surface than any fallback
-        if outside and total[e] < 1 and all(0 < q < n - 1 for q in (i, j, k)):
-            value = us + sum(beta[e, a] * (flat[nb[e, a]] - us) for a in range(3) if nb[e, a] >= 0)
+        if outside and a < 1 and all(0 < q < n - 1 for q in (i, j, k)):
+            desired = field[i, j, k] + force[0][i, j, k] * dt / a
+            value = (desired - a * us) / (1.0 - a)
             assert value == pytest.approx(field[i, j, k], abs=1e-6)
             checked += 1
     assert checked > 10

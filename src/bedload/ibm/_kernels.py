@@ -3,25 +3,45 @@
 Every kernel works on ONE set of grid nodes given explicitly, so it adapts to any array layout:
 
     node (i, j, k) sits at   x = ((i + o0) h, (j + o1) h, (k + o2) h),  0 <= i < n0, ...
-    and is stored at         field[i + g0, j + g1, k + g2]
+    and is stored at         field[i + g0, j + g1, k + g2]   (flat: ((i+g0) s1 + j+g1) s2 + k+g2)
 
 ``o`` is the node-position offset of the staggered set in cells (u of a MAC grid: (0, ½, ½);
 v: (½, 0, ½); w: (½, ½, 0); cell centres: (½, ½, ½)), ``n`` the node counts, ``g`` the ghost
-offset of the array, ``periodic`` one flag per axis. On a periodic axis node indices wrap
-(i mod n) and the separation r = x − x_p keeps the image shift, so periodic images are included.
-On a bounded axis nodes outside [0, n) do not exist and are skipped.
+offset of the array, ``s`` its shape, ``periodic`` one flag per axis. On a periodic axis node
+indices wrap (i mod n) and the separation r = x − x_p keeps the image shift, so periodic images
+are included. On a bounded axis nodes outside [0, n) do not exist and are skipped.
 
-Marker entries. A particle touches the nodes within R + Δ_α/2 of its centre; for each touched
-node the kernels list one *entry* (node index, particle, α_p, r), O(cells touched) per particle.
-Where the diffuse shells of several grains overlap a node carries several entries; the node's
-solid fraction is α = min(1, Σ_p α_p) and the forcing there is shared among the grains in
-proportion to α_p (docs/ibm.md).
+Marker entries. A particle touches the nodes within R + Δ_α/2 of its centre; each touched node
+with α_p > 0 is one *entry* (node, particle, α_p), O(cells touched) per particle. Entries are
+stored particle-major as *chords*, runs of consecutive nodes along z at one (i, j)::
+
+        z →   k0   k0+1  ...  k0+len−1          rows[c]      = (i, j, k0, len, i', j', k0'):
+    (i, j)    ●─────●─────────●                                 unwrapped, length, wrapped
+                                                row_entry[c] = index of the chord's first entry
+                                                weight[e]    = α_p of entry e
+                                                interp[e]    = (R/|r|, β_0, β_1, β_2) if α_p < 1
+
+    particle p owns chords row_range[p, 0] .. row_range[p, 1] − 1, in the order i, j, k ascending.
+
+r is recomputed from the unwrapped indices ((i + o0) h − x_p0, ...), never stored; a chord is
+split at the periodic seam of z, so its nodes are consecutive in memory (node0 + t). ``interp``
+holds the geometric factors of the interpolation U_I of the shell entries
+(``_interpolation_weights``), computed once per build: the forcing uses them in every subloop. Where the
+diffuse shells of several grains overlap a node carries several entries (kind SHARED, listed
+once more in a small *shared list*); the node's solid fraction is α = min(1, Σ_p α_p) and the
+forcing there is shared among the grains in proportion to α_p (docs/ibm.md). Every other entry
+(kind SINGLE) is its node's only one, so a loop over particles writes each of those nodes from
+one thread: the parallel kernels run over particles (prange) and never race; the shared list is
+handled serially after them.
 
 Solid-fraction profile (sinusoidal transition of thickness Δ_α around the sphere of radius R):
 
     s = |r| − R,   α_p = 1                         s <= −Δ_α/2
                    α_p = ½ (1 − sin(π s / Δ_α))     |s| <  Δ_α/2
                    α_p = 0                         s >=  Δ_α/2
+
+No fastmath; every per-particle sum is taken by one thread in entry order, so results do not
+depend on the thread count (bit-for-bit restarts).
 """
 
 from __future__ import annotations
@@ -29,10 +49,21 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+SINGLE = 0
+"""Entry kind: the only entry of its node."""
+CANDIDATE = 1
+"""Entry kind during a build: within reach of another grain (or image), resolved to SINGLE/SHARED."""
+SHARED = 2
+"""Entry kind: its node has entries of several grains (or images)."""
+
+OVERLAP_MARGIN = 0.01
+"""Safety margin (in h) of the overlap test that selects the CANDIDATE entries: far above the
+rounding of r, so every truly shared entry is a candidate."""
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sinusoidal_fraction(s: float, thickness: float) -> float:
     """α_p at signed distance ``s`` = |r| − R from the surface (the profile drawn above)."""
     half = 0.5 * thickness
@@ -43,7 +74,7 @@ def sinusoidal_fraction(s: float, thickness: float) -> float:
     return 0.5 * (1.0 - math.sin(math.pi * s / thickness))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _index_range(centre, reach, h, offset, n, periodic):
     """First and last node index (unwrapped) within ``reach`` of ``centre`` on one axis."""
     lo = int(math.ceil((centre - reach) / h - offset))
@@ -55,165 +86,330 @@ def _index_range(centre, reach, h, offset, n, periodic):
 
 
 @njit(cache=True)
-def marker_entries(centres, radii, thickness, h, offset, n, periodic):
-    """List the (node, particle, α_p, r) entries of every particle on one node set.
+def marker_capacity(centres, radii, thickness, h, offset, n, periodic):
+    """Offsets (P + 1) of each particle's slot in the entry (and chord) buffers.
 
-    centres (P, 3), radii (P,); returns ``idx`` (M, 3) int64 wrapped node indices, ``part`` (M,)
-    int64, ``alpha`` (M,) α_p, ``r`` (M, 3) node − centre separation (image shift kept).
-    Only nodes with α_p > 0 are listed. Cost: the nodes of each particle's bounding box.
+    A slot holds at most the nodes of the particle's bounding box, and at most the lattice points
+    within the ball of radius R + Δ_α/2 grown by half a cell diagonal (in cell volumes); a chord
+    has at least one entry, so the same slots serve the chords.
     """
     P = centres.shape[0]
-    capacity = 0
+    out = np.zeros(P + 1, np.int64)
     for p in range(P):
         reach = radii[p] + 0.5 * thickness
         box = 1
         for a in range(3):
             lo, hi = _index_range(centres[p, a], reach, h, offset[a], n[a], periodic[a])
             box *= max(hi - lo + 1, 0)
-        # lattice points within the ball of radius ``reach``: at most the ball grown by half a
-        # cell diagonal, in cell volumes
         ball = 4.0 / 3.0 * math.pi * (reach / h + 0.8660254037844387) ** 3
-        capacity += min(box, int(ball) + 1)
-    idx = np.empty((capacity, 3), np.int64)
-    part = np.empty(capacity, np.int64)
-    alpha = np.empty(capacity, np.float64)
-    r = np.empty((capacity, 3), np.float64)
-    m = 0
-    for p in range(P):
-        reach = radii[p] + 0.5 * thickness
+        out[p + 1] = out[p] + min(box, int(ball) + 1)
+    return out
+
+
+@njit(cache=True)
+def overlap_images(centres, cut, box, periodic):
+    """For each particle p, the images of the grains q (p itself included, other images than its
+    own) whose centre lies closer than cut_p + cut_q: CSR ``start`` (P + 1), ``shift`` (Q, 3) =
+    x_q + image − x_p, ``reach`` (Q,) = cut_q. O(P²) pairs (fine for the few hundred grains of a
+    box; a cell list would be the next step for thousands)."""
+    P = centres.shape[0]
+    start = np.zeros(P + 1, np.int64)
+    lo = np.zeros(3, np.int64)
+    hi = np.zeros(3, np.int64)
+    d = np.empty(3)
+    shift = np.empty((0, 3))
+    reach = np.empty(0)
+    for sweep in range(2):
+        if sweep == 1:
+            shift = np.empty((start[P], 3))
+            reach = np.empty(start[P])
+        m = 0
+        for p in range(P):
+            for q in range(P):
+                span = cut[p] + cut[q]
+                skip = False
+                for a in range(3):
+                    lo[a] = hi[a] = 0
+                    d[a] = centres[q, a] - centres[p, a]
+                    if periodic[a]:
+                        lo[a] = int(math.ceil((-span - d[a]) / box[a]))
+                        hi[a] = int(math.floor((span - d[a]) / box[a]))
+                    elif abs(d[a]) >= span:
+                        skip = True
+                    if lo[a] > hi[a]:
+                        skip = True
+                if skip:
+                    continue
+                for i0 in range(lo[0], hi[0] + 1):
+                    for i1 in range(lo[1], hi[1] + 1):
+                        for i2 in range(lo[2], hi[2] + 1):
+                            if q == p and i0 == 0 and i1 == 0 and i2 == 0:
+                                continue
+                            x = d[0] + i0 * box[0]
+                            y = d[1] + i1 * box[1]
+                            z = d[2] + i2 * box[2]
+                            if x * x + y * y + z * z >= span * span:
+                                continue
+                            if sweep == 1:
+                                shift[m, 0], shift[m, 1], shift[m, 2] = x, y, z
+                                reach[m] = cut[q]
+                            m += 1
+            if sweep == 0:
+                start[p + 1] = m
+    return start, shift, reach
+
+
+@njit(cache=True, inline="always")
+def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic):
+    """Geometric factors of U_I at one shell node (wrapped index (wi, wj, wk), r, |r| = dist):
+    (R/|r|, β_0, β_1, β_2), β_a = 0 for an axis left out.
+
+    U_I, the multidirectional linear interpolation of Ikeno & Kajishima (2007), is
+    U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s), u_s the rigid velocity at the surface point
+    x_p + R n (n = r/|r|, σ_a = sign r_a). Along each axis a it runs between u_s (at the normal
+    distance s = |r| − R behind the node) and the predictor at the next node on the fluid side
+    (at normal distance s + h|n_a|)::
+
+        U_a = u_s + (ũ(x + σ_a h e_a) − u_s) s / (s + h |n_a|)
+
+    blended with the weights n_a² of the outward normal: β_a = n_a² c_a / Σ n_b²,
+    c_a = s/(s + h|n_a|). Exact for a field linear in the normal distance that equals u_s on a
+    plane surface. Axes whose fluid node lies less than h|n_a|/2 outside the surface (deep
+    nodes, where 1 − α ≈ 0) or does not exist (a wall) are left out; with none, U_I = u_s.
+    """
+    if dist == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    s = dist - radius
+    b0, w0 = _axis_weight(rx, dist, s, h, wi, n[0], periodic[0])
+    b1, w1 = _axis_weight(ry, dist, s, h, wj, n[1], periodic[1])
+    b2, w2 = _axis_weight(rz, dist, s, h, wk, n[2], periodic[2])
+    weight = w0 + w1 + w2
+    if weight > 0.0:
+        b0, b1, b2 = b0 / weight, b1 / weight, b2 / weight
+    return radius / dist, b0, b1, b2
+
+
+@njit(cache=True, inline="always")
+def _axis_weight(ra, dist, s, h, w, n, periodic):
+    """(n_a² c_a, n_a²) h² of one axis of ``_interpolation_weights``, (0, 0) if it is left out."""
+    reach = h * abs(ra) / dist
+    if reach == 0.0 or s + reach < 0.5 * reach:
+        return 0.0, 0.0
+    q = w + (1 if ra > 0.0 else -1)
+    if not periodic and (q < 0 or q >= n):
+        return 0.0, 0.0
+    return reach * reach * s / (s + reach), reach * reach
+
+
+@njit(cache=True, parallel=True)
+def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start, image_shift,
+                 image_reach, slot, rows, row_entry, row_range, row_shared, weight, interp, kind):
+    """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
+
+    Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
+    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 − h get α_p = 1 without
+    evaluating the profile; shell nodes (α_p < 1) get their ``_interpolation_weights``. An entry
+    within reach of one of the particle's ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked
+    CANDIDATE, and its chord in ``row_shared``.
+    """
+    P = centres.shape[0]
+    half_t = 0.5 * thickness
+    for p in prange(P):
+        radius = radii[p]
+        reach = radius + half_t
         lo0, hi0 = _index_range(centres[p, 0], reach, h, offset[0], n[0], periodic[0])
         lo1, hi1 = _index_range(centres[p, 1], reach, h, offset[1], n[1], periodic[1])
         lo2, hi2 = _index_range(centres[p, 2], reach, h, offset[2], n[2], periodic[2])
         reach2 = reach * reach
+        deep = radius - half_t - h  # nodes this close to the centre have α_p = 1
+        i_first, i_stop = image_start[p], image_start[p + 1]
+        near_z = np.empty(i_stop - i_first)
+        near_left = np.empty(i_stop - i_first)
+        e = slot[p]
+        row = slot[p]
+        row_range[p, 0] = row
         for i in range(lo0, hi0 + 1):
             rx = (i + offset[0]) * h - centres[p, 0]
+            wi = i % n[0] if periodic[0] else i
             for j in range(lo1, hi1 + 1):
                 ry = (j + offset[1]) * h - centres[p, 1]
                 left = reach2 - rx * rx - ry * ry
                 if left < 0.0:
                     continue
-                # only the k of this row inside the ball of radius ``reach``
+                wj = j % n[1] if periodic[1] else j
                 half = math.sqrt(left)
                 k_lo = max(lo2, int(math.ceil((centres[p, 2] - half) / h - offset[2])))
                 k_hi = min(hi2, int(math.floor((centres[p, 2] + half) / h - offset[2])))
+                deep_lo, deep_hi = k_hi + 1, k_hi
+                inner = deep * deep - rx * rx - ry * ry
+                if deep > 0.0 and inner > 0.0:
+                    chord = math.sqrt(inner)
+                    deep_lo = int(math.ceil((centres[p, 2] - chord) / h - offset[2]))
+                    deep_hi = int(math.floor((centres[p, 2] + chord) / h - offset[2]))
+                near = 0
+                for q in range(i_first, i_stop):
+                    ex = rx - image_shift[q, 0]
+                    ey = ry - image_shift[q, 1]
+                    cut = image_reach[q]
+                    lq = cut * cut - ex * ex - ey * ey
+                    if lq > 0.0:
+                        near_z[near] = image_shift[q, 2]
+                        near_left[near] = lq
+                        near += 1
+                wk = k_lo % n[2] if periodic[2] else k_lo
+                is_open = False
                 for k in range(k_lo, k_hi + 1):
+                    if k > k_lo:
+                        wk += 1
+                        if wk == n[2]:  # the periodic seam: wrapped k restarts at 0
+                            wk = 0
+                            is_open = False
                     rz = (k + offset[2]) * h - centres[p, 2]
-                    dist = math.sqrt(rx * rx + ry * ry + rz * rz)
-                    a_p = sinusoidal_fraction(dist - radii[p], thickness)
+                    dist = 0.0
+                    if deep_lo <= k <= deep_hi:
+                        a_p = 1.0
+                    else:
+                        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+                        a_p = sinusoidal_fraction(dist - radius, thickness)
                     if a_p <= 0.0:
+                        is_open = False
                         continue
-                    idx[m, 0] = i % n[0]
-                    idx[m, 1] = j % n[1]
-                    idx[m, 2] = k % n[2]
-                    part[m] = p
-                    alpha[m] = a_p
-                    r[m, 0] = rx
-                    r[m, 1] = ry
-                    r[m, 2] = rz
-                    m += 1
-    return idx[:m], part[:m], alpha[:m], r[:m]
+                    if not is_open:
+                        rows[row, 0], rows[row, 1], rows[row, 2], rows[row, 3] = i, j, k, 0
+                        rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
+                        row_entry[row] = e
+                        row_shared[row] = 0
+                        row += 1
+                        is_open = True
+                    rows[row - 1, 3] += 1
+                    weight[e] = a_p
+                    if a_p < 1.0:
+                        interp[e, 0], interp[e, 1], interp[e, 2], interp[e, 3] = _interpolation_weights(
+                            rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
+                    flag = SINGLE
+                    for t in range(near):
+                        ez = rz - near_z[t]
+                        if ez * ez < near_left[t]:
+                            flag = CANDIDATE
+                            row_shared[row - 1] = 1
+                            break
+                    kind[e] = flag
+                    e += 1
+        row_range[p, 1] = row
+
+
+@njit(cache=True, inline="always")
+def _chord_start(rows, c, ghost, shape):
+    """Wrapped (i, j, k0) of chord ``c`` and the flat index of its first node."""
+    wi, wj, wk = rows[c, 4], rows[c, 5], rows[c, 6]
+    node = ((wi + ghost[0]) * shape[1] + wj + ghost[1]) * shape[2] + wk + ghost[2]
+    return wi, wj, wk, node
 
 
 @njit(cache=True)
-def flat_nodes(idx, ghost, shape):
-    """C-order flat index of every entry's node in an array of ``shape`` (ghosts included)."""
-    out = np.empty(idx.shape[0], np.int64)
-    for m in range(idx.shape[0]):
-        out[m] = ((idx[m, 0] + ghost[0]) * shape[1] + idx[m, 1] + ghost[1]) * shape[2] + idx[m, 2] + ghost[2]
-    return out
+def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range, row_shared,
+                   weight, interp, kind, count, raw):
+    """Turn the CANDIDATE entries into SINGLE or SHARED (serial; candidates are few).
+
+    Counts the entries and sums α_p of each candidate node in ``count``/``raw`` (flat, zero on
+    entry and left zero). Returns the shared list in entry order: particle, flat node,
+    wrapped (i, j, k), r, ``interp``, ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q).
+    ``row_shared`` ends up 1 exactly for the chords holding SHARED entries.
+    """
+    P = row_range.shape[0]
+    candidates = 0
+    for p in range(P):
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            if row_shared[c] == 0:
+                continue
+            node = _chord_start(rows, c, ghost, shape)[3]
+            for t in range(rows[c, 3]):
+                e = row_entry[c] + t
+                if kind[e] == CANDIDATE:
+                    count[node + t] += 1
+                    raw[node + t] += weight[e]
+                    candidates += 1
+    part = np.empty(candidates, np.int64)
+    node_of = np.empty(candidates, np.int64)
+    idx = np.empty((candidates, 3), np.int64)
+    r = np.empty((candidates, 3))
+    geometry = np.zeros((candidates, 4))
+    share = np.empty(candidates)
+    total = np.empty(candidates)
+    s = 0
+    for p in range(P):
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            if row_shared[c] == 0:
+                continue
+            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+            has_shared = 0
+            for t in range(rows[c, 3]):
+                e = row_entry[c] + t
+                if kind[e] != CANDIDATE:
+                    continue
+                q = node + t
+                if count[q] == 1:
+                    kind[e] = SINGLE
+                    count[q] = 0
+                    raw[q] = 0.0
+                    continue
+                kind[e] = SHARED
+                has_shared = 1
+                part[s], node_of[s] = p, q
+                idx[s, 0], idx[s, 1], idx[s, 2] = wi, wj, wk + t
+                r[s, 0] = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+                r[s, 1] = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+                r[s, 2] = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
+                if weight[e] < 1.0:
+                    geometry[s] = interp[e]
+                share[s] = weight[e] / raw[q]
+                total[s] = min(1.0, raw[q])
+                s += 1
+            row_shared[c] = has_shared
+    for m in range(s):
+        count[node_of[m]] = 0
+        raw[node_of[m]] = 0.0
+    return part[:s], node_of[:s], idx[:s], r[:s], geometry[:s], share[:s], total[:s]
 
 
 @njit(cache=True)
-def set_fraction(node, alpha, out):
-    """Raw Σ_p α_p at the listed nodes of the flat array ``out`` (which is zero there)."""
+def expand_entries(centres, h, offset, ghost, shape, rows, row_entry, row_range, weight):
+    """Every entry as flat arrays in entry order: wrapped ``idx`` (M, 3), ``node`` (flat),
+    ``part``, ``alpha`` (α_p), ``r`` (M, 3) (for inspection, tests and the solid fraction)."""
+    P = row_range.shape[0]
+    M = 0
+    for p in range(P):
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            M += rows[c, 3]
+    idx = np.empty((M, 3), np.int64)
+    node = np.empty(M, np.int64)
+    part = np.empty(M, np.int64)
+    alpha = np.empty(M)
+    r = np.empty((M, 3))
+    m = 0
+    for p in range(P):
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            wi, wj, wk, first = _chord_start(rows, c, ghost, shape)
+            for t in range(rows[c, 3]):
+                idx[m, 0], idx[m, 1], idx[m, 2] = wi, wj, wk + t
+                node[m] = first + t
+                part[m] = p
+                alpha[m] = weight[row_entry[c] + t]
+                r[m, 0] = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+                r[m, 1] = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+                r[m, 2] = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
+                m += 1
+    return idx, node, part, alpha, r
+
+
+@njit(cache=True)
+def add_fraction(node, alpha, out):
+    """Σ_p α_p at the listed nodes of the flat array ``out`` (serial: nodes may repeat)."""
     for m in range(node.shape[0]):
         out[node[m]] += alpha[m]
 
 
-@njit(cache=True)
-def cap_fraction(node, out):
-    """α = min(1, Σ_p α_p) at the listed nodes."""
-    for m in range(node.shape[0]):
-        if out[node[m]] > 1.0:
-            out[node[m]] = 1.0
-
-
-@njit(cache=True)
-def clear_fraction(node, out):
-    for m in range(node.shape[0]):
-        out[node[m]] = 0.0
-
-
-@njit(cache=True)
-def _neighbour(i, step, n, periodic):
-    """Index of node i + step on one axis: wrapped if periodic, −1 if it does not exist."""
-    q = i + step
-    if periodic:
-        return q % n
-    if q < 0 or q >= n:
-        return -1
-    return q
-
-
-@njit(cache=True)
-def forcing_geometry(idx, part, alpha, r, radii, raw_fraction, ghost, shape, n, periodic, h):
-    """Per entry, what the forcing needs and does not change within a substep.
-
-    ``share`` = α_p / Σ_q α_q, ``total`` = min(1, Σ_q α_q) (from the raw sums ``raw_fraction``,
-    flat), ``scale`` = R/|r| (the surface point x_p + R n), and the multidirectional linear
-    interpolation U_I of Ikeno & Kajishima (2007) as U_I = u_s + Σ_a β_a (ũ(nb_a) − u_s).
-
-    Along each axis a the interpolation runs between the surface velocity u_s (at the normal
-    distance s = |r| − R behind the node) and the predictor at the next node on the fluid side
-    (x + σ h e_a, σ = sign r_a, at normal distance s + h|n_a|)::
-
-        U_a = u_s + (ũ(x + σ h e_a) − u_s) s / (s + h |n_a|)
-
-    blended with the weights n_a² of the outward normal n = r/|r|: β_a = n_a² c_a / Σ n_b²,
-    c_a = s/(s + h|n_a|). Exact for a field linear in the normal distance that equals u_s on a
-    plane surface. Axes whose fluid node lies less than h|n_a|/2 outside the surface (deep
-    nodes, where 1 − α ≈ 0) or does not exist (a wall) are left out; with none, U_I = u_s.
-    ``nb`` holds the flat neighbour indices (−1: unused).
-    """
-    M = idx.shape[0]
-    share = np.empty(M)
-    total = np.empty(M)
-    scale = np.empty(M)
-    nb = np.full((M, 3), -1, np.int64)
-    beta = np.zeros((M, 3))
-    for m in range(M):
-        i, j, k = idx[m, 0], idx[m, 1], idx[m, 2]
-        flat = ((i + ghost[0]) * shape[1] + j + ghost[1]) * shape[2] + k + ghost[2]
-        raw = raw_fraction[flat]
-        share[m] = alpha[m] / raw
-        total[m] = min(1.0, raw)
-        norm = math.sqrt(r[m, 0] ** 2 + r[m, 1] ** 2 + r[m, 2] ** 2)
-        radius = radii[part[m]]
-        scale[m] = radius / norm if norm > 0.0 else 0.0
-        if norm == 0.0 or total[m] >= 1.0:
-            continue
-        s = norm - radius
-        weight = 0.0
-        for a in range(3):
-            reach = h * abs(r[m, a]) / norm
-            if reach == 0.0 or s + reach < 0.5 * reach:
-                continue
-            base = i if a == 0 else (j if a == 1 else k)
-            one = _neighbour(base, 1 if r[m, a] > 0.0 else -1, n[a], periodic[a])
-            if one < 0:
-                continue
-            ii, jj, kk = (one if a == 0 else i), (one if a == 1 else j), (one if a == 2 else k)
-            nb[m, a] = ((ii + ghost[0]) * shape[1] + jj + ghost[1]) * shape[2] + kk + ghost[2]
-            w = reach * reach
-            beta[m, a] = w * s / (s + reach)
-            weight += w
-        if weight > 0.0:
-            for a in range(3):
-                beta[m, a] /= weight
-    return share, total, scale, nb, beta
-
-
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rigid_velocity(velocity, omega, p, c, rx, ry, rz):
     """Component c of u_p + ω_p × r."""
     if c == 0:
@@ -223,79 +419,158 @@ def _rigid_velocity(velocity, omega, p, c, rx, ry, rz):
     return velocity[p, 2] + omega[p, 0] * ry - omega[p, 1] * rx
 
 
+@njit(cache=True, inline="always")
+def _neighbour_node(node, w, step, n, periodic, stride):
+    """Flat index of the node ``step`` (±1) away along one axis from ``node`` (wrapped index
+    ``w`` on that axis, ``stride`` its flat stride); −1 where a bounded axis ends."""
+    q = w + step
+    if periodic:
+        if q == n:
+            q = 0
+        elif q < 0:
+            q = n - 1
+    elif q < 0 or q >= n:
+        return -1
+    return node + (q - w) * stride
+
+
+@njit(cache=True, inline="always")
+def _interpolated_velocity(field, node, wi, wj, wk, rx, ry, rz, scale, b0, b1, b2, n, periodic,
+                           shape, velocity, omega, p, c):
+    """U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s) at one shell node (flat ``node``, wrapped
+    index (wi, wj, wk)) from its factors (R/|r|, β_0, β_1, β_2) (``_interpolation_weights``);
+    u_s = u_p + ω_p × (R/|r|) r."""
+    us = _rigid_velocity(velocity, omega, p, c, scale * rx, scale * ry, scale * rz)
+    value = us
+    if b0 != 0.0:
+        nb = _neighbour_node(node, wi, 1 if rx > 0.0 else -1, n[0], periodic[0], shape[1] * shape[2])
+        value += b0 * (field[nb] - us)
+    if b1 != 0.0:
+        nb = _neighbour_node(node, wj, 1 if ry > 0.0 else -1, n[1], periodic[1], shape[2])
+        value += b1 * (field[nb] - us)
+    if b2 != 0.0:
+        nb = _neighbour_node(node, wk, 1 if rz > 0.0 else -1, n[2], periodic[2], 1)
+        value += b2 * (field[nb] - us)
+    return value
+
+
 @njit(cache=True)
-def ibm_forcing(field, component, node, part, r, share, total, scale, nb, beta, velocity, omega,
-                dt, cell_volume, scratch, force, sum_force, sum_torque, sum_moment):
+def _add_particle_sums(p, c, total, m0, m1, m2, integral, angular, moment):
+    """integral[p, c] += total, moment[p, c, :] += m and angular[p] += (Σ r × (v e_c)) from m."""
+    integral[p, c] += total
+    moment[p, c, 0] += m0
+    moment[p, c, 1] += m1
+    moment[p, c, 2] += m2
+    if c == 0:
+        angular[p, 1] += m2
+        angular[p, 2] -= m1
+    elif c == 1:
+        angular[p, 2] += m0
+        angular[p, 0] -= m2
+    else:
+        angular[p, 0] += m1
+        angular[p, 1] -= m0
+
+
+@njit(cache=True, parallel=True)
+def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
+                rows, row_entry, row_range, row_shared, weight, interp, kind,
+                sh_part, sh_node, sh_idx, sh_r, sh_interp, sh_share, sh_total,
+                velocity, omega, dt, cell_volume, scratch, force, sum_force, sum_torque, sum_moment):
     """IBM body force of eq. (3) on one velocity component (flat arrays), added into ``force``.
 
     f = α (U_d − ũ) / Δt_k,  U_d = α (u_p + ω_p × r) + (1 − α) U_I,  α = min(1, Σ_p α_p),
     ũ = ``field`` (the predictor), Δt_k = ``dt`` the RK substep length, U_I from
-    ``forcing_geometry``. Where shells overlap U_d is the share-weighted (α_p/Σα) mean of the
-    grains' targets and f is shared among them in the same proportions; each grain's share is
-    summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
-    ``scratch`` is a zeroed flat array of the field's size (left zeroed).
+    ``_interpolated_velocity`` with the ``interp`` factors of the build. Each grain's share of f is summed into ``sum_force`` (∫f),
+    ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
+
+    SINGLE entries (α = α_p): in parallel over particles. SHARED entries (the ``sh_*`` list):
+    serially afterwards; U_d is the share-weighted (α_p/Σα) mean of the grains' targets, built in
+    ``scratch`` (a zeroed flat array of the field's size, left zeroed), and f is shared among
+    the grains in the same proportions.
     """
-    M = node.shape[0]
-    for m in range(M):
-        p = part[m]
-        target = _rigid_velocity(velocity, omega, p, component, r[m, 0], r[m, 1], r[m, 2])
-        a_tot = total[m]
+    P = row_range.shape[0]
+    for p in prange(P):
+        total_f = m0 = m1 = m2 = 0.0
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+            k0 = rows[c, 2]
+            check = row_shared[c] != 0
+            for t in range(rows[c, 3]):
+                e = row_entry[c] + t
+                if check and kind[e] == SHARED:
+                    continue
+                rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                q = node + t
+                a = weight[e]
+                target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
+                if a < 1.0:
+                    interpolated = _interpolated_velocity(field, q, wi, wj, wk + t, rx, ry, rz,
+                                                          interp[e, 0], interp[e, 1], interp[e, 2],
+                                                          interp[e, 3], n, periodic, shape,
+                                                          velocity, omega, p, component)
+                    target = a * target + (1.0 - a) * interpolated
+                f = a * (target - field[q]) / dt
+                force[q] += f
+                fv = f * cell_volume
+                total_f += fv
+                m0 += fv * rx
+                m1 += fv * ry
+                m2 += fv * rz
+        _add_particle_sums(p, component, total_f, m0, m1, m2, sum_force, sum_torque, sum_moment)
+    S = sh_part.shape[0]
+    for s in range(S):
+        p = sh_part[s]
+        rx, ry, rz = sh_r[s, 0], sh_r[s, 1], sh_r[s, 2]
+        target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
+        a_tot = sh_total[s]
         if a_tot < 1.0:
-            us = _rigid_velocity(velocity, omega, p, component, scale[m] * r[m, 0],
-                                 scale[m] * r[m, 1], scale[m] * r[m, 2])
-            interpolated = us
-            for a in range(3):
-                if nb[m, a] >= 0:
-                    interpolated += beta[m, a] * (field[nb[m, a]] - us)
+            interpolated = _interpolated_velocity(field, sh_node[s], sh_idx[s, 0], sh_idx[s, 1],
+                                                  sh_idx[s, 2], rx, ry, rz, sh_interp[s, 0],
+                                                  sh_interp[s, 1], sh_interp[s, 2], sh_interp[s, 3],
+                                                  n, periodic, shape, velocity, omega, p, component)
             target = a_tot * target + (1.0 - a_tot) * interpolated
-        scratch[node[m]] += share[m] * target
-    for m in range(M):
-        q = node[m]
-        f = share[m] * total[m] * (scratch[q] - field[q]) / dt
+        scratch[sh_node[s]] += sh_share[s] * target
+    for s in range(S):
+        q = sh_node[s]
+        f = sh_share[s] * sh_total[s] * (scratch[q] - field[q]) / dt
         force[q] += f
-        p = part[m]
         fv = f * cell_volume
-        sum_force[p, component] += fv
-        if component == 0:
-            sum_torque[p, 1] += r[m, 2] * fv
-            sum_torque[p, 2] -= r[m, 1] * fv
-        elif component == 1:
-            sum_torque[p, 2] += r[m, 0] * fv
-            sum_torque[p, 0] -= r[m, 2] * fv
-        else:
-            sum_torque[p, 0] += r[m, 1] * fv
-            sum_torque[p, 1] -= r[m, 0] * fv
-        for b in range(3):
-            sum_moment[p, component, b] += fv * r[m, b]
-    for m in range(M):
-        scratch[node[m]] = 0.0
+        _add_particle_sums(sh_part[s], component, fv, fv * sh_r[s, 0], fv * sh_r[s, 1],
+                           fv * sh_r[s, 2], sum_force, sum_torque, sum_moment)
+    for s in range(S):
+        scratch[sh_node[s]] = 0.0
 
 
-@njit(cache=True)
-def add_field_moments(field, ghost, component, idx, part, alpha, r, cell_volume,
-                      integral, angular, moment):
-    """α_p-weighted integrals of one velocity component over each particle.
+@njit(cache=True, parallel=True)
+def add_field_moments(field, component, centres, h, offset, ghost, shape,
+                      rows, row_entry, row_range, weight, cell_volume, integral, angular, moment):
+    """α_p-weighted integrals of one velocity component (flat ``field``) over each particle.
 
     integral[p, c] += Σ α_p u_c h³,  angular[p] += Σ α_p r × (u_c e_c) h³,
     moment[p, c, j] += Σ α_p u_c r_j h³ — applied to (u^k − u^{k−1})/Δt_k they give the rate of
     change of the fluid momentum inside the particle (eqs. 6–7, Kempe & Fröhlich 2012).
+    In parallel over particles (each sums its own entries, SINGLE and SHARED).
     """
-    g0, g1, g2 = ghost[0], ghost[1], ghost[2]
-    for m in range(part.shape[0]):
-        p = part[m]
-        v = alpha[m] * field[idx[m, 0] + g0, idx[m, 1] + g1, idx[m, 2] + g2] * cell_volume
-        integral[p, component] += v
-        if component == 0:
-            angular[p, 1] += r[m, 2] * v
-            angular[p, 2] -= r[m, 1] * v
-        elif component == 1:
-            angular[p, 2] += r[m, 0] * v
-            angular[p, 0] -= r[m, 2] * v
-        else:
-            angular[p, 0] += r[m, 1] * v
-            angular[p, 1] -= r[m, 0] * v
-        for b in range(3):
-            moment[p, component, b] += v * r[m, b]
+    P = row_range.shape[0]
+    for p in prange(P):
+        total = m0 = m1 = m2 = 0.0
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            node = _chord_start(rows, c, ghost, shape)[3]
+            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+            k0 = rows[c, 2]
+            e0 = row_entry[c]
+            for t in range(rows[c, 3]):
+                rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                v = weight[e0 + t] * field[node + t] * cell_volume
+                total += v
+                m0 += v * rx
+                m1 += v * ry
+                m2 += v * rz
+        _add_particle_sums(p, component, total, m0, m1, m2, integral, angular, moment)
 
 
 @njit(cache=True)
@@ -408,30 +683,36 @@ def _gradient_at_centre(field, ghost, count, periodic, c, a, i, j, k, h):
             - _face_value(field, ghost, count, periodic, c, im, jm, km)) / (span * h)
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def add_stress_integral(u, v, w, ghosts, counts, periodic, pressure, pressure_ghost, pressure_scale,
-                        h, viscosity, idx, part, alpha, out):
+                        h, viscosity, rows, row_entry, row_range, weight, out):
     """out[p] += Σ α_p σ h³ over the cell-centre entries, σ = −s p I + η (∇u + ∇uᵀ) (dynamic).
 
     ``pressure_scale`` s converts the stored pressure to a stress (ρ_f for a kinematic pressure).
+    The entries are the chords of the cell-centre node set.
 
     MAC layout: u_c on the faces normal to axis c (``counts[c]``, ``ghosts[c]`` per axis), p at
-    the cell centres; the gradients at a centre come from ``_gradient_at_centre``.
+    the cell centres; the gradients at a centre come from ``_gradient_at_centre``. In parallel
+    over particles.
     """
     cell_volume = h * h * h
-    grad = np.empty((3, 3))
-    for m in range(part.shape[0]):
-        i, j, k = idx[m, 0], idx[m, 1], idx[m, 2]
-        for c in range(3):
-            field = u if c == 0 else (v if c == 1 else w)
-            for a in range(3):
-                grad[c, a] = _gradient_at_centre(field, ghosts[c], counts[c], periodic, c, a, i, j, k, h)
-        p_value = pressure_scale * pressure[i + pressure_ghost[0], j + pressure_ghost[1], k + pressure_ghost[2]]
-        wgt = alpha[m] * cell_volume
-        q = part[m]
-        for a in range(3):
-            for b in range(3):
-                sigma = viscosity * (grad[a, b] + grad[b, a])
-                if a == b:
-                    sigma -= p_value
-                out[q, a, b] += wgt * sigma
+    for p in prange(row_range.shape[0]):
+        grad = np.empty((3, 3))
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            i, j, k0 = rows[c, 4], rows[c, 5], rows[c, 6]
+            for t in range(rows[c, 3]):
+                k = k0 + t
+                for comp in range(3):
+                    field = u if comp == 0 else (v if comp == 1 else w)
+                    for a in range(3):
+                        grad[comp, a] = _gradient_at_centre(field, ghosts[comp], counts[comp], periodic,
+                                                            comp, a, i, j, k, h)
+                p_value = pressure_scale * pressure[i + pressure_ghost[0], j + pressure_ghost[1],
+                                                    k + pressure_ghost[2]]
+                wgt = weight[row_entry[c] + t] * cell_volume
+                for a in range(3):
+                    for b in range(3):
+                        sigma = viscosity * (grad[a, b] + grad[b, a])
+                        if a == b:
+                            sigma -= p_value
+                        out[p, a, b] += wgt * sigma

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bedload.ibm import _kernels
-from bedload.ibm.nodes import Markers, NodeSet, build_markers
+from bedload.ibm.nodes import MarkerBuilder, Markers, NodeSet, overlap_images, solid_fraction
 
 
 @dataclass
@@ -48,23 +48,14 @@ def _flat(array: np.ndarray) -> np.ndarray:
     return array.reshape(-1)
 
 
-@dataclass(frozen=True)
-class ForcingGeometry:
-    """Per-entry factors of the forcing that hold for a substep (``_kernels.forcing_geometry``)."""
-
-    share: np.ndarray
-    total: np.ndarray
-    scale: np.ndarray
-    nb: np.ndarray
-    beta: np.ndarray
-
-
 class ImmersedBoundary:
     """Markers and solid fractions of spheres on the three velocity node sets and the centres.
 
     ``shapes`` are the array shapes (ghosts included) of the u, v, w arrays and of the
-    cell-centre arrays; ``thickness`` is Δ_α (the paper: 1.3 Δx). ``alpha[c]`` holds α_IBM of
-    node set c for the last ``place``; it is updated in O(entries), never rebuilt whole.
+    cell-centre arrays; ``thickness`` is Δ_α (the paper: 1.3 Δx). ``place`` builds the markers
+    of the three velocity sets (what the time step needs); those of the centres (stress
+    integral, planes) and the solid fractions ``alpha`` are built on first use after a
+    ``place``, in O(entries) plus the zeroing of the arrays.
     """
 
     def __init__(self, velocity_nodes: tuple[NodeSet, NodeSet, NodeSet], centre_nodes: NodeSet,
@@ -74,32 +65,40 @@ class ImmersedBoundary:
         self.shapes = tuple(tuple(s) for s in shapes)
         self.thickness = float(thickness)
         self.sets = (*velocity_nodes, centre_nodes)
-        self.alpha = [np.zeros(s) for s in self.shapes]
+        self._builders = [MarkerBuilder(nodes, shape, self.thickness)
+                          for nodes, shape in zip(self.sets, self.shapes)]
         self.markers: list[Markers] = []
-        self.geometry: list[ForcingGeometry] = []
+        self._centre_markers: Markers | None = None
+        self._alpha: list[np.ndarray] | None = None
+        self._images: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.count = 0
         self.radii = np.zeros(0)
+        self.positions = np.zeros((0, 3))
         self._scratch = [np.zeros(int(np.prod(s))) for s in self.shapes[:3]]
 
     def place(self, positions: np.ndarray, radii: np.ndarray) -> None:
-        """Markers, α_IBM and the forcing factors of every node set for spheres at ``positions``."""
+        """Markers of the velocity node sets for spheres at ``positions`` (copied)."""
         self.count = int(positions.shape[0])
-        self.radii = np.ascontiguousarray(radii, dtype=np.float64)
-        old = self.markers
-        self.markers, self.geometry = [], []
-        for c, (nodes, shape) in enumerate(zip(self.sets, self.shapes)):
-            flat = _flat(self.alpha[c])
-            if old:
-                _kernels.clear_fraction(old[c].node, flat)
-            m = build_markers(nodes, positions, self.radii, self.thickness, shape)
-            _kernels.set_fraction(m.node, m.alpha, flat)
-            if c < 3:
-                self.geometry.append(ForcingGeometry(*_kernels.forcing_geometry(
-                    m.idx, m.part, m.alpha, m.r, self.radii, flat, nodes.ghost_array,
-                    np.asarray(shape, dtype=np.int64), nodes.count_array, nodes.periodic_array,
-                    float(nodes.h))))
-            _kernels.cap_fraction(m.node, flat)
-            self.markers.append(m)
+        self.positions = np.array(positions, dtype=np.float64)
+        self.radii = np.array(radii, dtype=np.float64)
+        self._images = overlap_images(self.velocity_nodes[0], self.positions, self.radii, self.thickness)
+        self.markers = [b.build(self.positions, self.radii, self._images) for b in self._builders[:3]]
+        self._centre_markers = None
+        self._alpha = None
+
+    @property
+    def centre_markers(self) -> Markers:
+        """Markers of the cell centres for the last ``place`` (built on first use)."""
+        if self._centre_markers is None:
+            self._centre_markers = self._builders[3].build(self.positions, self.radii, self._images)
+        return self._centre_markers
+
+    @property
+    def alpha(self) -> list[np.ndarray]:
+        """α_IBM = min(1, Σ_p α_p) of the u, v, w and centre node sets for the last ``place``."""
+        if self._alpha is None:
+            self._alpha = [solid_fraction(m) for m in (*self.markers, self.centre_markers)]
+        return self._alpha
 
     def add_forcing(
         self,
@@ -117,11 +116,13 @@ class ImmersedBoundary:
         """
         velocity = np.ascontiguousarray(velocity, dtype=np.float64)
         omega = np.ascontiguousarray(omega, dtype=np.float64)
-        for c in range(3):
-            m, g = self.markers[c], self.geometry[c]
+        for c, m in enumerate(self.markers):
+            n, sh = m.nodes, m.shared
             _kernels.ibm_forcing(
-                _flat(predictor[c]), c, m.node, m.part, m.r, g.share, g.total, g.scale, g.nb,
-                g.beta, velocity, omega, float(dt), m.nodes.h ** 3, self._scratch[c],
+                _flat(predictor[c]), c, m.centres, float(n.h), n.offset_array, n.count_array,
+                n.periodic_array, n.ghost_array, m.shape_array, *m.chords, m.row_shared, m.weight,
+                m.interp, m.kind, sh.part, sh.node, sh.idx, sh.r, sh.interp, sh.share, sh.total,
+                velocity, omega, float(dt), n.h ** 3, self._scratch[c],
                 _flat(force[c]), sums.force, sums.torque, sums.moment,
             )
 
@@ -129,11 +130,11 @@ class ImmersedBoundary:
         """∫α_p u dv, ∫α_p r×u dv and ∫α_p u⊗r dv per particle of the velocity ``fields``."""
         out = FieldMoments(np.zeros((self.count, 3)), np.zeros((self.count, 3)),
                            np.zeros((self.count, 3, 3)))
-        for c in range(3):
-            m = self.markers[c]
+        for c, m in enumerate(self.markers):
+            n = m.nodes
             _kernels.add_field_moments(
-                fields[c], m.nodes.ghost_array, c, m.idx, m.part, m.alpha, m.r, m.nodes.h ** 3,
-                out.integral, out.angular, out.moment,
+                _flat(fields[c]), c, m.centres, float(n.h), n.offset_array, n.ghost_array,
+                m.shape_array, *m.chords, m.weight, n.h ** 3, out.integral, out.angular, out.moment,
             )
         return out
 
@@ -144,14 +145,14 @@ class ImmersedBoundary:
         ``fields`` (u, v, w) laid out as ``velocity_nodes``, ``pressure`` as ``centre_nodes``;
         ``pressure_scale`` s = ρ_f for a kinematic pressure (p / ρ_f).
         """
-        m = self.markers[3]
+        m = self.centre_markers
         out = np.zeros((self.count, 3, 3))
         ghosts = np.array([n.ghost for n in self.velocity_nodes], dtype=np.int64)
         counts = np.array([n.count for n in self.velocity_nodes], dtype=np.int64)
+        centres = self.centre_nodes
         _kernels.add_stress_integral(
-            fields[0], fields[1], fields[2], ghosts, counts, self.centre_nodes.periodic_array,
-            pressure, self.centre_nodes.ghost_array, float(pressure_scale), self.centre_nodes.h,
-            float(viscosity),
-            m.idx, m.part, m.alpha, out,
+            fields[0], fields[1], fields[2], ghosts, counts, centres.periodic_array,
+            pressure, centres.ghost_array, float(pressure_scale), centres.h, float(viscosity),
+            *m.chords, m.weight, out,
         )
         return out

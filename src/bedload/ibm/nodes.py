@@ -3,13 +3,15 @@
 A ``NodeSet`` is the geometry of one velocity component (or of the cell centres) of a MAC grid,
 given explicitly so the IBM adapts to any array layout: node (i, j, k) sits at
 ((i + o0) h, (j + o1) h, (k + o2) h) and is stored at ``array[i + g0, j + g1, k + g2]``.
-``Markers`` lists, per touched node, the particle, its solid fraction α_p and the separation r
-(see ``bedload.ibm._kernels`` for the profile and the periodic images).
+``Markers`` lists, per touched node, the particle and its solid fraction α_p, stored as chords
+along z (see ``bedload.ibm._kernels`` for the layout, the profile and the periodic images);
+``MarkerBuilder`` builds them into buffers it keeps from one build to the next.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -42,51 +44,177 @@ class NodeSet:
     def ghost_array(self) -> np.ndarray:
         return np.asarray(self.ghost, dtype=np.int64)
 
+    @property
+    def box(self) -> np.ndarray:
+        """Period of each axis (count · h; only meaningful on the periodic axes)."""
+        return np.asarray(self.count, dtype=np.float64) * self.h
+
     def positions(self, axis: int) -> np.ndarray:
         """Node coordinates along ``axis`` (without ghosts)."""
         return (np.arange(self.count[axis]) + self.offset[axis]) * self.h
 
 
 @dataclass(frozen=True)
-class Markers:
-    """The (node, particle, α_p, r) entries of all particles on one node set.
+class SharedEntries:
+    """The entries at nodes shared by several grains (``_kernels.resolve_shared``), in entry
+    order: particle, flat node, wrapped index (S, 3), r (S, 3), interpolation factors (S, 4),
+    share α_p/Σα, total min(1, Σα)."""
 
-    ``idx`` (M, 3) node indices, ``node`` (M,) flat index in the array of ``shape``.
+    part: np.ndarray
+    node: np.ndarray
+    idx: np.ndarray
+    r: np.ndarray
+    interp: np.ndarray
+    share: np.ndarray
+    total: np.ndarray
+
+
+@dataclass(frozen=True)
+class Markers:
+    """The (node, particle, α_p) entries of all particles on one node set, as chords.
+
+    ``rows`` (C, 7) int32 (i, j, k0, length, i', j', k0') of each chord (unwrapped, wrapped),
+    ``row_entry`` its first entry, ``row_range`` (P, 2) each particle's chords, ``row_shared`` 1
+    for the chords holding SHARED entries; per entry ``weight`` α_p, ``interp`` (E, 4) the
+    factors of U_I (where α_p < 1) and ``kind`` SINGLE/SHARED; ``centres``/``radii`` the
+    particles they were built for. The arrays may be buffers of a ``MarkerBuilder``: valid
+    until its next build. ``idx``, ``node``, ``part``, ``alpha``, ``r`` expand every entry into
+    flat arrays in entry order (for inspection; the kernels never need them).
     """
 
     nodes: NodeSet
     shape: tuple[int, int, int]
-    idx: np.ndarray
-    node: np.ndarray
-    part: np.ndarray
-    alpha: np.ndarray
-    r: np.ndarray
+    centres: np.ndarray
+    radii: np.ndarray
+    rows: np.ndarray
+    row_entry: np.ndarray
+    row_range: np.ndarray
+    row_shared: np.ndarray
+    weight: np.ndarray
+    interp: np.ndarray
+    kind: np.ndarray
+    shared: SharedEntries
+
+    @property
+    def shape_array(self) -> np.ndarray:
+        return np.asarray(self.shape, dtype=np.int64)
+
+    @property
+    def chords(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, row_entry, row_range): the chord arguments of the kernels."""
+        return self.rows, self.row_entry, self.row_range
+
+    @cached_property
+    def _expanded(self) -> tuple[np.ndarray, ...]:
+        n = self.nodes
+        return _kernels.expand_entries(self.centres, float(n.h), n.offset_array, n.ghost_array,
+                                       self.shape_array, *self.chords, self.weight)
+
+    @property
+    def idx(self) -> np.ndarray:
+        """(M, 3) wrapped node index of every entry."""
+        return self._expanded[0]
+
+    @property
+    def node(self) -> np.ndarray:
+        """(M,) flat node index in the array of ``shape``."""
+        return self._expanded[1]
+
+    @property
+    def part(self) -> np.ndarray:
+        return self._expanded[2]
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """(M,) α_p of every entry."""
+        return self._expanded[3]
+
+    @property
+    def r(self) -> np.ndarray:
+        """(M, 3) node − centre separation (image shift kept)."""
+        return self._expanded[4]
 
     @property
     def size(self) -> int:
-        return int(self.part.shape[0])
+        return int(sum(int(self.rows[a:b, 3].sum()) for a, b in self.row_range))
+
+
+def overlap_images(nodes: NodeSet, centres: np.ndarray, radii: np.ndarray,
+                   thickness: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per particle, the images of the grains whose shells may share nodes with its own
+    (``_kernels.overlap_images``; the same for every node set of a grid)."""
+    cut = radii + 0.5 * thickness + _kernels.OVERLAP_MARGIN * nodes.h
+    return _kernels.overlap_images(centres, cut, nodes.box, nodes.periodic_array)
+
+
+class MarkerBuilder:
+    """Builds the ``Markers`` of one node set on an array of ``shape``, reusing its buffers.
+
+    Per build: slot sizes (``marker_capacity``), the chords of all particles in parallel
+    (``fill_markers``), then the few entries within reach of another grain resolved serially
+    into SINGLE or SHARED (``resolve_shared``).
+    """
+
+    def __init__(self, nodes: NodeSet, shape: tuple[int, int, int], thickness: float):
+        self.nodes, self.shape, self.thickness = nodes, tuple(shape), float(thickness)
+        self._count = np.zeros(int(np.prod(shape)), np.int32)
+        self._raw = np.zeros(int(np.prod(shape)))
+        self._capacity = -1
+        self._allocate(0)
+
+    def _allocate(self, capacity: int) -> None:
+        if capacity <= self._capacity:
+            return
+        capacity = max(capacity + capacity // 8, 1024)  # headroom: the particles move
+        self._rows = np.empty((capacity, 7), np.int32)
+        self._row_entry = np.empty(capacity, np.int64)
+        self._row_shared = np.empty(capacity, np.int8)
+        self._weight = np.empty(capacity)
+        self._interp = np.empty((capacity, 4))
+        self._kind = np.empty(capacity, np.int8)
+        self._capacity = capacity
+
+    def build(self, centres: np.ndarray, radii: np.ndarray,
+              images: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> Markers:
+        """Markers of spheres ``centres`` (P, 3) with ``radii`` (P,); ``images`` from
+        ``overlap_images`` (computed here when not given)."""
+        centres = np.ascontiguousarray(centres, dtype=np.float64)
+        radii = np.ascontiguousarray(radii, dtype=np.float64)
+        nodes, t = self.nodes, self.thickness
+        if images is None:
+            images = overlap_images(nodes, centres, radii, t)
+        h, offset, n, periodic = float(nodes.h), nodes.offset_array, nodes.count_array, nodes.periodic_array
+        ghost, shape = nodes.ghost_array, np.asarray(self.shape, dtype=np.int64)
+        slot = _kernels.marker_capacity(centres, radii, t, h, offset, n, periodic)
+        if slot[-1] >= np.iinfo(np.int32).max:
+            raise ValueError("too many IBM marker entries for one node set (int32 chord indices)")
+        self._allocate(int(slot[-1]))
+        row_range = np.empty((centres.shape[0], 2), np.int64)
+        _kernels.fill_markers(centres, radii, t, h, offset, n, periodic, *images, slot, self._rows,
+                              self._row_entry, row_range, self._row_shared, self._weight,
+                              self._interp, self._kind)
+        shared = _kernels.resolve_shared(
+            centres, h, offset, ghost, shape, self._rows, self._row_entry, row_range,
+            self._row_shared, self._weight, self._interp, self._kind, self._count, self._raw)
+        return Markers(nodes, self.shape, centres, radii, self._rows, self._row_entry, row_range,
+                       self._row_shared, self._weight, self._interp, self._kind,
+                       SharedEntries(*shared))
 
 
 def build_markers(nodes: NodeSet, centres: np.ndarray, radii: np.ndarray, thickness: float,
                   shape: tuple[int, int, int] | None = None) -> Markers:
     """Marker entries of spheres ``centres`` (P, 3) with ``radii`` (P,) and transition ``thickness``
-    on an array of ``shape`` (default: the node counts plus the ghosts on both sides)."""
-    idx, part, alpha, r = _kernels.marker_entries(
-        np.ascontiguousarray(centres, dtype=np.float64),
-        np.ascontiguousarray(radii, dtype=np.float64),
-        float(thickness), float(nodes.h), nodes.offset_array, nodes.count_array,
-        nodes.periodic_array,
-    )
+    on an array of ``shape`` (default: the node counts plus the ghosts on both sides); the result
+    owns its arrays."""
     if shape is None:
         shape = tuple(c + 2 * g for c, g in zip(nodes.count, nodes.ghost))
-    node = _kernels.flat_nodes(idx, nodes.ghost_array, np.asarray(shape, dtype=np.int64))
-    return Markers(nodes, tuple(shape), idx, node, part, alpha, r)
+    return MarkerBuilder(nodes, shape, thickness).build(centres, radii)
 
 
 def solid_fraction(markers: Markers) -> np.ndarray:
     """α_IBM = min(1, Σ_p α_p) on an array of ``markers.shape``."""
     out = np.zeros(markers.shape)
     flat = out.reshape(-1)
-    _kernels.set_fraction(markers.node, markers.alpha, flat)
-    _kernels.cap_fraction(markers.node, flat)
+    _kernels.add_fraction(markers.node, markers.alpha, flat)
+    np.minimum(out, 1.0, out=out)
     return out
