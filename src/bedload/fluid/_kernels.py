@@ -102,14 +102,15 @@ def project_velocity(u, v, w, p, phi, cells, coef):  # pragma: no cover - numba
 
 
 @njit(cache=True, parallel=True)
-def add_laplacian(uc, lo, hi, coef, out):  # pragma: no cover - numba
-    """``out += Σ_a coef[a] δ²_a uc`` over the unknowns (explicit half of Crank–Nicolson)."""
+def add_laplacian(r, uc, lo, hi, coef, out):  # pragma: no cover - numba
+    """``out = r + Σ_a coef[a] δ²_a uc`` over the unknowns (the explicit predictor: the
+    right-hand side plus the explicit half of Crank–Nicolson once more). ``out`` may be ``r``."""
     c0, c1, c2 = coef[0], coef[1], coef[2]
     for i in prange(lo[0], hi[0]):
         for j in range(lo[1], hi[1]):
             for k in range(lo[2], hi[2]):
                 f = uc[i, j, k]
-                out[i, j, k] += (
+                out[i, j, k] = r[i, j, k] + (
                     c0 * (uc[i + 1, j, k] - 2.0 * f + uc[i - 1, j, k])
                     + c1 * (uc[i, j + 1, k] - 2.0 * f + uc[i, j - 1, k])
                     + c2 * (uc[i, j, k + 1] - 2.0 * f + uc[i, j, k - 1])
@@ -161,10 +162,12 @@ def tridiagonal_factor(lam0, lam2, s, c, n_rows, end_lo, end_hi, pin_singular, c
 
 
 @njit(cache=True, parallel=True)
-def tridiagonal_solve(r, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi):  # pragma: no cover - numba
+def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi):  # pragma: no cover
     """Solve along axis 1 over ``[lo, hi)`` with a ``tridiagonal_factor`` factorisation.
 
-    ``r`` is the right-hand side, ``x`` the solution (may be the same array); ``b_lo``/``b_hi``
+    The right-hand side is ``r + force_coef · force`` (the IBM force of a forcing subloop, read
+    in the forward sweep instead of a summed copy; pass ``force = r`` and 0 without one), ``x``
+    the solution (may be ``r``); ``b_lo``/``b_hi``
     are added to the first/last row of every column (a moving wall's known mirror value).
     ``per_mode``: the factorisation has one entry per (i, k) (spectral space); otherwise a single
     one (i = k = 0) serves every column (physical space, where the operator does not vary).
@@ -177,12 +180,14 @@ def tridiagonal_solve(r, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi):  # 
         fi = (i - lo[0]) * b
         last = b_hi if j1 - j0 == 1 else 0.0
         for k in range(lo[2], hi[2]):
-            x[i, j0, k] = (r[i, j0, k] + b_lo + last) * inv_den[fi, 0, (k - lo[2]) * b]
+            rhs = r[i, j0, k] + force_coef * force[i, j0, k]
+            x[i, j0, k] = (rhs + b_lo + last) * inv_den[fi, 0, (k - lo[2]) * b]
         for j in range(j0 + 1, j1):
             extra = b_hi if j == j1 - 1 else 0.0
             for k in range(lo[2], hi[2]):
                 fk = (k - lo[2]) * b
-                x[i, j, k] = (r[i, j, k] + extra - off * x[i, j - 1, k]) * inv_den[fi, j - j0, fk]
+                rhs = r[i, j, k] + force_coef * force[i, j, k]
+                x[i, j, k] = (rhs + extra - off * x[i, j - 1, k]) * inv_den[fi, j - j0, fk]
         for j in range(j1 - 2, j0 - 1, -1):
             for k in range(lo[2], hi[2]):
                 x[i, j, k] -= cp[fi, j - j0, (k - lo[2]) * b] * x[i, j + 1, k]

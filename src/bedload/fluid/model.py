@@ -98,6 +98,7 @@ class FluidModel:
         self._h_old = [grid.zeros() for _ in range(3)]
         self._rhs = [grid.zeros() for _ in range(3)]
         self._spare = [grid.zeros() for _ in range(3)]
+        self._predictor = [grid.zeros() for _ in range(3)]
         self._bounds = [unknown_bounds(grid, c) for c in range(3)]
         implicit = implicit_axes(scheme)
         self._nu_explicit = np.array([0.0 if imp else self.nu / grid.dx**2 for imp in implicit])
@@ -144,23 +145,21 @@ class FluidModel:
         return self._rhs
 
     def predict(self, rhs: Field3, k: int, dt: float) -> Field3:
-        """Explicit predictor ũ = rhs + (α_kΔtν/2) δ²_I u^{k−1} (new arrays, ghosts filled)."""
+        """Explicit predictor ũ = rhs + (α_kΔtν/2) δ²_I u^{k−1} (model-owned arrays, valid until
+        the next call, ghosts filled)."""
         cn = self._implicit_mask * self._viscous.coefficient(ALPHA[k] * dt)
-        out = [r.copy() for r in rhs]
+        out = self._predictor
         for c in range(3):
             lo, hi = self._bounds[c]
-            K.add_laplacian(self.velocity[c], lo, hi, cn, out[c])
+            K.add_laplacian(rhs[c], self.velocity[c], lo, hi, cn, out[c])
         ops.fill_velocity_ghosts(self.grid, out)
-        return out
+        return list(out)
 
     def viscous_solve(self, rhs: Field3, k: int, dt: float, force: Field3 | None = None) -> Field3:
         """u* from ``(1 − (α_kΔtν/2) δ²_I) u* = rhs + α_kΔt force`` (model-owned arrays)."""
         sub_dt = ALPHA[k] * dt
-        out = []
-        for c in range(3):
-            r = rhs[c] if force is None else rhs[c] + sub_dt * force[c]
-            out.append(self._viscous.solve(r, c, sub_dt, self._spare[c]))
-        return out
+        return [self._viscous.solve(rhs[c], c, sub_dt, self._spare[c], None if force is None else force[c])
+                for c in range(3)]
 
     def solve_pressure(self, u_star: Field3, k: int, dt: float) -> np.ndarray:
         """φ of ``D G φ = D u*/(α_kΔt)`` (first half of ``project``; ghosts filled)."""
@@ -178,7 +177,7 @@ class FluidModel:
         ops.fill_velocity_ghosts(self.grid, u_star)
         # Recycle buffers: the old velocity takes the place of the array u* came from.
         for c in range(3):
-            for pool in (self._spare, self._rhs):
+            for pool in (self._spare, self._rhs, self._predictor):
                 if u_star[c] is pool[c]:
                     pool[c] = self.velocity[c]
         self.velocity = list(u_star)

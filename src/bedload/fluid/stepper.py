@@ -125,20 +125,31 @@ class ViscousSolver:
     def coefficient(self, sub_dt: float) -> float:
         return 0.5 * sub_dt * self.nu / self.grid.dx**2
 
-    def solve(self, rhs: np.ndarray, component: int, sub_dt: float, out: np.ndarray) -> np.ndarray:
-        """u* of ``component`` from ``rhs`` (full field arrays; ``rhs`` is not modified).
+    def solve(self, rhs: np.ndarray, component: int, sub_dt: float, out: np.ndarray,
+              force: np.ndarray | None = None) -> np.ndarray:
+        """u* of ``component`` from ``rhs + sub_dt · force`` (full field arrays, not modified;
+        no ``force``: ``rhs`` alone).
 
-        Returns ``out`` holding u* — or ``rhs`` itself for the explicit scheme, where u* = rhs."""
+        Returns ``out`` holding u* — or ``rhs`` itself for the explicit scheme without a force,
+        where u* = rhs."""
         g, c = self.grid, component
         if self.scheme == "explicit":
-            return rhs
+            if force is None:
+                return rhs
+            np.multiply(force, sub_dt, out=out)
+            out += rhs
+            return out
         coef = self.coefficient(sub_dt)
         if self.scheme == "y":
             b_lo, b_hi = (0.0, 0.0) if c == 1 else (2.0 * coef * g.wall_velocity[1][0][c], 2.0 * coef * g.wall_velocity[1][1][c])
-            self.sweeps[c].solve(rhs, out, 1.0, coef, *self.bounds[c], b_lo, b_hi)
+            self.sweeps[c].solve(rhs, out, 1.0, coef, *self.bounds[c], b_lo, b_hi, force, sub_dt)
             return out
         inner = g.interior_slices(c)
-        r = rhs[inner].copy()
+        if force is None:
+            r = rhs[inner].copy()
+        else:
+            r = np.multiply(force[inner], sub_dt)
+            r += rhs[inner]
         self._add_wall_terms(r, c, coef)
         out[inner] = self.direct[c].solve(r, 1.0, coef)
         return out
