@@ -24,11 +24,15 @@ Stencils (one axis shown; ``e_a`` is the unit index step along axis ``a``, ``P``
     gradient at the u_c face       G_c p(P) = [p(P) − p(P − e_c)] / Δx
 
 No ``fastmath`` (NaN checks and bit-exact restarts); ``prange`` only over the outer index and
-never for reductions, so results do not depend on the thread count.
+never for reduction variables (``max_abs`` keeps one maximum per slab and combines them
+serially), so results do not depend on the thread count.
 """
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from numba import njit, prange
 
 
@@ -193,18 +197,25 @@ def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mod
                 x[i, j, k] -= cp[fi, j - j0, (k - lo[2]) * b] * x[i, j + 1, k]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def max_abs(f, lo, hi):  # pragma: no cover - numba
-    """``max |f|`` over ``[lo, hi)`` (serial, so bit-reproducible; NaN propagates)."""
-    m = 0.0
-    for i in range(lo[0], hi[0]):
+    """``max |f|`` over ``[lo, hi)``, NaN if any value is NaN: the maximum of each x-slab in
+    parallel, then theirs (a maximum does not depend on the order: the same for any thread count)."""
+    slabs = np.zeros(hi[0] - lo[0])
+    for s in prange(hi[0] - lo[0]):
+        m = 0.0
+        nan = False
         for j in range(lo[1], hi[1]):
             for k in range(lo[2], hi[2]):
-                a = abs(f[i, j, k])
-                if a != a:
-                    return a
-                if a > m:
-                    m = a
+                a = abs(f[lo[0] + s, j, k])
+                nan |= a != a
+                m = max(m, a)
+        slabs[s] = math.nan if nan else m
+    m = 0.0
+    for s in range(slabs.shape[0]):
+        if slabs[s] != slabs[s]:
+            return slabs[s]
+        m = max(m, slabs[s])
     return m
 
 

@@ -20,14 +20,17 @@ are moved to the right-hand side by the caller.
 The x and z axes are always transformed. A walled y axis is solved by a batched tridiagonal
 sweep (``_kernels.tridiagonal_y``) on spectra laid out (kx, y, kz) with kz innermost; a
 periodic y axis is transformed too and the solve is a division. Transforms come from
-``numpy.fft`` into preallocated buffers (periodic axes) and ``scipy.fft`` (DCT/DST, with
-``workers`` threads), chosen by measurement (docs/fluid.md).
+``numpy.fft`` into preallocated buffers (periodic axes; with ``workers`` > 1 the batch of
+transforms is split along an axis that is not transformed there, one slab per thread: numpy's
+FFT releases the GIL and every 1-D transform is computed alone, so the result is the same) and
+``scipy.fft`` (DCT/DST, with ``workers`` threads), chosen by measurement (docs/fluid.md).
 No iteration anywhere.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import scipy.fft as sfft
@@ -36,6 +39,9 @@ from bedload.fluid import _kernels as K
 
 KINDS = ("periodic", "neumann", "dirichlet_cell", "dirichlet_face")
 END_CODE = {"neumann": 1.0, "dirichlet_cell": 3.0, "dirichlet_face": 2.0}
+SPLIT_MIN_POINTS = 1 << 16
+"""Fewest unknowns per thread for which the periodic transforms are split over threads (below,
+the thread hand-off costs more than it saves)."""
 _REAL_TRANSFORM = {
     "neumann": (sfft.dct, sfft.idct, 2),
     "dirichlet_cell": (sfft.dst, sfft.idst, 2),
@@ -135,6 +141,14 @@ class TransformSolver:
         self._lo = np.zeros(3, np.int64)
         self._hi = np.array(self.spectral_shape, np.int64)
         self._zero_mode = all(kinds[a] in ("periodic", "neumann") for a in range(3))
+        self._slabs, self._pool = [(slice(None),) * 3], None
+        batch = [a for a in range(3) if a not in self.periodic_axes]
+        big = np.prod(self.unknown_shape) >= SPLIT_MIN_POINTS * self.workers
+        if self.complex and self.workers > 1 and batch and big and self.unknown_shape[batch[0]] >= self.workers:
+            edges = np.linspace(0, self.unknown_shape[batch[0]], self.workers + 1).astype(int)
+            self._slabs = [tuple(slice(lo, hi) if a == batch[0] else slice(None) for a in range(3))
+                           for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+            self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="bedload-fft")
         self._lam_sum = None
         if not self.y_tridiagonal:
             self._lam_sum = self.lam[0][:, None, None] + self.lam[1][None, :, None] + self.lam[2][None, None, :]
@@ -146,22 +160,40 @@ class TransformSolver:
             fwd, _, typ = _REAL_TRANSFORM[self.kinds[a]]
             x = fwd(x, type=typ, axis=a, workers=self.workers)
         if self.periodic_axes:
-            x = np.fft.rfftn(x, axes=self.periodic_axes, out=self._spectrum)
+            axes, source, spectrum = self.periodic_axes, x, self._spectrum
+            self._by_slab(lambda sl: np.fft.rfftn(source[sl], axes=axes, out=spectrum[sl]))
+            x = spectrum
         return x
 
-    def backward(self, x: np.ndarray) -> np.ndarray:
-        """Inverse of ``forward`` (into a solver-owned buffer when an axis is periodic)."""
+    def backward(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Inverse of ``forward`` into ``out`` (default: a solver-owned buffer when an axis is
+        periodic, else a new array)."""
         if self.periodic_axes:
             sizes = [self.unknown_shape[a] for a in self.periodic_axes]
-            x = np.fft.irfftn(x, s=sizes, axes=self.periodic_axes, out=self._physical)
+            axes, spectrum = self.periodic_axes, x
+            physical = out if out is not None and not self.real_axes else self._physical
+            self._by_slab(lambda sl: np.fft.irfftn(spectrum[sl], s=sizes, axes=axes, out=physical[sl]))
+            x = physical
         for a in reversed(self.real_axes):
             _, bwd, typ = _REAL_TRANSFORM[self.kinds[a]]
             x = bwd(x, type=typ, axis=a, workers=self.workers)
+        if out is not None and x is not out:
+            out[...] = x
+            x = out
         return x
 
-    def solve(self, r: np.ndarray, s: float, c: float) -> np.ndarray:
+    def _by_slab(self, transform: Callable[[tuple[slice, ...]], object]) -> None:
+        """``transform(slab)`` for each slab of the batch axis (on the threads if there are several)."""
+        if self._pool is None:
+            transform(self._slabs[0])
+        else:
+            for _ in self._pool.map(transform, self._slabs):
+                pass
+
+    def solve(self, r: np.ndarray, s: float, c: float, out: np.ndarray | None = None) -> np.ndarray:
         """φ with ``(s − c Δx²∇²_h) φ = r``; for a singular problem (s = 0 with only periodic
-        and Neumann axes) the compatible solution of zero mean-mode is returned. The result may
+        and Neumann axes) the compatible solution of zero mean-mode is returned. Written into
+        ``out`` if given (any strides, e.g. the interior of a ghosted array), else the result may
         be a solver-owned buffer, valid until the next call."""
         x = np.ascontiguousarray(self.forward(r))  # x and z are always transformed: a new array
         if self.y_tridiagonal:
@@ -172,4 +204,4 @@ class TransformSolver:
                 denom[0, 0, 0] = 1.0
                 x[0, 0, 0] = 0.0
             x /= denom
-        return self.backward(x)
+        return self.backward(x, out)

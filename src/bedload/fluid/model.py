@@ -20,6 +20,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
+import numba
 import numpy as np
 
 from bedload.errors import ConfigError
@@ -56,7 +57,8 @@ class FluidModel:
     acceleration returning three per-component values (scalars or field-shaped arrays),
     evaluated at the middle of every substep; ``scheme`` the implicit directions
     (``bedload.fluid.stepper``); ``cfl`` the advective CFL target of ``stable_dt``, ``dt_max``
-    its hard maximum; ``forcing``/``forcing_subloops`` the IBM hook.
+    its hard maximum; ``forcing``/``forcing_subloops`` the IBM hook; ``workers`` the threads of
+    the transforms (default: numba's thread count, i.e. ``[run] threads``).
     """
 
     def __init__(
@@ -72,11 +74,13 @@ class FluidModel:
         body_force_hook: BodyForceHook | None = None,
         forcing: Forcing | None = None,
         forcing_subloops: int = 2,
-        workers: int = 1,
+        workers: int | None = None,
     ):
         if not (viscosity >= 0 and density > 0):
             raise ConfigError(f"fluid: viscosity {viscosity!r} must be >= 0 and density {density!r} > 0")
         check_scheme(grid, scheme)
+        if workers is None:
+            workers = numba.get_num_threads()
         self.grid = grid
         self.viscosity, self.density = float(viscosity), float(density)
         self.nu = self.viscosity / self.density

@@ -151,7 +151,7 @@ class ViscousSolver:
             r = np.multiply(force[inner], sub_dt)
             r += rhs[inner]
         self._add_wall_terms(r, c, coef)
-        out[inner] = self.direct[c].solve(r, 1.0, coef)
+        self.direct[c].solve(r, 1.0, coef, out=out[inner])
         return out
 
     def _add_wall_terms(self, r: np.ndarray, c: int, coef: float) -> None:
@@ -184,7 +184,7 @@ class Projection:
         g = self.grid
         # −δ²φ = −Δx² D u*/(α_kΔt): the solver's (s − c δ²) form with s = 0, c = 1.
         K.divergence(velocity[0], velocity[1], velocity[2], -g.dx / sub_dt, self._div)
-        self.phi[g.interior_slices(None)] = self.poisson.solve(self._div, 0.0, 1.0)
+        self.poisson.solve(self._div, 0.0, 1.0, out=self.phi[g.interior_slices(None)])
         return self.phi
 
     def correct(self, velocity: list[np.ndarray], pressure: np.ndarray, phi: np.ndarray, sub_dt: float) -> None:
