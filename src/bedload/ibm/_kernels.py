@@ -110,34 +110,48 @@ def marker_capacity(centres, radii, thickness, h, offset, n, periodic):
 def overlap_images(centres, cut, box, periodic):
     """For each particle p, the images of the grains q (p itself included, other images than its
     own) whose centre lies closer than cut_p + cut_q: CSR ``start`` (P + 1), ``shift`` (Q, 3) =
-    x_q + image − x_p, ``reach`` (Q,) = cut_q. O(P²) pairs (fine for the few hundred grains of a
-    box; a cell list would be the next step for thousands)."""
+    x_q + image − x_p, ``reach`` (Q,) = cut_q. Each pair q >= p is tested once and listed for
+    both grains; O(P²) pairs (fine for the few hundred grains of a box; a cell list would be the
+    next step for thousands)."""
     P = centres.shape[0]
-    start = np.zeros(P + 1, np.int64)
+    count = np.zeros(P, np.int64)
     lo = np.zeros(3, np.int64)
     hi = np.zeros(3, np.int64)
     d = np.empty(3)
+    order = np.argsort(periodic)  # bounded axes first: the cheapest and most selective test
+    start = np.zeros(P + 1, np.int64)
     shift = np.empty((0, 3))
     reach = np.empty(0)
     for sweep in range(2):
         if sweep == 1:
+            start[1:] = np.cumsum(count)
             shift = np.empty((start[P], 3))
             reach = np.empty(start[P])
-        m = 0
+            count[:] = start[:P]  # fill positions
         for p in range(P):
-            for q in range(P):
+            for q in range(p, P):
                 span = cut[p] + cut[q]
                 skip = False
-                for a in range(3):
-                    lo[a] = hi[a] = 0
+                for t in range(3):
+                    a = order[t]
                     d[a] = centres[q, a] - centres[p, a]
-                    if periodic[a]:
-                        lo[a] = int(math.ceil((-span - d[a]) / box[a]))
-                        hi[a] = int(math.floor((span - d[a]) / box[a]))
-                    elif abs(d[a]) >= span:
-                        skip = True
-                    if lo[a] > hi[a]:
-                        skip = True
+                    lo[a] = hi[a] = 0
+                    if not periodic[a]:
+                        skip = abs(d[a]) >= span
+                    elif 2.0 * span <= box[a]:  # only the nearest image can be close enough
+                        lo[a] = hi[a] = -round(d[a] / box[a])
+                        skip = abs(d[a] + lo[a] * box[a]) >= span
+                    else:
+                        # candidate images, one wider each way, then trimmed by distance
+                        lo[a] = int(math.ceil((-span - d[a]) / box[a])) - 1
+                        hi[a] = int(math.floor((span - d[a]) / box[a])) + 1
+                        while lo[a] <= hi[a] and abs(d[a] + lo[a] * box[a]) >= span:
+                            lo[a] += 1
+                        while hi[a] >= lo[a] and abs(d[a] + hi[a] * box[a]) >= span:
+                            hi[a] -= 1
+                        skip = lo[a] > hi[a]
+                    if skip:
+                        break
                 if skip:
                     continue
                 for i0 in range(lo[0], hi[0] + 1):
@@ -151,11 +165,16 @@ def overlap_images(centres, cut, box, periodic):
                             if x * x + y * y + z * z >= span * span:
                                 continue
                             if sweep == 1:
+                                m = count[p]
                                 shift[m, 0], shift[m, 1], shift[m, 2] = x, y, z
                                 reach[m] = cut[q]
-                            m += 1
-            if sweep == 0:
-                start[p + 1] = m
+                            count[p] += 1
+                            if q != p:  # the same pair seen from q: the opposite shift
+                                if sweep == 1:
+                                    m = count[q]
+                                    shift[m, 0], shift[m, 1], shift[m, 2] = -x, -y, -z
+                                    reach[m] = cut[p]
+                                count[q] += 1
     return start, shift, reach
 
 
@@ -223,6 +242,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
         reach2 = reach * reach
         deep = radius - half_t - h  # nodes this close to the centre have α_p = 1
         i_first, i_stop = image_start[p], image_start[p + 1]
+        near_x = np.empty(i_stop - i_first, np.int64)
         near_z = np.empty(i_stop - i_first)
         near_left = np.empty(i_stop - i_first)
         e = slot[p]
@@ -231,6 +251,11 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
         for i in range(lo0, hi0 + 1):
             rx = (i + offset[0]) * h - centres[p, 0]
             wi = i % n[0] if periodic[0] else i
+            near_i = 0  # the images the plane x_i crosses
+            for q in range(i_first, i_stop):
+                if abs(rx - image_shift[q, 0]) < image_reach[q]:
+                    near_x[near_i] = q
+                    near_i += 1
             for j in range(lo1, hi1 + 1):
                 ry = (j + offset[1]) * h - centres[p, 1]
                 left = reach2 - rx * rx - ry * ry
@@ -246,8 +271,9 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                     chord = math.sqrt(inner)
                     deep_lo = int(math.ceil((centres[p, 2] - chord) / h - offset[2]))
                     deep_hi = int(math.floor((centres[p, 2] + chord) / h - offset[2]))
-                near = 0
-                for q in range(i_first, i_stop):
+                near = 0  # the images the row (x_i, y_j) crosses
+                for t in range(near_i):
+                    q = near_x[t]
                     ex = rx - image_shift[q, 0]
                     ey = ry - image_shift[q, 1]
                     cut = image_reach[q]
