@@ -4,7 +4,8 @@
 
 1. markers of every grain at its current position (``ImmersedBoundary.place``; between steps
    the markers always sit at the grains' positions, so substep 0 reuses them);
-2. fluid predictor without particles (explicit terms; ``FluidModel.explicit_rhs``/``predict``);
+2. fluid predictor without particles (explicit terms and predictor in one pass;
+   ``FluidModel.explicit_rhs_and_predictor``);
 3. ``forcing_subloops`` times: IBM force increment of eq. (3) from the current predictor →
    unsteady Stokes (Crank–Nicolson) solve with the accumulated force → predictor updated;
 4. projection (divergence-free u^k, p^k);
@@ -168,8 +169,7 @@ class CoupledModel:
             if k > 0 and self.params.markers_every_substep:
                 self._place()                                            # 1. markers
             before = self.ibm.field_moments(fluid.velocity)
-            rhs = fluid.explicit_rhs(k, dt)                              # 2. predictor
-            u_tilde = fluid.predict(rhs, k, dt)
+            rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)       # 2. predictor
             sums = ForcingSums.zeros(p.n)
             for f in self._force:
                 f.fill(0.0)

@@ -103,7 +103,7 @@ def _instrument(model: CoupledModel, phases: dict[str, float]) -> None:
 
         setattr(owner, name, wrapper)
 
-    for name in ("explicit_rhs", "predict", "viscous_solve", "project"):
+    for name in ("explicit_rhs_and_predictor", "viscous_solve", "project"):
         timed(model.fluid, name, "fluid")
     timed(model, "_place", "ibm_forcing")
     timed(model.ibm, "add_forcing", "ibm_forcing")

@@ -55,12 +55,15 @@ def _explicit_point(uc, u, v, w, i, j, k, ex, ey, ez, q, nu_dx2):  # pragma: no 
 
 
 @njit(cache=True, parallel=True)
-def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_dx, adt_force, cn, h, out):  # pragma: no cover
+def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_dx, adt_force, cn, h, out,
+                   pred, with_pred):  # pragma: no cover
     """Advection, explicit viscous terms and the right-hand side of substep k, all three
-    components in one pass over the cells (``h_old``, ``h``, ``out``: tuples of 3 arrays)::
+    components in one pass over the cells (``h_old``, ``h``, ``out``, ``pred``: tuples of 3
+    arrays)::
 
-        h_c   = H_c = −Σ_a ΔF_a / Δx + Σ_a nu_dx2[a] δ²_a u_c
-        out_c = u_c + Δt γ_k h_c + Δt ζ_k h_old_c − α_kΔt G_c p + adt_force[c] + Σ_a cn[a] δ²_a u_c
+        h_c    = H_c = −Σ_a ΔF_a / Δx + Σ_a nu_dx2[a] δ²_a u_c
+        out_c  = u_c + Δt γ_k h_c + Δt ζ_k h_old_c − α_kΔt G_c p + adt_force[c] + Σ_a cn[a] δ²_a u_c
+        pred_c = out_c + Σ_a cn[a] δ²_a u_c        (the explicit predictor; only if ``with_pred``)
 
     ``q = 1/(4Δx)`` (the two ½ of each interpolated flux); ``nu_dx2[a] = ν/Δx²`` on explicit
     axes, 0 on implicit ones; ``cn[a] = α_kΔtν/(2Δx²)`` on implicit axes, 0 elsewhere;
@@ -70,6 +73,7 @@ def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_d
     """
     hu, hv, hw = h
     ou, ov, ow = out
+    pu, pv, pw = pred
     gu, gv, gw = h_old
     c0, c1, c2 = cn[0], cn[1], cn[2]
     for i in prange(1, cells[0] + 1):
@@ -88,6 +92,20 @@ def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_d
                 hw[i, j, k] = hc
                 ow[i, j, k] = (f + dt_gamma * hc + dt_zeta * gw[i, j, k] - adt_dx * (pc - p[i, j, k - 1])
                                + adt_force[2] + c0 * a + c1 * b + c2 * c)
+            if with_pred:  # a second pass over the row, still in cache (one pass would not vectorise)
+                for k in range(1, cells[2] + 1):
+                    pu[i, j, k] = ou[i, j, k] + _cn_terms(u, i, j, k, c0, c1, c2)
+                    pv[i, j, k] = ov[i, j, k] + _cn_terms(v, i, j, k, c0, c1, c2)
+                    pw[i, j, k] = ow[i, j, k] + _cn_terms(w, i, j, k, c0, c1, c2)
+
+
+@njit(cache=True, inline="always")
+def _cn_terms(uc, i, j, k, c0, c1, c2):  # pragma: no cover - numba
+    """Σ_a cn[a] δ²_a uc at (i, j, k), summed as in ``explicit_terms``."""
+    f = uc[i, j, k]
+    return (c0 * (uc[i + 1, j, k] - 2.0 * f + uc[i - 1, j, k])
+            + c1 * (uc[i, j + 1, k] - 2.0 * f + uc[i, j - 1, k])
+            + c2 * (uc[i, j, k + 1] - 2.0 * f + uc[i, j, k - 1]))
 
 
 @njit(cache=True, parallel=True)

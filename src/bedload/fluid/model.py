@@ -7,6 +7,7 @@ Substep API (used as is by ``time_step`` and by the IBM coupling, docs/fluid.md)
 
     rhs = model.explicit_rhs(k, dt)                 # everything explicit of substep k
     u_tilde = model.predict(rhs, k, dt)             # explicit predictor, no particles
+    rhs, u_tilde = model.explicit_rhs_and_predictor(k, dt)   # the two above in one pass
     u_star = model.viscous_solve(rhs, k, dt, force) # implicit solve with α_kΔt·force added
     model.project(u_star, k, dt)                    # divergence-free u^k, p^k; model.velocity = u_star
 
@@ -129,6 +130,19 @@ class FluidModel:
         """Right-hand side of the implicit problem of substep ``k`` (``stepper`` docstring):
         u + Δt(γH + ζH_old) − α_kΔt G p + α_kΔt f + (α_kΔtν/2) δ²_I u, without f_IBM.
         Returns model-owned arrays, valid until the next call."""
+        return self._explicit_pass(k, dt, False)
+
+    def explicit_rhs_and_predictor(self, k: int, dt: float) -> tuple[Field3, Field3]:
+        """``explicit_rhs`` and its ``predict`` computed in the same pass over the cells (what the
+        coupling's substep needs; the same values as the two calls)."""
+        if self.body_force_hook is not None:  # its term is added after the pass: two calls
+            rhs = self.explicit_rhs(k, dt)
+            return rhs, self.predict(rhs, k, dt)
+        rhs = self._explicit_pass(k, dt, True)
+        ops.fill_velocity_ghosts(self.grid, self._predictor)
+        return rhs, list(self._predictor)
+
+    def _explicit_pass(self, k: int, dt: float, with_predictor: bool) -> Field3:
         g, u = self.grid, self.velocity
         sub_dt = ALPHA[k] * dt
         cn = self._implicit_mask * self._viscous.coefficient(sub_dt)
@@ -139,7 +153,7 @@ class FluidModel:
         K.explicit_terms(
             u[0], u[1], u[2], tuple(h_old), self.pressure, self._cells, 0.25 / g.dx, self._nu_explicit,
             dt * GAMMA[k], dt * ZETA[k], sub_dt / g.dx, sub_dt * self._body_force, cn,
-            tuple(self._h), tuple(self._rhs),
+            tuple(self._h), tuple(self._rhs), tuple(self._predictor), with_predictor,
         )
         if extra is not None:
             for c in range(3):
