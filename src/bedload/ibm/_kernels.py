@@ -199,19 +199,22 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
     if dist == 0.0:
         return 0.0, 0.0, 0.0, 0.0
     s = dist - radius
-    b0, w0 = _axis_weight(rx, dist, s, h, wi, n[0], periodic[0])
-    b1, w1 = _axis_weight(ry, dist, s, h, wj, n[1], periodic[1])
-    b2, w2 = _axis_weight(rz, dist, s, h, wk, n[2], periodic[2])
+    h_dist = h / dist  # reciprocals: this kernel is bound by its divisions
+    b0, w0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0])
+    b1, w1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1])
+    b2, w2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2])
     weight = w0 + w1 + w2
     if weight > 0.0:
-        b0, b1, b2 = b0 / weight, b1 / weight, b2 / weight
+        inv = 1.0 / weight
+        b0, b1, b2 = b0 * inv, b1 * inv, b2 * inv
     return radius / dist, b0, b1, b2
 
 
 @njit(cache=True, inline="always")
-def _axis_weight(ra, dist, s, h, w, n, periodic):
-    """(n_a² c_a, n_a²) h² of one axis of ``_interpolation_weights``, (0, 0) if it is left out."""
-    reach = h * abs(ra) / dist
+def _axis_weight(ra, h_dist, s, w, n, periodic):
+    """(n_a² c_a, n_a²) h² of one axis of ``_interpolation_weights``, (0, 0) if it is left out
+    (``h_dist`` = h/|r|)."""
+    reach = abs(ra) * h_dist
     if reach == 0.0 or s + reach < 0.5 * reach:
         return 0.0, 0.0
     q = w + (1 if ra > 0.0 else -1)
@@ -516,6 +519,7 @@ def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
     the grains in the same proportions.
     """
     P = row_range.shape[0]
+    inv_dt = 1.0 / dt  # a product per entry instead of a division
     for p in prange(P):
         total_f = m0 = m1 = m2 = 0.0
         for c in range(row_range[p, 0], row_range[p, 1]):
@@ -538,7 +542,7 @@ def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
                                                           interp[e, 3], n, periodic, shape,
                                                           velocity, omega, p, component)
                     target = a * target + (1.0 - a) * interpolated
-                f = a * (target - field[q]) / dt
+                f = a * (target - field[q]) * inv_dt
                 force[q] += f
                 fv = f * cell_volume
                 total_f += fv
@@ -561,7 +565,7 @@ def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
         scratch[sh_node[s]] += sh_share[s] * target
     for s in range(S):
         q = sh_node[s]
-        f = sh_share[s] * sh_total[s] * (scratch[q] - field[q]) / dt
+        f = sh_share[s] * sh_total[s] * (scratch[q] - field[q]) * inv_dt
         force[q] += f
         fv = f * cell_volume
         _add_particle_sums(sh_part[s], component, fv, fv * sh_r[s, 0], fv * sh_r[s, 1],
