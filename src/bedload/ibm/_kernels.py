@@ -63,7 +63,7 @@ OVERLAP_MARGIN = 0.01
 rounding of r, so every truly shared entry is a candidate."""
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def sinusoidal_fraction(s: float, thickness: float) -> float:
     """α_p at signed distance ``s`` = |r| − R from the surface (the profile drawn above)."""
     half = 0.5 * thickness
@@ -74,7 +74,7 @@ def sinusoidal_fraction(s: float, thickness: float) -> float:
     return 0.5 * (1.0 - math.sin(math.pi * s / thickness))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _index_range(centre, reach, h, offset, n, periodic):
     """First and last node index (unwrapped) within ``reach`` of ``centre`` on one axis."""
     lo = int(math.ceil((centre - reach) / h - offset))
@@ -118,16 +118,23 @@ def overlap_images(centres, cut, box, periodic):
     lo = np.zeros(3, np.int64)
     hi = np.zeros(3, np.int64)
     d = np.empty(3)
-    order = np.argsort(periodic)  # bounded axes first: the cheapest and most selective test
+    order = np.empty(3, np.int64)  # bounded axes first: the cheapest and most selective test
+    t = 0
+    for first in (True, False):
+        for a in range(3):
+            if (not periodic[a]) == first:
+                order[t] = a
+                t += 1
     start = np.zeros(P + 1, np.int64)
     shift = np.empty((0, 3))
     reach = np.empty(0)
     for sweep in range(2):
         if sweep == 1:
-            start[1:] = np.cumsum(count)
+            for p in range(P):
+                start[p + 1] = start[p] + count[p]
+                count[p] = start[p]  # now the fill position
             shift = np.empty((start[P], 3))
             reach = np.empty(start[P])
-            count[:] = start[:P]  # fill positions
         for p in range(P):
             for q in range(p, P):
                 span = cut[p] + cut[q]
@@ -139,7 +146,7 @@ def overlap_images(centres, cut, box, periodic):
                     if not periodic[a]:
                         skip = abs(d[a]) >= span
                     elif 2.0 * span <= box[a]:  # only the nearest image can be close enough
-                        lo[a] = hi[a] = -round(d[a] / box[a])
+                        lo[a] = hi[a] = -int(math.floor(d[a] / box[a] + 0.5))
                         skip = abs(d[a] + lo[a] * box[a]) >= span
                     else:
                         # candidate images, one wider each way, then trimmed by distance
@@ -210,7 +217,7 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
     return radius / dist, b0, b1, b2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _axis_weight(ra, h_dist, s, w, n, periodic):
     """(n_a² c_a, n_a²) h² of one axis of ``_interpolation_weights``, (0, 0) if it is left out
     (``h_dist`` = h/|r|)."""
@@ -390,7 +397,8 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
                 r[s, 1] = (rows[c, 1] + offset[1]) * h - centres[p, 1]
                 r[s, 2] = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
                 if weight[e] < 1.0:
-                    geometry[s] = interp[e]
+                    for b in range(4):
+                        geometry[s, b] = interp[e, b]
                 share[s] = weight[e] / raw[q]
                 total[s] = min(1.0, raw[q])
                 s += 1
@@ -448,7 +456,7 @@ def _rigid_velocity(velocity, omega, p, c, rx, ry, rz):
     return velocity[p, 2] + omega[p, 0] * ry - omega[p, 1] * rx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _neighbour_node(node, w, step, n, periodic, stride):
     """Flat index of the node ``step`` (±1) away along one axis from ``node`` (wrapped index
     ``w`` on that axis, ``stride`` its flat stride); −1 where a bounded axis ends."""
@@ -713,7 +721,7 @@ def _gradient_at_centre(field, ghost, count, periodic, c, a, i, j, k, h):
             - _face_value(field, ghost, count, periodic, c, im, jm, km)) / (span * h)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def add_stress_integral(u, v, w, ghosts, counts, periodic, pressure, pressure_ghost, pressure_scale,
                         h, viscosity, rows, row_entry, row_range, weight, out):
     """out[p] += Σ α_p σ h³ over the cell-centre entries, σ = −s p I + η (∇u + ∇uᵀ) (dynamic).
@@ -722,12 +730,12 @@ def add_stress_integral(u, v, w, ghosts, counts, periodic, pressure, pressure_gh
     The entries are the chords of the cell-centre node set.
 
     MAC layout: u_c on the faces normal to axis c (``counts[c]``, ``ghosts[c]`` per axis), p at
-    the cell centres; the gradients at a centre come from ``_gradient_at_centre``. In parallel
-    over particles.
+    the cell centres; the gradients at a centre come from ``_gradient_at_centre``. Serial: it
+    runs once per snapshot, and a parallel kernel would cost more compile time than it saves.
     """
     cell_volume = h * h * h
-    for p in prange(row_range.shape[0]):
-        grad = np.empty((3, 3))
+    grad = np.empty((3, 3))
+    for p in range(row_range.shape[0]):
         for c in range(row_range[p, 0], row_range[p, 1]):
             i, j, k0 = rows[c, 4], rows[c, 5], rows[c, 6]
             for t in range(rows[c, 3]):
