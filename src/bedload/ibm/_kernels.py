@@ -26,9 +26,9 @@ stored particle-major as *chords*, runs of consecutive nodes along z at one (i, 
 r is recomputed from the unwrapped indices ((i + o0) h − x_p0, ...), never stored; a chord is
 split at the periodic seam of z, so its nodes are consecutive in memory (node0 + t). ``interp``
 holds the geometric factors of the interpolation U_I of the shell entries
-(``_interpolation_weights``), computed once per build: the forcing uses them in every subloop. Where the
-diffuse shells of several grains overlap a node carries several entries (kind SHARED, listed
-once more in a small *shared list*); the node's solid fraction is α = min(1, Σ_p α_p) and the
+(``_interpolation_weights``), computed once per build: the forcing uses them in every subloop.
+Where the diffuse shells of several grains overlap a node carries several entries (kind SHARED,
+listed once more in a small *shared list*); the node's solid fraction is α = min(1, Σ_p α_p) and the
 forcing there is shared among the grains in proportion to α_p (docs/ibm.md). Every other entry
 (kind SINGLE) is its node's only one, so a loop over particles writes each of those nodes from
 one thread: the parallel kernels run over particles (prange) and never race; the shared list is
@@ -459,15 +459,14 @@ def _rigid_velocity(velocity, omega, p, c, rx, ry, rz):
 @njit(cache=True)
 def _neighbour_node(node, w, step, n, periodic, stride):
     """Flat index of the node ``step`` (±1) away along one axis from ``node`` (wrapped index
-    ``w`` on that axis, ``stride`` its flat stride); −1 where a bounded axis ends."""
+    ``w`` on that axis, ``stride`` its flat stride), wrapped on a periodic axis. The node must
+    exist: β_a ≠ 0 only where it does (``_axis_weight``)."""
     q = w + step
     if periodic:
         if q == n:
             q = 0
         elif q < 0:
             q = n - 1
-    elif q < 0 or q >= n:
-        return -1
     return node + (q - w) * stride
 
 
@@ -518,8 +517,8 @@ def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
 
     f = α (U_d − ũ) / Δt_k,  U_d = α (u_p + ω_p × r) + (1 − α) U_I,  α = min(1, Σ_p α_p),
     ũ = ``field`` (the predictor), Δt_k = ``dt`` the RK substep length, U_I from
-    ``_interpolated_velocity`` with the ``interp`` factors of the build. Each grain's share of f is summed into ``sum_force`` (∫f),
-    ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
+    ``_interpolated_velocity`` with the ``interp`` factors of the build. Each grain's share of f
+    is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
 
     SINGLE entries (α = α_p): in parallel over particles. SHARED entries (the ``sh_*`` list):
     serially afterwards; U_d is the share-weighted (α_p/Σα) mean of the grains' targets, built in
