@@ -4,7 +4,8 @@
 body-centred lattice (solid fraction 0.44, ``body_centred_bed``) above a rough wall of fixed half-grains, Re_p = 1, θ = 0.67,
 r = 2.5 (units d, 1/Γ̇, ρ_f: η_f = 1, g = 1/((r − 1)θ)), two forcing subloops, t_col =
 10⁻³ sqrt(d/g), Δt_DEM = t_col/50, top wall at 10 Γ̇d, linear initial profile above the bed.
-A fixed number of coupled steps of the Δt the model chooses (CFL 0.5) is timed after a warm-up;
+A fixed number of coupled steps of the Δt the model chooses (CFL 0.5) is timed after a warm-up
+(``ms_per_step`` their mean, also their median and minimum: the machine is shared);
 the breakdown wraps the phases of ``CoupledModel.time_step``: ``fluid`` (explicit terms,
 predictor, implicit solves, projection), ``ibm_forcing`` (markers + eq. 3), ``loads``
 (the fluid-momentum integrals of eqs. 6–7), ``dem`` (the subcycles), ``other`` (the rest:
@@ -15,6 +16,7 @@ contact moments, planes; not part of a step). ``wall_s_per_time_unit`` = time pe
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from collections import defaultdict
 from typing import Any
@@ -124,10 +126,13 @@ def measure(quick: bool, markers_every_substep: bool) -> dict[str, Any]:
     phases: dict[str, float] = defaultdict(float)
     _instrument(model, phases)
     total_dt = 0.0
+    step_times = []
     start = time.perf_counter()
     for _ in range(steps):
+        t0 = time.perf_counter()
         dt = model.stable_dt()
         model.time_step(dt)
+        step_times.append(time.perf_counter() - t0)
         total_dt += dt
     wall = time.perf_counter() - start
     out_start = time.perf_counter()
@@ -146,7 +151,8 @@ def measure(quick: bool, markers_every_substep: bool) -> dict[str, Any]:
                  f"{n} grains ({PARTICLES} mobile), 2 forcing subloops, {markers}, "
                  f"scheme {model.fluid.scheme}",
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
-        "ms_per_step": ms, "us_per_step": 1e3 * ms,
+        "ms_per_step": ms, "ms_per_step_median": 1e3 * statistics.median(step_times),
+        "ms_per_step_min": 1e3 * min(step_times), "us_per_step": 1e3 * ms,
         "ns_per_cell_step": 1e6 * ms / cells, "ns_per_particle_step": 1e6 * ms / n,
         "wall_s_per_time_unit": wall / total_dt, "wall_s": wall,
         "dem_steps_per_fluid_step": dem_steps / steps,
