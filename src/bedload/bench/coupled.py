@@ -151,6 +151,7 @@ def measure(quick: bool, markers_every_substep: bool) -> dict[str, Any]:
                  f"{n} grains ({PARTICLES} mobile), 2 forcing subloops, {markers}, "
                  f"scheme {model.fluid.scheme}",
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
+        "threading_layer": numba.threading_layer(),
         "ms_per_step": ms, "ms_per_step_median": 1e3 * statistics.median(step_times),
         "ms_per_step_min": 1e3 * min(step_times), "us_per_step": 1e3 * ms,
         "ns_per_cell_step": 1e6 * ms / cells, "ns_per_particle_step": 1e6 * ms / n,
