@@ -24,11 +24,15 @@ Stencils (one axis shown; ``e_a`` is the unit index step along axis ``a``, ``P``
     gradient at the u_c face       G_c p(P) = [p(P) − p(P − e_c)] / Δx
 
 No ``fastmath`` (NaN checks and bit-exact restarts); ``prange`` only over the outer index and
-never for reductions, so results do not depend on the thread count.
+never for reduction variables (``max_abs`` keeps one maximum per slab and combines them
+serially), so results do not depend on the thread count.
 """
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from numba import njit, prange
 
 
@@ -51,12 +55,15 @@ def _explicit_point(uc, u, v, w, i, j, k, ex, ey, ez, q, nu_dx2):  # pragma: no 
 
 
 @njit(cache=True, parallel=True)
-def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_dx, adt_force, cn, h, out):  # pragma: no cover
+def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_dx, adt_force, cn, h, out,
+                   pred, with_pred):  # pragma: no cover
     """Advection, explicit viscous terms and the right-hand side of substep k, all three
-    components in one pass over the cells (``h_old``, ``h``, ``out``: tuples of 3 arrays)::
+    components in one pass over the cells (``h_old``, ``h``, ``out``, ``pred``: tuples of 3
+    arrays)::
 
-        h_c   = H_c = −Σ_a ΔF_a / Δx + Σ_a nu_dx2[a] δ²_a u_c
-        out_c = u_c + Δt γ_k h_c + Δt ζ_k h_old_c − α_kΔt G_c p + adt_force[c] + Σ_a cn[a] δ²_a u_c
+        h_c    = H_c = −Σ_a ΔF_a / Δx + Σ_a nu_dx2[a] δ²_a u_c
+        out_c  = u_c + Δt γ_k h_c + Δt ζ_k h_old_c − α_kΔt G_c p + adt_force[c] + Σ_a cn[a] δ²_a u_c
+        pred_c = out_c + Σ_a cn[a] δ²_a u_c        (the explicit predictor; only if ``with_pred``)
 
     ``q = 1/(4Δx)`` (the two ½ of each interpolated flux); ``nu_dx2[a] = ν/Δx²`` on explicit
     axes, 0 on implicit ones; ``cn[a] = α_kΔtν/(2Δx²)`` on implicit axes, 0 elsewhere;
@@ -66,6 +73,7 @@ def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_d
     """
     hu, hv, hw = h
     ou, ov, ow = out
+    pu, pv, pw = pred
     gu, gv, gw = h_old
     c0, c1, c2 = cn[0], cn[1], cn[2]
     for i in prange(1, cells[0] + 1):
@@ -84,6 +92,20 @@ def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_d
                 hw[i, j, k] = hc
                 ow[i, j, k] = (f + dt_gamma * hc + dt_zeta * gw[i, j, k] - adt_dx * (pc - p[i, j, k - 1])
                                + adt_force[2] + c0 * a + c1 * b + c2 * c)
+            if with_pred:  # a second pass over the row, still in cache (one pass would not vectorise)
+                for k in range(1, cells[2] + 1):
+                    pu[i, j, k] = ou[i, j, k] + _cn_terms(u, i, j, k, c0, c1, c2)
+                    pv[i, j, k] = ov[i, j, k] + _cn_terms(v, i, j, k, c0, c1, c2)
+                    pw[i, j, k] = ow[i, j, k] + _cn_terms(w, i, j, k, c0, c1, c2)
+
+
+@njit(cache=True, inline="always")
+def _cn_terms(uc, i, j, k, c0, c1, c2):  # pragma: no cover - numba
+    """Σ_a cn[a] δ²_a uc at (i, j, k), summed as in ``explicit_terms``."""
+    f = uc[i, j, k]
+    return (c0 * (uc[i + 1, j, k] - 2.0 * f + uc[i - 1, j, k])
+            + c1 * (uc[i, j + 1, k] - 2.0 * f + uc[i, j - 1, k])
+            + c2 * (uc[i, j, k + 1] - 2.0 * f + uc[i, j, k - 1]))
 
 
 @njit(cache=True, parallel=True)
@@ -102,14 +124,15 @@ def project_velocity(u, v, w, p, phi, cells, coef):  # pragma: no cover - numba
 
 
 @njit(cache=True, parallel=True)
-def add_laplacian(uc, lo, hi, coef, out):  # pragma: no cover - numba
-    """``out += Σ_a coef[a] δ²_a uc`` over the unknowns (explicit half of Crank–Nicolson)."""
+def add_laplacian(r, uc, lo, hi, coef, out):  # pragma: no cover - numba
+    """``out = r + Σ_a coef[a] δ²_a uc`` over the unknowns (the explicit predictor: the
+    right-hand side plus the explicit half of Crank–Nicolson once more). ``out`` may be ``r``."""
     c0, c1, c2 = coef[0], coef[1], coef[2]
     for i in prange(lo[0], hi[0]):
         for j in range(lo[1], hi[1]):
             for k in range(lo[2], hi[2]):
                 f = uc[i, j, k]
-                out[i, j, k] += (
+                out[i, j, k] = r[i, j, k] + (
                     c0 * (uc[i + 1, j, k] - 2.0 * f + uc[i - 1, j, k])
                     + c1 * (uc[i, j + 1, k] - 2.0 * f + uc[i, j - 1, k])
                     + c2 * (uc[i, j, k + 1] - 2.0 * f + uc[i, j, k - 1])
@@ -161,10 +184,12 @@ def tridiagonal_factor(lam0, lam2, s, c, n_rows, end_lo, end_hi, pin_singular, c
 
 
 @njit(cache=True, parallel=True)
-def tridiagonal_solve(r, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi):  # pragma: no cover - numba
+def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi):  # pragma: no cover
     """Solve along axis 1 over ``[lo, hi)`` with a ``tridiagonal_factor`` factorisation.
 
-    ``r`` is the right-hand side, ``x`` the solution (may be the same array); ``b_lo``/``b_hi``
+    The right-hand side is ``r + force_coef · force`` (the IBM force of a forcing subloop, read
+    in the forward sweep instead of a summed copy; pass ``force = r`` and 0 without one), ``x``
+    the solution (may be ``r``); ``b_lo``/``b_hi``
     are added to the first/last row of every column (a moving wall's known mirror value).
     ``per_mode``: the factorisation has one entry per (i, k) (spectral space); otherwise a single
     one (i = k = 0) serves every column (physical space, where the operator does not vary).
@@ -177,29 +202,38 @@ def tridiagonal_solve(r, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi):  # 
         fi = (i - lo[0]) * b
         last = b_hi if j1 - j0 == 1 else 0.0
         for k in range(lo[2], hi[2]):
-            x[i, j0, k] = (r[i, j0, k] + b_lo + last) * inv_den[fi, 0, (k - lo[2]) * b]
+            rhs = r[i, j0, k] + force_coef * force[i, j0, k]
+            x[i, j0, k] = (rhs + b_lo + last) * inv_den[fi, 0, (k - lo[2]) * b]
         for j in range(j0 + 1, j1):
             extra = b_hi if j == j1 - 1 else 0.0
             for k in range(lo[2], hi[2]):
                 fk = (k - lo[2]) * b
-                x[i, j, k] = (r[i, j, k] + extra - off * x[i, j - 1, k]) * inv_den[fi, j - j0, fk]
+                rhs = r[i, j, k] + force_coef * force[i, j, k]
+                x[i, j, k] = (rhs + extra - off * x[i, j - 1, k]) * inv_den[fi, j - j0, fk]
         for j in range(j1 - 2, j0 - 1, -1):
             for k in range(lo[2], hi[2]):
                 x[i, j, k] -= cp[fi, j - j0, (k - lo[2]) * b] * x[i, j + 1, k]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def max_abs(f, lo, hi):  # pragma: no cover - numba
-    """``max |f|`` over ``[lo, hi)`` (serial, so bit-reproducible; NaN propagates)."""
-    m = 0.0
-    for i in range(lo[0], hi[0]):
+    """``max |f|`` over ``[lo, hi)``, NaN if any value is NaN: the maximum of each x-slab in
+    parallel, then theirs (a maximum does not depend on the order: the same for any thread count)."""
+    slabs = np.zeros(hi[0] - lo[0])
+    for s in prange(hi[0] - lo[0]):
+        m = 0.0
+        nan = False
         for j in range(lo[1], hi[1]):
             for k in range(lo[2], hi[2]):
-                a = abs(f[i, j, k])
-                if a != a:
-                    return a
-                if a > m:
-                    m = a
+                a = abs(f[lo[0] + s, j, k])
+                nan |= a != a
+                m = max(m, a)
+        slabs[s] = math.nan if nan else m
+    m = 0.0
+    for s in range(slabs.shape[0]):
+        if slabs[s] != slabs[s]:
+            return slabs[s]
+        m = max(m, slabs[s])
     return m
 
 

@@ -7,6 +7,7 @@ Substep API (used as is by ``time_step`` and by the IBM coupling, docs/fluid.md)
 
     rhs = model.explicit_rhs(k, dt)                 # everything explicit of substep k
     u_tilde = model.predict(rhs, k, dt)             # explicit predictor, no particles
+    rhs, u_tilde = model.explicit_rhs_and_predictor(k, dt)   # the two above in one pass
     u_star = model.viscous_solve(rhs, k, dt, force) # implicit solve with α_kΔt·force added
     model.project(u_star, k, dt)                    # divergence-free u^k, p^k; model.velocity = u_star
 
@@ -20,6 +21,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
+import numba
 import numpy as np
 
 from bedload.errors import ConfigError
@@ -56,7 +58,8 @@ class FluidModel:
     acceleration returning three per-component values (scalars or field-shaped arrays),
     evaluated at the middle of every substep; ``scheme`` the implicit directions
     (``bedload.fluid.stepper``); ``cfl`` the advective CFL target of ``stable_dt``, ``dt_max``
-    its hard maximum; ``forcing``/``forcing_subloops`` the IBM hook.
+    its hard maximum; ``forcing``/``forcing_subloops`` the IBM hook; ``workers`` the threads of
+    the transforms (default: numba's thread count, i.e. ``[run] threads``).
     """
 
     def __init__(
@@ -72,11 +75,13 @@ class FluidModel:
         body_force_hook: BodyForceHook | None = None,
         forcing: Forcing | None = None,
         forcing_subloops: int = 2,
-        workers: int = 1,
+        workers: int | None = None,
     ):
         if not (viscosity >= 0 and density > 0):
             raise ConfigError(f"fluid: viscosity {viscosity!r} must be >= 0 and density {density!r} > 0")
         check_scheme(grid, scheme)
+        if workers is None:
+            workers = numba.get_num_threads()
         self.grid = grid
         self.viscosity, self.density = float(viscosity), float(density)
         self.nu = self.viscosity / self.density
@@ -98,6 +103,7 @@ class FluidModel:
         self._h_old = [grid.zeros() for _ in range(3)]
         self._rhs = [grid.zeros() for _ in range(3)]
         self._spare = [grid.zeros() for _ in range(3)]
+        self._predictor = [grid.zeros() for _ in range(3)]
         self._bounds = [unknown_bounds(grid, c) for c in range(3)]
         implicit = implicit_axes(scheme)
         self._nu_explicit = np.array([0.0 if imp else self.nu / grid.dx**2 for imp in implicit])
@@ -124,6 +130,19 @@ class FluidModel:
         """Right-hand side of the implicit problem of substep ``k`` (``stepper`` docstring):
         u + Δt(γH + ζH_old) − α_kΔt G p + α_kΔt f + (α_kΔtν/2) δ²_I u, without f_IBM.
         Returns model-owned arrays, valid until the next call."""
+        return self._explicit_pass(k, dt, False)
+
+    def explicit_rhs_and_predictor(self, k: int, dt: float) -> tuple[Field3, Field3]:
+        """``explicit_rhs`` and its ``predict`` computed in the same pass over the cells (what the
+        coupling's substep needs; the same values as the two calls)."""
+        if self.body_force_hook is not None:  # its term is added after the pass: two calls
+            rhs = self.explicit_rhs(k, dt)
+            return rhs, self.predict(rhs, k, dt)
+        rhs = self._explicit_pass(k, dt, True)
+        ops.fill_velocity_ghosts(self.grid, self._predictor)
+        return rhs, list(self._predictor)
+
+    def _explicit_pass(self, k: int, dt: float, with_predictor: bool) -> Field3:
         g, u = self.grid, self.velocity
         sub_dt = ALPHA[k] * dt
         cn = self._implicit_mask * self._viscous.coefficient(sub_dt)
@@ -134,7 +153,7 @@ class FluidModel:
         K.explicit_terms(
             u[0], u[1], u[2], tuple(h_old), self.pressure, self._cells, 0.25 / g.dx, self._nu_explicit,
             dt * GAMMA[k], dt * ZETA[k], sub_dt / g.dx, sub_dt * self._body_force, cn,
-            tuple(self._h), tuple(self._rhs),
+            tuple(self._h), tuple(self._rhs), tuple(self._predictor), with_predictor,
         )
         if extra is not None:
             for c in range(3):
@@ -144,23 +163,21 @@ class FluidModel:
         return self._rhs
 
     def predict(self, rhs: Field3, k: int, dt: float) -> Field3:
-        """Explicit predictor ũ = rhs + (α_kΔtν/2) δ²_I u^{k−1} (new arrays, ghosts filled)."""
+        """Explicit predictor ũ = rhs + (α_kΔtν/2) δ²_I u^{k−1} (model-owned arrays, valid until
+        the next call, ghosts filled)."""
         cn = self._implicit_mask * self._viscous.coefficient(ALPHA[k] * dt)
-        out = [r.copy() for r in rhs]
+        out = self._predictor
         for c in range(3):
             lo, hi = self._bounds[c]
-            K.add_laplacian(self.velocity[c], lo, hi, cn, out[c])
+            K.add_laplacian(rhs[c], self.velocity[c], lo, hi, cn, out[c])
         ops.fill_velocity_ghosts(self.grid, out)
-        return out
+        return list(out)
 
     def viscous_solve(self, rhs: Field3, k: int, dt: float, force: Field3 | None = None) -> Field3:
         """u* from ``(1 − (α_kΔtν/2) δ²_I) u* = rhs + α_kΔt force`` (model-owned arrays)."""
         sub_dt = ALPHA[k] * dt
-        out = []
-        for c in range(3):
-            r = rhs[c] if force is None else rhs[c] + sub_dt * force[c]
-            out.append(self._viscous.solve(r, c, sub_dt, self._spare[c]))
-        return out
+        return [self._viscous.solve(rhs[c], c, sub_dt, self._spare[c], None if force is None else force[c])
+                for c in range(3)]
 
     def solve_pressure(self, u_star: Field3, k: int, dt: float) -> np.ndarray:
         """φ of ``D G φ = D u*/(α_kΔt)`` (first half of ``project``; ghosts filled)."""
@@ -178,7 +195,7 @@ class FluidModel:
         ops.fill_velocity_ghosts(self.grid, u_star)
         # Recycle buffers: the old velocity takes the place of the array u* came from.
         for c in range(3):
-            for pool in (self._spare, self._rhs):
+            for pool in (self._spare, self._rhs, self._predictor):
                 if u_star[c] is pool[c]:
                     pool[c] = self.velocity[c]
         self.velocity = list(u_star)
