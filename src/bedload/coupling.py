@@ -45,6 +45,10 @@ Zick & Homsy's K at φ = 0.064, d/Δx = 9.93, 2 forcing subloops, Δt ν/Δx² =
 shift 0, 2.974 at 0.25, linear interpolation to 2.810; docs/ibm.md). Off by default."""
 
 
+VIRTUAL_MASS_COEFFICIENT = 1.0
+"""Default C_v of the virtual-mass stabilisation (measured choice, docs/coupling.md "Stability")."""
+
+
 @dataclass(frozen=True)
 class CouplingParameters:
     """Numerical parameters of the coupling (config section ``[ibm]``)."""
@@ -62,12 +66,18 @@ class CouplingParameters:
     radius_shift: float = 0.0
     """Optional hydrodynamic-radius correction: the α_IBM profile is centred on R + shift·Δx
     (0 = the paper's method; the calibrated value is ``CALIBRATED_RADIUS_SHIFT``)."""
+    virtual_mass: float = VIRTUAL_MASS_COEFFICIENT
+    """C_v of the virtual-mass stabilisation (Schwarz, Kempe & Fröhlich 2015; docs/coupling.md
+    "Stability"): the grains are integrated with m_p + C_v ρ_f V_p and the right-hand side gets
+    C_v ρ_f V_p times the acceleration of the previous substep. 0 = the paper's explicit scheme."""
 
     def __post_init__(self) -> None:
         if not self.thickness > 0:
             raise ConfigError(f"ibm.thickness = {self.thickness!r}: expected a positive number of cells")
         if self.forcing_subloops < 1:
             raise ConfigError(f"ibm.forcing_subloops = {self.forcing_subloops!r}: expected >= 1")
+        if not (self.virtual_mass >= 0 and math.isfinite(self.virtual_mass)):
+            raise ConfigError(f"ibm.virtual_mass = {self.virtual_mass!r}: expected a number >= 0")
 
 
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,
@@ -151,6 +161,7 @@ class CoupledModel:
             )
         count = dem.particles.n
         self.loads = HydroLoads.zeros(count)
+        self._virtual = VirtualMass(dem, params.virtual_mass * fluid.density)
         self._forcing_moment = np.zeros((count, 3, 3))
         self._rate_moment = np.zeros((count, 3, 3))
         self._force = [grid.zeros() for _ in range(3)]
@@ -179,7 +190,7 @@ class CoupledModel:
                 fluid_ops.fill_velocity_ghosts(fluid.grid, u_tilde)
             fluid.project(u_tilde, k, dt)                                # 4. projection
             loads = self._substep_loads(before, sums, sub_dt)            # 5. eqs. (6)-(7)
-            self._subcycle(sub_dt, loads)                                # 6. DEM subcycles
+            self._subcycle(sub_dt, self._virtual.drive(loads))           # 6. DEM subcycles
             self._accumulate(step_loads, loads, sub_dt / dt)
         fluid.ibm_force = self._force
         fluid.end_step(dt)
@@ -202,18 +213,22 @@ class CoupledModel:
         p = self.dem.particles
         return hydrodynamic_loads(self.fluid.density, p.radius, p.velocity, p.omega, sums, rate)
 
-    def _subcycle(self, duration: float, loads: HydroLoads) -> None:
+    def _subcycle(self, duration: float, drive: tuple[np.ndarray, np.ndarray]) -> None:
+        """DEM subcycles over one substep with the held force and torque ``drive``."""
         dem = self.dem
+        force, torque = drive
+        self._virtual.begin_substep()
         if self.lubrication is None:
-            dem.advance(duration, loads.force, loads.torque)
-            return
-        p = dem.particles
-        remaining = duration
-        while remaining > 1e-9 * dem.dt_dem:
-            step = min(dem.dt_dem, remaining)
-            force = loads.force + self.lubrication.forces(p.position, p.velocity, p.radius)
-            dem.step(step, force, loads.torque)
-            remaining -= step
+            dem.advance(duration, force, torque)
+        else:
+            p = dem.particles
+            remaining = duration
+            while remaining > 1e-9 * dem.dt_dem:
+                step = min(dem.dt_dem, remaining)
+                dem.step(step, force + self.lubrication.forces(p.position, p.velocity, p.radius),
+                         torque)
+                remaining -= step
+        self._virtual.end_substep(duration)
 
     def _accumulate(self, step: HydroLoads, loads: HydroLoads, weight: float) -> None:
         """Step loads = substep loads weighted by α_k (Σ α_k = 1)."""
@@ -269,6 +284,7 @@ class CoupledModel:
             "dem": self.dem.state(),
             "loads": {"force": self.loads.force.copy(), "torque": self.loads.torque.copy(),
                       "stresslet": self.loads.stresslet.copy()},
+            "virtual_mass": self._virtual.state(),
         }
 
     def load_state(self, state: dict[str, Any]) -> None:
@@ -276,6 +292,7 @@ class CoupledModel:
         self.dem.load_state(state["dem"])
         self.loads = HydroLoads(np.array(state["loads"]["force"]), np.array(state["loads"]["torque"]),
                                 np.array(state["loads"]["stresslet"]))
+        self._virtual.load_state(state.get("virtual_mass"))
         self.time, self.iteration = self.fluid.time, self.fluid.iteration
         self._place()
 
@@ -336,6 +353,76 @@ class CoupledModel:
         return out
 
 
+class VirtualMass:
+    """The virtual-mass stabilisation of Schwarz, Kempe & Fröhlich (J. Comput. Phys. 292, 2015).
+
+    The explicit coupling integrates m_p du_p/dt = F_h + F_c + F_g with F_h (eq. 6) computed
+    from the fluid's response to the grain's own earlier velocity change: an explicit feedback
+    that diverges once that response exceeds the grain's inertia (docs/coupling.md
+    "Stability"). The stabilised grain equation is
+
+        (m_p + m_v) du_p/dt = F_h + F_c + F_g + m_v a*_p,      m_v = C_v ρ_f V_p,
+        (I_p + I_v) dω_p/dt = T_h + T_c + I_v α*_p,            I_v = I_p m_v / m_p,
+
+    a*_p, α*_p the mean accelerations (velocity change / duration) of the previous RK substep,
+    an O(Δt) estimate of the current ones: the added terms cancel to O(Δt) and the explicit
+    gain is divided by (m_p + m_v). The DEM integrates with the larger inertia
+    (``DemSystem.set_virtual_mass``: contacts keep their t_col and restitution, gravity acts on
+    m_p); this class supplies m_v a*, I_v α* and keeps a*, α* (part of the checkpoint).
+    ``rho_cv`` = C_v ρ_f; 0 switches it off (the paper's explicit scheme, bit for bit).
+    """
+
+    def __init__(self, dem: DemSystem, rho_cv: float):
+        self.dem = dem
+        p = dem.particles
+        self.enabled = rho_cv > 0.0
+        self.mass = rho_cv * p.volume()
+        self.inertia = p.inertia * self.mass / p.mass
+        if self.enabled:
+            dem.set_virtual_mass(self.mass)
+        # the DEM's own accelerations until a substep has been measured
+        self.acceleration = p.acceleration.copy()
+        self.angular_acceleration = p.omega_dot.copy()
+        self._start: tuple[np.ndarray, np.ndarray] | None = None
+
+    def drive(self, loads: HydroLoads) -> tuple[np.ndarray, np.ndarray]:
+        """Force and torque the DEM holds over a substep: F_h + m_v a*, T_h + I_v α*."""
+        if not self.enabled:
+            return loads.force, loads.torque
+        return (loads.force + self.mass[:, None] * self.acceleration,
+                loads.torque + self.inertia[:, None] * self.angular_acceleration)
+
+    def begin_substep(self) -> None:
+        if self.enabled:
+            p = self.dem.particles
+            self._start = (p.velocity.copy(), p.omega.copy())
+
+    def end_substep(self, duration: float) -> None:
+        """a*, α* = the free grains' velocity changes over the substep just done / its length."""
+        if not self.enabled or self._start is None:
+            return
+        p = self.dem.particles
+        free = (p.kind == FREE)[:, None]
+        velocity, omega = self._start
+        self.acceleration = np.where(free, (p.velocity - velocity) / duration, 0.0)
+        self.angular_acceleration = np.where(free, (p.omega - omega) / duration, 0.0)
+        self._start = None
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {"acceleration": self.acceleration.copy(),
+                "angular_acceleration": self.angular_acceleration.copy()}
+
+    def load_state(self, state: dict[str, Any] | None) -> None:
+        """Restore a*, α*; a checkpoint without them (written before the stabilisation
+        existed) starts from the DEM's current accelerations."""
+        p = self.dem.particles
+        if state is None:
+            self.acceleration, self.angular_acceleration = p.acceleration.copy(), p.omega_dot.copy()
+        else:
+            self.acceleration = np.array(state["acceleration"], dtype=np.float64)
+            self.angular_acceleration = np.array(state["angular_acceleration"], dtype=np.float64)
+
+
 def reduced_gravity(gravity: tuple[float, float, float], density_ratio: float) -> tuple[float, ...]:
     """(1 − ρ_f/ρ_p) g: the gravity the DEM integrates once buoyancy is taken out of the fluid."""
     return tuple((1.0 - 1.0 / density_ratio) * g for g in gravity)
@@ -383,6 +470,7 @@ def build_bedload_simulation(config: Any) -> Any:
     fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=scheme, cfl=run["cfl"], dt_max=run["dt_max"])
     params = CouplingParameters(thickness=config["ibm"]["transition_width"],
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
+                                virtual_mass=config["ibm"]["virtual_mass"],
                                 lubrication=dem_cfg["lubrication"])
     model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
     p = dem.particles

@@ -78,6 +78,12 @@ class NeighbourList:
         self.state[:m] = state["state"]
         self.ref_pos[:] = state["ref_pos"]
         self.count[0] = m
+        self.set_pair_masses(mass, kind)
+
+    def set_pair_masses(self, mass: np.ndarray, kind: np.ndarray) -> None:
+        """Recompute the reduced mass m* of every listed pair (``_kernels.pair_mass``) from
+        ``mass``, keeping pairs and spring histories (a restart; a new integration mass)."""
+        m = int(self.count[0])
         i, j = self.i[:m], self.j[:m]
         both = (kind[i] == FREE) & (kind[j] == FREE)
         self.mstar[:m] = np.where(both, mass[i] * mass[j] / (mass[i] + mass[j]),

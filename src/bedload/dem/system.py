@@ -7,6 +7,8 @@ This is the object the coupling uses (docs/dem.md, "Coupling API"):
   ``duration`` and one shorter remainder step, in one compiled call, the external load held
   fixed (the subcycles of one fluid substep);
 - ``contact_moment()``: per-grain contact moment and the contact list at the current state;
+- ``set_virtual_mass(mass)``: integrate the grains with an extra inertia (the coupling's
+  virtual-mass stabilisation, docs/coupling.md); gravity keeps acting on the true mass;
 - ``state()`` / ``load_state()``: everything an exact restart needs.
 """
 
@@ -71,6 +73,10 @@ class DemSystem:
         self.external_force = np.zeros((n, 3))
         self.external_torque = np.zeros((n, 3))
         self.counters = np.zeros(2, dtype=np.int64)  # [steps, list rebuilds]
+        # the inertia the integrator and the contact law see (``set_virtual_mass``)
+        self.virtual_mass = np.zeros(n)
+        self.integration_mass = particles.mass.copy()
+        self.integration_inertia = particles.inertia.copy()
         # velocity damping rate of the dry bed preparation (``packing.settle``); 0 otherwise
         self.damping = 0.0
         self._clock = np.zeros(1)
@@ -85,14 +91,39 @@ class DemSystem:
         self._clock[0] = value
 
     # ------------------------------------------------------------------ stepping
+    def set_virtual_mass(self, mass: np.ndarray) -> None:
+        """Integrate grain p with the mass m_p + m_v,p and the moment of inertia
+        I_p (1 + m_v,p/m_p): a grain of density ρ_p (1 + m_v/m_p) to the integrator and to the
+        contact law, whose stiffness and damping scale with the pair's mass, so collision time
+        and restitution keep their set values; gravity still acts on m_p only (the kernels' m g
+        is corrected by −m_v g in the external load). The caller supplies the matching
+        right-hand side (the coupling's m_v × the explicit acceleration estimate). The Gear
+        history is kept: it equals the new right-hand side when that estimate is the current
+        acceleration."""
+        p = self.particles
+        mass = np.ascontiguousarray(mass, dtype=np.float64)
+        if mass.shape != (p.n,) or np.any(mass < 0.0) or not np.all(np.isfinite(mass)):
+            raise ValueError(f"virtual mass must be {p.n} finite values >= 0")
+        self.virtual_mass = mass.copy()
+        self.integration_mass = p.mass + mass
+        self.integration_inertia = p.inertia * (self.integration_mass / p.mass)
+        self.neighbours.set_pair_masses(self.integration_mass, p.kind)
+
+    def _kernel_external_force(self) -> np.ndarray:
+        """The held external force plus −m_v g, so that gravity acts on the true mass."""
+        if not self.virtual_mass.any():
+            return self.external_force
+        return self.external_force - self.virtual_mass[:, None] * self.gravity[None, :]
+
     def initialise_accelerations(self) -> None:
         """Start the Gear history from the forces of the current state (jerks zero)."""
         p = self.particles
-        self.neighbours.build(p.position, p.radius, p.mass, p.kind, self.period_x, self.period_z)
-        self._forces(0.0, self.external_force, self.external_torque)
+        self.neighbours.build(p.position, p.radius, self.integration_mass, p.kind, self.period_x,
+                              self.period_z)
+        self._forces(0.0, self._kernel_external_force(), self.external_torque)
         free = p.kind == K.FREE
-        p.acceleration[free] = self.force[free] / p.mass[free, None]
-        p.omega_dot[free] = self.torque[free] / p.inertia[free, None]
+        p.acceleration[free] = self.force[free] / self.integration_mass[free, None]
+        p.omega_dot[free] = self.torque[free] / self.integration_inertia[free, None]
         p.jerk[:] = 0.0
         p.omega_ddot[:] = 0.0
 
@@ -116,9 +147,9 @@ class DemSystem:
     def _forces(self, dt: float, ext_force: np.ndarray, ext_torque: np.ndarray) -> None:
         p, nb = self.particles, self.neighbours
         K.contact_forces(
-            p.position, p.velocity, p.omega, p.radius, p.mass, p.inertia, p.kind, self.force,
-            self.torque, ext_force, ext_torque, self.gravity, nb.i, nb.j, nb.mstar, nb.hist,
-            nb.state, nb.count, self.wall_y, self.wall_dir, self.wall_vel, self.wall_hist,
+            p.position, p.velocity, p.omega, p.radius, self.integration_mass,
+            self.integration_inertia, p.kind, self.force, self.torque, ext_force, ext_torque,
+            self.gravity, nb.i, nb.j, nb.mstar, nb.hist, nb.state, nb.count, self.wall_y, self.wall_dir, self.wall_vel, self.wall_hist,
             self.wall_state, self.period_x, self.period_z, self.law.kn_per_mass,
             self.law.cn_per_mass, self.law.kt_ratio, self.law.friction, self.damping, dt,
         )
@@ -132,8 +163,10 @@ class DemSystem:
         """
         p = self.particles
         free = p.kind == K.FREE
-        for new, held, history, inertia in ((force, self.external_force, p.acceleration, p.mass),
-                                            (torque, self.external_torque, p.omega_dot, p.inertia)):
+        for new, held, history, inertia in (
+            (force, self.external_force, p.acceleration, self.integration_mass),
+            (torque, self.external_torque, p.omega_dot, self.integration_inertia),
+        ):
             new = self._zero if new is None else np.asarray(new, dtype=np.float64)
             if new.shape != (p.n, 3):
                 raise ValueError(f"external load has shape {new.shape}, expected ({p.n}, 3)")
@@ -151,14 +184,15 @@ class DemSystem:
             raise ValueError(f"DEM step {dt!r} outside (0, dt_dem = {self.dt_dem!r}]")
         self._set_external(external_force, external_torque)
         p, nb = self.particles, self.neighbours
+        external_force = self._kernel_external_force()
         predicted = False
         remaining = int(nsteps)
         while remaining > 0:
             done, status = K.advance(
                 p.position, p.velocity, p.acceleration, p.jerk, p.omega, p.omega_dot,
-                p.omega_ddot, p.radius, p.mass, p.inertia, p.kind, self.force, self.torque,
-                self.external_force, self.external_torque, self.gravity, nb.i, nb.j, nb.mstar, nb.hist, nb.state, nb.count,
-                nb.ref_pos,
+                p.omega_ddot, p.radius, self.integration_mass, self.integration_inertia, p.kind,
+                self.force, self.torque, external_force, self.external_torque, self.gravity,
+                nb.i, nb.j, nb.mstar, nb.hist, nb.state, nb.count, nb.ref_pos,
                 self.wall_y, self.wall_dir, self.wall_vel, self.wall_hist, self.wall_state,
                 self.period_x, self.period_z, nb.skin, self.law.kn_per_mass,
                 self.law.cn_per_mass, self.law.kt_ratio, self.law.friction, self.damping, dt,
@@ -207,7 +241,8 @@ class DemSystem:
         force = np.zeros((cap, 3))
         branch = np.zeros((cap, 3))
         m = K.contact_moments(
-            p.position, p.velocity, p.omega, p.radius, p.mass, p.kind, nb.i, nb.j, nb.mstar,
+            p.position, p.velocity, p.omega, p.radius, self.integration_mass, p.kind, nb.i,
+            nb.j, nb.mstar,
             nb.hist, nb.state, nb.count, self.wall_y, self.wall_dir, self.wall_vel,
             self.wall_hist, self.wall_state,
             self.period_x, self.period_z, self.law.kn_per_mass, self.law.cn_per_mass,
@@ -263,7 +298,7 @@ class DemSystem:
         for name in Particles.HISTORY:
             getattr(p, name)[:] = state["particles"][name]
         p.kind[:] = state["kind"]
-        self.neighbours.load_state_dict(state["neighbours"], p.mass, p.kind)
+        self.neighbours.load_state_dict(state["neighbours"], self.integration_mass, p.kind)
         self.wall_hist[:] = state["wall_hist"]
         self.wall_state[:] = state["wall_state"]
         self.external_force[:] = state["external_force"]

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from bedload.config import Config, Key, Section
-from bedload.coupling import CoupledModel, CouplingParameters, reduced_gravity
+from bedload.coupling import VIRTUAL_MASS_COEFFICIENT, CoupledModel, CouplingParameters, reduced_gravity
 from bedload.dem.contacts import ContactLaw
 from bedload.dem.particles import KINDS, Particles
 from bedload.dem.system import DemSystem
@@ -23,6 +23,8 @@ IBM_SECTION = Section(
         Key("forcing_subloops", int, 2, "", "forcing/Crank-Nicolson subloops per RK substep", low=1),
         Key("lubrication", bool, False, "", "normal lubrication force of Appendix D (eq. D1)"),
         Key("radius_shift", float, 0.0, "Δx", "optional hydrodynamic-radius correction of the α profile (0 = the paper's method)"),
+        Key("virtual_mass", float, VIRTUAL_MASS_COEFFICIENT, "",
+            "C_v of the virtual-mass stabilisation (docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
     ),
     doc="Immersed boundary (Sec. II A) and the optional lubrication of Appendix D.",
 )
@@ -33,7 +35,7 @@ def coupling_parameters(config: Config) -> CouplingParameters:
     return CouplingParameters(
         radius_shift=ibm["radius_shift"],
         thickness=ibm["transition_width"], forcing_subloops=ibm["forcing_subloops"],
-        lubrication=ibm["lubrication"],
+        lubrication=ibm["lubrication"], virtual_mass=ibm["virtual_mass"],
     )
 
 
