@@ -11,7 +11,9 @@
 5. hydrodynamic force and torque of eqs. (6)–(7) from the forcing and the change of the fluid
    velocity inside each grain (``bedload.ibm.loads``);
 6. DEM subcycles over Δt_k (Δt_DEM = t_col/50, a shorter remainder step last) with the
-   hydrodynamic load held while contacts and gravity are updated every DEM step. With the
+   hydrodynamic load held while contacts and gravity are updated every DEM step; with the
+   virtual-mass stabilisation (``VirtualMass``, default C_v = ``VIRTUAL_MASS_COEFFICIENT``) the
+   grains carry the extra inertia C_v ρ_f V_p and the held load the matching explicit term. With the
    optional lubrication of Appendix D on, the subcycles run one DEM step at a time and the
    lubrication force is re-evaluated every step (it is stiff: holding it would be unstable).
 
@@ -69,7 +71,8 @@ class CouplingParameters:
     virtual_mass: float = VIRTUAL_MASS_COEFFICIENT
     """C_v of the virtual-mass stabilisation (Schwarz, Kempe & Fröhlich 2015; docs/coupling.md
     "Stability"): the grains are integrated with m_p + C_v ρ_f V_p and the right-hand side gets
-    C_v ρ_f V_p times the acceleration of the previous substep. 0 = the paper's explicit scheme."""
+    C_v ρ_f V_p times the velocity change of the previous substep (``VirtualMass``).
+    0 = the paper's explicit scheme."""
 
     def __post_init__(self) -> None:
         if not self.thickness > 0:
@@ -190,7 +193,7 @@ class CoupledModel:
                 fluid_ops.fill_velocity_ghosts(fluid.grid, u_tilde)
             fluid.project(u_tilde, k, dt)                                # 4. projection
             loads = self._substep_loads(before, sums, sub_dt)            # 5. eqs. (6)-(7)
-            self._subcycle(sub_dt, self._virtual.drive(loads))           # 6. DEM subcycles
+            self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))   # 6. DEM subcycles
             self._accumulate(step_loads, loads, sub_dt / dt)
         fluid.ibm_force = self._force
         fluid.end_step(dt)
@@ -228,7 +231,7 @@ class CoupledModel:
                 dem.step(step, force + self.lubrication.forces(p.position, p.velocity, p.radius),
                          torque)
                 remaining -= step
-        self._virtual.end_substep(duration)
+        self._virtual.end_substep()
 
     def _accumulate(self, step: HydroLoads, loads: HydroLoads, weight: float) -> None:
         """Step loads = substep loads weighted by α_k (Σ α_k = 1)."""
@@ -359,16 +362,26 @@ class VirtualMass:
     The explicit coupling integrates m_p du_p/dt = F_h + F_c + F_g with F_h (eq. 6) computed
     from the fluid's response to the grain's own earlier velocity change: an explicit feedback
     that diverges once that response exceeds the grain's inertia (docs/coupling.md
-    "Stability"). The stabilised grain equation is
+    "Stability"). The stabilised grain equation over RK substep k is
 
-        (m_p + m_v) du_p/dt = F_h + F_c + F_g + m_v a*_p,      m_v = C_v ρ_f V_p,
-        (I_p + I_v) dω_p/dt = T_h + T_c + I_v α*_p,            I_v = I_p m_v / m_p,
+        (m_p + m_v) Δu_p^k = ∫(F_h + F_c + F_g) dt + m_v Δu_p^{k−1},      m_v = C_v ρ_f V_p,
+        (I_p + I_v) Δω_p^k = ∫(T_h + T_c) dt + I_v Δω_p^{k−1},            I_v = I_p m_v / m_p,
 
-    a*_p, α*_p the mean accelerations (velocity change / duration) of the previous RK substep,
-    an O(Δt) estimate of the current ones: the added terms cancel to O(Δt) and the explicit
-    gain is divided by (m_p + m_v). The DEM integrates with the larger inertia
-    (``DemSystem.set_virtual_mass``: contacts keep their t_col and restitution, gravity acts on
-    m_p); this class supplies m_v a*, I_v α* and keeps a*, α* (part of the checkpoint).
+    Δu^{k−1}, Δω^{k−1} the velocity changes of the previous substep, the explicit estimate of
+    the current ones. The added terms telescope: over a run they transfer m_v (Δu^first −
+    Δu^last), so no momentum is created, and over one step they differ from m_v Δu by O(Δt²)
+    (first order, as the coupling). The explicit gain of the fluid's response is divided by
+    m_p + m_v, and the estimate's own feedback has gain m_v/(m_p + m_v) < 1. (An acceleration
+    estimate Δu^{k−1}/Δt_{k−1} held over Δt_k instead multiplies that gain by the RK3 substep
+    ratios Δt_k/Δt_{k−1}, up to 2.5: measured to leave the ten Cate sphere oscillating 20 %
+    above its terminal velocity at C_v = 1.)
+
+    The DEM integrates with the larger inertia (``DemSystem.set_virtual_mass``: contacts keep
+    their t_col and restitution, gravity acts on m_p); this class supplies the held force
+    m_v Δu^{k−1}/Δt_k and torque I_v Δω^{k−1}/Δt_k and keeps Δu^{k−1}, Δω^{k−1} (part of the
+    checkpoint). They start at zero: a new model starts as if its grains had been held before
+    (exact for a release from rest; with the DEM's acceleration as the start value instead the
+    ten Cate sphere overshoots early, as it then keeps its undamped initial acceleration).
     ``rho_cv`` = C_v ρ_f; 0 switches it off (the paper's explicit scheme, bit for bit).
     """
 
@@ -380,47 +393,47 @@ class VirtualMass:
         self.inertia = p.inertia * self.mass / p.mass
         if self.enabled:
             dem.set_virtual_mass(self.mass)
-        # the DEM's own accelerations until a substep has been measured
-        self.acceleration = p.acceleration.copy()
-        self.angular_acceleration = p.omega_dot.copy()
+        self.velocity_change = np.zeros((p.n, 3))
+        self.omega_change = np.zeros((p.n, 3))
         self._start: tuple[np.ndarray, np.ndarray] | None = None
 
-    def drive(self, loads: HydroLoads) -> tuple[np.ndarray, np.ndarray]:
-        """Force and torque the DEM holds over a substep: F_h + m_v a*, T_h + I_v α*."""
+    def drive(self, loads: HydroLoads, duration: float) -> tuple[np.ndarray, np.ndarray]:
+        """Force and torque the DEM holds over a substep of length ``duration``:
+        F_h + m_v Δu^{k−1}/Δt_k, T_h + I_v Δω^{k−1}/Δt_k."""
         if not self.enabled:
             return loads.force, loads.torque
-        return (loads.force + self.mass[:, None] * self.acceleration,
-                loads.torque + self.inertia[:, None] * self.angular_acceleration)
+        return (loads.force + self.mass[:, None] * self.velocity_change / duration,
+                loads.torque + self.inertia[:, None] * self.omega_change / duration)
 
     def begin_substep(self) -> None:
         if self.enabled:
             p = self.dem.particles
             self._start = (p.velocity.copy(), p.omega.copy())
 
-    def end_substep(self, duration: float) -> None:
-        """a*, α* = the free grains' velocity changes over the substep just done / its length."""
-        if not self.enabled or self._start is None:
+    def end_substep(self) -> None:
+        """Δu, Δω of the free grains over the substep just done (zero for the others)."""
+        if self._start is None:
             return
         p = self.dem.particles
         free = (p.kind == FREE)[:, None]
         velocity, omega = self._start
-        self.acceleration = np.where(free, (p.velocity - velocity) / duration, 0.0)
-        self.angular_acceleration = np.where(free, (p.omega - omega) / duration, 0.0)
+        self.velocity_change = np.where(free, p.velocity - velocity, 0.0)
+        self.omega_change = np.where(free, p.omega - omega, 0.0)
         self._start = None
 
     def state(self) -> dict[str, np.ndarray]:
-        return {"acceleration": self.acceleration.copy(),
-                "angular_acceleration": self.angular_acceleration.copy()}
+        return {"velocity_change": self.velocity_change.copy(),
+                "omega_change": self.omega_change.copy()}
 
     def load_state(self, state: dict[str, Any] | None) -> None:
-        """Restore a*, α*; a checkpoint without them (written before the stabilisation
-        existed) starts from the DEM's current accelerations."""
-        p = self.dem.particles
+        """Restore Δu, Δω; a checkpoint written before the stabilisation existed has none:
+        they restart from zero (a one-substep transient of at most m_v Δu)."""
         if state is None:
-            self.acceleration, self.angular_acceleration = p.acceleration.copy(), p.omega_dot.copy()
+            self.velocity_change[:] = 0.0
+            self.omega_change[:] = 0.0
         else:
-            self.acceleration = np.array(state["acceleration"], dtype=np.float64)
-            self.angular_acceleration = np.array(state["angular_acceleration"], dtype=np.float64)
+            self.velocity_change = np.array(state["velocity_change"], dtype=np.float64)
+            self.omega_change = np.array(state["omega_change"], dtype=np.float64)
 
 
 def reduced_gravity(gravity: tuple[float, float, float], density_ratio: float) -> tuple[float, ...]:
