@@ -381,7 +381,8 @@ class VirtualMass:
     m_v Δu^{k−1}/Δt_k and torque I_v Δω^{k−1}/Δt_k and keeps Δu^{k−1}, Δω^{k−1} (part of the
     checkpoint). They start at zero: a new model starts as if its grains had been held before
     (exact for a release from rest; with the DEM's acceleration as the start value instead the
-    ten Cate sphere overshoots early, as it then keeps its undamped initial acceleration).
+    ten Cate E1 sphere was measured faster in its first steps: u = 0.57 u_∞ at t = 0.15 instead
+    of 0.53, explicit scheme 0.49).
     ``rho_cv`` = C_v ρ_f; 0 switches it off (the paper's explicit scheme, bit for bit).
     """
 
