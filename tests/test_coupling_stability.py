@@ -1,9 +1,9 @@
 """The virtual-mass stabilisation of the coupling (docs/coupling.md "Stability").
 
 Unit checks of the DEM's integration mass (contacts keep t_col and restitution, gravity acts
-on the true mass) and the regression test of issue 5: the demo bed restored just before the
-onset of the top-layer oscillation must stay bounded (it blows up within ~60 steps with the
-paper's explicit scheme, ``virtual_mass = 0``).
+on the true mass) and the regression test of issue 5: the top layer of the demo bed, kicked
+vertically, must stop ringing (with the paper's explicit scheme, ``virtual_mass = 0``, it
+keeps ringing at the edge of stability).
 """
 
 from __future__ import annotations
