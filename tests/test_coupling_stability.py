@@ -71,20 +71,18 @@ def test_virtual_mass_parameter_and_scene_defaults() -> None:
         CouplingParameters(virtual_mass=-0.5)
 
 
-def kicked_layer_response(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, virtual_mass: float,
+def kicked_layer_response(tmp_path: Path, virtual_mass: float,
                           steps: int = 16, kick: float = 1e-2) -> np.ndarray:
     """Alternating part |d_{n+1} − 2 d_n + d_{n−1}|/4 of the top bed layer's mean vertical
     velocity response d_n (kicked minus unkicked run, per kick) after an in-phase vertical kick,
     from the demo bed at t = 54.5 (``data/demo_bed_t54.5.chk.h5``, see data/README.md)."""
     from bedload import build_simulation, load_config
-    from bedload.dem import packing
 
-    monkeypatch.setattr(packing, "settle", lambda *args, **kwargs: None)  # the checkpoint replaces it
     root = Path(__file__).resolve().parents[1]
     config = load_config(root / "configs" / "demo.toml").replace(
         run={"output": str(tmp_path / "unused.h5"), "checkpoint_interval": 0.0},
-        init={"couette_max_time": 1e-9}, ibm={"virtual_mass": virtual_mass})
-    sim = build_simulation(config)
+        ibm={"virtual_mass": virtual_mass})
+    sim = build_simulation(config)  # not prepared: the checkpoint replaces the initialisation
     mean_velocity = []
     for size in (0.0, kick):
         sim.restore(DATA / "demo_bed_t54.5.chk.h5")
@@ -101,13 +99,14 @@ def kicked_layer_response(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, virtu
     return np.abs(d[2:] - 2.0 * d[1:-1] + d[:-2]) / 4.0
 
 
-def test_kicked_top_layer_oscillation_decays(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+def test_kicked_top_layer_oscillation_decays(tmp_path: Path) -> None:
     """Issue 5's mode: the top layer kicked vertically rings with period 2Δt. The paper's
-    explicit scheme (virtual_mass = 0) keeps it at ≈ 10 % of the kick for the whole 16 steps
-    (measured decay 0.995 per step: the edge of stability where other states of the same run
-    blew up); the stabilised scheme damps it below 5 % (measured 1.4 %, docs/coupling.md)."""
-    stabilised = kicked_layer_response(monkeypatch, tmp_path, VIRTUAL_MASS_COEFFICIENT)
-    explicit = kicked_layer_response(monkeypatch, tmp_path, 0.0)
+    explicit scheme (virtual_mass = 0, the default) keeps it at ≈ 10 % of the kick for the whole
+    16 steps (measured decay 0.995 per step: the edge of stability where other states of the
+    same run blew up); the stabilisation with C_v = 1 damps it below 5 % (measured 1.4 %,
+    docs/coupling.md)."""
+    stabilised = kicked_layer_response(tmp_path, 1.0)
+    explicit = kicked_layer_response(tmp_path, 0.0)
     assert explicit[-4:].mean() > 0.05  # the data still probe the instability
     assert stabilised[-4:].mean() < 0.05
     assert stabilised[-4:].mean() < 0.3 * explicit[-4:].mean()

@@ -49,8 +49,10 @@ Zick & Homsy's K at φ = 0.064, d/Δx = 9.93, 2 forcing subloops, Δt ν/Δx² =
 shift 0, 2.974 at 0.25, linear interpolation to 2.810; docs/ibm.md). Off by default."""
 
 
-VIRTUAL_MASS_COEFFICIENT = 1.0
-"""Default C_v of the virtual-mass stabilisation (measured choice, docs/coupling.md "Stability")."""
+VIRTUAL_MASS_COEFFICIENT = 0.0
+"""Default C_v of the virtual-mass stabilisation: 0, the paper's explicit scheme. C_v = 1 damps
+the bedload scene's top-layer instability without curing it (docs/coupling.md "Stability");
+every validation record is of the default, so the default changes only with all of them."""
 
 
 @dataclass(frozen=True)
@@ -517,9 +519,11 @@ def initialise_bedload(model: CoupledModel, config: Any) -> None:
 
     fluid, dem, derived, init = model.fluid, model.dem, config.derived, config["init"]
     g = derived["g"]
-    reduced = dem.gravity.copy()
+    reduced, virtual = dem.gravity.copy(), dem.virtual_mass.copy()
     dem.gravity[:] = (0.0, -g, 0.0)
+    dem.set_virtual_mass(np.zeros_like(virtual))  # dry settling: no fluid, no added inertia
     packing.settle(dem, g, init["settle_tolerance"], max_time=init["settle_max_time"] / math.sqrt(g))
+    dem.set_virtual_mass(virtual)
     dem.gravity[:] = reduced
     model.place_markers()
     p = dem.particles

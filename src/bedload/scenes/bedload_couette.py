@@ -117,7 +117,7 @@ IBM = Section(
         Key("forcing_subloops", int, 2, "", "forcing/Crank-Nicolson subloops per RK substep",
             low=1),
         # default = bedload.coupling.VIRTUAL_MASS_COEFFICIENT (tests/test_coupling_stability.py)
-        Key("virtual_mass", float, 1.0, "", "C_v of the virtual-mass stabilisation "
+        Key("virtual_mass", float, 0.0, "", "C_v of the virtual-mass stabilisation "
             "(docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
     ),
     doc="Immersed boundary (Sec. II A).",
