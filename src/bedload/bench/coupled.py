@@ -107,7 +107,7 @@ def _instrument(model: CoupledModel, phases: dict[str, float]) -> None:
 
     for name in ("explicit_rhs_and_predictor", "viscous_solve", "project"):
         timed(model.fluid, name, "fluid")
-    timed(model, "_place", "ibm_forcing")
+    timed(model, "place_markers", "ibm_forcing")
     timed(model.ibm, "add_forcing", "ibm_forcing")
     timed(model.ibm, "field_moments", "loads")
     timed(model, "_subcycle", "dem")

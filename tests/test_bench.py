@@ -1,0 +1,17 @@
+"""The benchmark scenes run in their quick form (nothing saved; no wall time is asserted)."""
+
+from __future__ import annotations
+
+import pytest
+
+from bedload.bench import run_bench
+
+
+@pytest.mark.parametrize("scene", ["coupled", "fft"])
+def test_quick_bench_scene_runs(scene, tmp_path):
+    result = run_bench([scene], quick=True, directory=tmp_path)
+    entries = result["scenes"]
+    assert entries and all(e["scene"] == scene for e in entries)
+    assert not list(tmp_path.iterdir())  # quick runs write no result file
+    if scene == "coupled":
+        assert all(set(e["breakdown"]) >= {"fluid", "ibm_forcing", "dem"} for e in entries)
