@@ -20,17 +20,15 @@ are moved to the right-hand side by the caller.
 The x and z axes are always transformed. A walled y axis is solved by a batched tridiagonal
 sweep (``_kernels.tridiagonal_y``) on spectra laid out (kx, y, kz) with kz innermost; a
 periodic y axis is transformed too and the solve is a division. Transforms come from
-``numpy.fft`` into preallocated buffers (periodic axes; with ``workers`` > 1 the batch of
-transforms is split along an axis that is not transformed there, one slab per thread: numpy's
-FFT releases the GIL and every 1-D transform is computed alone, so the result is the same) and
-``scipy.fft`` (DCT/DST, with ``workers`` threads), chosen by measurement (docs/fluid.md).
+``numpy.fft`` into preallocated buffers (periodic axes, one thread: splitting them over threads
+by slabs was measured slower on the quiet 2-core machine, docs/fluid.md) and ``scipy.fft``
+(DCT/DST, with ``workers`` threads), chosen by measurement (docs/fluid.md).
 No iteration anywhere.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Sequence
 
 import numpy as np
 import scipy.fft as sfft
@@ -39,9 +37,6 @@ from bedload.fluid import _kernels as K
 
 KINDS = ("periodic", "neumann", "dirichlet_cell", "dirichlet_face")
 END_CODE = {"neumann": 1.0, "dirichlet_cell": 3.0, "dirichlet_face": 2.0}
-SPLIT_MIN_POINTS = 1 << 16
-"""Fewest unknowns per thread for which the periodic transforms are split over threads (below,
-the thread hand-off costs more than it saves)."""
 _REAL_TRANSFORM = {
     "neumann": (sfft.dct, sfft.idct, 2),
     "dirichlet_cell": (sfft.dst, sfft.idst, 2),
@@ -141,14 +136,6 @@ class TransformSolver:
         self._lo = np.zeros(3, np.int64)
         self._hi = np.array(self.spectral_shape, np.int64)
         self._zero_mode = all(kinds[a] in ("periodic", "neumann") for a in range(3))
-        self._slabs, self._pool = [(slice(None),) * 3], None
-        batch = [a for a in range(3) if a not in self.periodic_axes]
-        big = np.prod(self.unknown_shape) >= SPLIT_MIN_POINTS * self.workers
-        if self.complex and self.workers > 1 and batch and big and self.unknown_shape[batch[0]] >= self.workers:
-            edges = np.linspace(0, self.unknown_shape[batch[0]], self.workers + 1).astype(int)
-            self._slabs = [tuple(slice(lo, hi) if a == batch[0] else slice(None) for a in range(3))
-                           for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
-            self._pool = ThreadPoolExecutor(self.workers, thread_name_prefix="bedload-fft")
         self._lam_sum = None
         if not self.y_tridiagonal:
             self._lam_sum = self.lam[0][:, None, None] + self.lam[1][None, :, None] + self.lam[2][None, None, :]
@@ -160,9 +147,7 @@ class TransformSolver:
             fwd, _, typ = _REAL_TRANSFORM[self.kinds[a]]
             x = fwd(x, type=typ, axis=a, workers=self.workers)
         if self.periodic_axes:
-            axes, source, spectrum = self.periodic_axes, x, self._spectrum
-            self._by_slab(lambda sl: np.fft.rfftn(source[sl], axes=axes, out=spectrum[sl]))
-            x = spectrum
+            x = np.fft.rfftn(x, axes=self.periodic_axes, out=self._spectrum)
         return x
 
     def backward(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -170,10 +155,8 @@ class TransformSolver:
         periodic, else a new array)."""
         if self.periodic_axes:
             sizes = [self.unknown_shape[a] for a in self.periodic_axes]
-            axes, spectrum = self.periodic_axes, x
             physical = out if out is not None and not self.real_axes else self._physical
-            self._by_slab(lambda sl: np.fft.irfftn(spectrum[sl], s=sizes, axes=axes, out=physical[sl]))
-            x = physical
+            x = np.fft.irfftn(x, s=sizes, axes=self.periodic_axes, out=physical)
         for a in reversed(self.real_axes):
             _, bwd, typ = _REAL_TRANSFORM[self.kinds[a]]
             x = bwd(x, type=typ, axis=a, workers=self.workers)
@@ -181,14 +164,6 @@ class TransformSolver:
             out[...] = x
             x = out
         return x
-
-    def _by_slab(self, transform: Callable[[tuple[slice, ...]], object]) -> None:
-        """``transform(slab)`` for each slab of the batch axis (on the threads if there are several)."""
-        if self._pool is None:
-            transform(self._slabs[0])
-        else:
-            for _ in self._pool.map(transform, self._slabs):
-                pass
 
     def solve(self, r: np.ndarray, s: float, c: float, out: np.ndarray | None = None) -> np.ndarray:
         """φ with ``(s − c Δx²∇²_h) φ = r``; for a singular problem (s = 0 with only periodic
