@@ -64,6 +64,8 @@ class CouplingParameters:
     forcing_subloops: int = 2
     lubrication: bool = False
     lubrication_roughness: float = 4e-4
+    lubrication_cutoff: float = 0.0
+    """δ_c (cells) of the resolved-gap lubrication correction (docs/ibm.md); 0 = the paper's D1."""
     max_overlap: float = 0.1
     """Largest grain overlap (fraction of the mean diameter) before the run is stopped."""
     markers_every_substep: bool = True
@@ -81,6 +83,8 @@ class CouplingParameters:
     def __post_init__(self) -> None:
         if not self.thickness > 0:
             raise ConfigError(f"ibm.thickness = {self.thickness!r}: expected a positive number of cells")
+        if not self.lubrication_cutoff >= 0:
+            raise ConfigError(f"lubrication cut-off {self.lubrication_cutoff!r}: expected >= 0 cells")
         if self.forcing_subloops < 1:
             raise ConfigError(f"ibm.forcing_subloops = {self.forcing_subloops!r}: expected >= 1")
         if not (self.virtual_mass >= 0 and math.isfinite(self.virtual_mass)):
@@ -163,9 +167,9 @@ class CoupledModel:
         self.lubrication = None
         if params.lubrication:
             walls = None if grid.periodic[1] else (0.0, grid.box[1])
-            self.lubrication = Lubrication(
-                fluid.viscosity, params.lubrication_roughness, grid.box, tuple(grid.periodic), walls
-            )
+            cutoff = params.lubrication_cutoff * grid.dx if params.lubrication_cutoff > 0 else None
+            self.lubrication = Lubrication(fluid.viscosity, params.lubrication_roughness, grid.box,
+                                           tuple(grid.periodic), walls, cutoff)
         count = dem.particles.n
         self.loads = HydroLoads.zeros(count)
         self._virtual = VirtualMass(dem, params.virtual_mass * fluid.density)

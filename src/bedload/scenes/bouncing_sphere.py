@@ -67,11 +67,10 @@ def bouncing_model(stokes: float, reynolds: float, box, start_gap: float, cells_
     cells = tuple(round(b * cells_per_d) for b in box)
     grid = Grid(cells, 1.0 / cells_per_d, (True, False, True))
     centre = np.array([[0.5 * grid.box[0], 0.5 + start_gap, 0.5 * grid.box[2]]])
+    params = replace(params, lubrication_cutoff=lubrication_cutoff)
     model = coupled_model(grid, nu, params, [1.0], centre, ["free"], density_ratio=r,
                           gravity=(0.0, -g, 0.0), law=ContactLaw(restitution, t_col), walls_y=True,
                           velocity=np.array([[0.0, -1.0, 0.0]]))
-    if model.lubrication is not None and lubrication_cutoff > 0.0:
-        model.lubrication = replace(model.lubrication, cutoff=lubrication_cutoff * grid.dx)
     return model
 
 
