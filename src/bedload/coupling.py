@@ -185,11 +185,14 @@ class CoupledModel:
         fluid, dem, p = self.fluid, self.dem, self.dem.particles
         step_loads = HydroLoads.zeros(p.n)
         fluid.begin_step()
+        after = None
         for k in range(3):
             sub_dt = fluid.substep_dt(k, dt)
             if k > 0 and self.params.markers_every_substep:
-                self.place_markers()                                            # 1. markers
-            before = self.ibm.field_moments(fluid.velocity)
+                self.place_markers()                                     # 1. markers
+                after = None
+            # with the markers unmoved, the last substep's end moments are this one's start
+            before = after if after is not None else self.ibm.field_moments(fluid.velocity)
             rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)       # 2. predictor
             sums = ForcingSums.zeros(p.n)
             for f in self._force:
@@ -199,7 +202,8 @@ class CoupledModel:
                 u_tilde = fluid.viscous_solve(rhs, k, dt, self._force)
                 fluid_ops.fill_velocity_ghosts(fluid.grid, u_tilde)
             fluid.project(u_tilde, k, dt)                                # 4. projection
-            loads = self._substep_loads(before, sums, sub_dt)            # 5. eqs. (6)-(7)
+            after = self.ibm.field_moments(fluid.velocity)
+            loads = self._substep_loads(before, after, sums, sub_dt)     # 5. eqs. (6)-(7)
             self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))   # 6. DEM subcycles
             self._accumulate(step_loads, loads, sub_dt / dt)
         fluid.ibm_force = self._force
@@ -214,8 +218,8 @@ class CoupledModel:
         p = self.dem.particles
         self.ibm.place(p.position, p.radius + self.params.radius_shift * self.fluid.grid.dx)
 
-    def _substep_loads(self, before: FieldMoments, sums: ForcingSums, sub_dt: float) -> HydroLoads:
-        after = self.ibm.field_moments(self.fluid.velocity)
+    def _substep_loads(self, before: FieldMoments, after: FieldMoments, sums: ForcingSums,
+                       sub_dt: float) -> HydroLoads:
         rate = FieldMoments(
             (after.integral - before.integral) / sub_dt,
             (after.angular - before.angular) / sub_dt,
