@@ -8,8 +8,6 @@ keeps ringing at the edge of stability).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -19,8 +17,8 @@ from bedload.dem.particles import Particles
 from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
 from bedload.errors import ConfigError
+from bedload.validation.cases.stability_bed import SCHEMES, kicked_layer_response
 
-DATA = Path(__file__).resolve().parent / "data"
 LAW = ContactLaw(restitution=0.7, t_col=1e-2, kt_ratio=0.2857, friction=0.25)
 
 
@@ -71,42 +69,51 @@ def test_virtual_mass_parameter_and_scene_defaults() -> None:
         CouplingParameters(virtual_mass=-0.5)
 
 
-def kicked_layer_response(tmp_path: Path, virtual_mass: float,
-                          steps: int = 16, kick: float = 1e-2) -> np.ndarray:
-    """Alternating part |d_{n+1} − 2 d_n + d_{n−1}|/4 of the top bed layer's mean vertical
-    velocity response d_n (kicked minus unkicked run, per kick) after an in-phase vertical kick,
-    from the demo bed at t = 54.5 (``data/demo_bed_t54.5.chk.h5``, see data/README.md)."""
-    from bedload import build_simulation, load_config
-
-    root = Path(__file__).resolve().parents[1]
-    config = load_config(root / "configs" / "demo.toml").replace(
-        run={"output": str(tmp_path / "unused.h5"), "checkpoint_interval": 0.0},
-        ibm={"virtual_mass": virtual_mass})
-    sim = build_simulation(config)  # not prepared: the checkpoint replaces the initialisation
-    mean_velocity = []
-    for size in (0.0, kick):
-        sim.restore(DATA / "demo_bed_t54.5.chk.h5")
-        p = sim.model.dem.particles
-        layer = (p.kind == 1) & (p.position[:, 1] > 4.0) & (p.position[:, 1] < 5.4)
-        p.velocity[layer, 1] += size
-        history = []
-        for _ in range(steps):
-            sim.model.time_step(0.01)
-            assert sim.model.health() is None
-            history.append(p.velocity[layer, 1].mean())
-        mean_velocity.append(np.array(history))
-    d = (mean_velocity[1] - mean_velocity[0]) / kick
-    return np.abs(d[2:] - 2.0 * d[1:-1] + d[:-2]) / 4.0
-
-
-def test_kicked_top_layer_oscillation_decays(tmp_path: Path) -> None:
+def test_kicked_top_layer_oscillation_decays() -> None:
     """Issue 5's mode: the top layer kicked vertically rings with period 2Δt. The paper's
     explicit scheme (virtual_mass = 0, the default) keeps it at ≈ 10 % of the kick for the whole
     16 steps (measured decay 0.995 per step: the edge of stability where other states of the
     same run blew up); the stabilisation with C_v = 1 damps it below 5 % (measured 1.4 %,
-    docs/coupling.md)."""
-    stabilised = kicked_layer_response(tmp_path, 1.0)
-    explicit = kicked_layer_response(tmp_path, 0.0)
+    docs/coupling.md). ``stability_kicked_bed`` maps the same response over schemes and Δt."""
+    stabilised, problem = kicked_layer_response(SCHEMES["virtual mass C_v=1"], 0.01, steps=16)
+    assert problem is None
+    explicit, problem = kicked_layer_response(SCHEMES["paper (2 subloops)"], 0.01, steps=16)
+    assert problem is None
     assert explicit[-4:].mean() > 0.05  # the data still probe the instability
     assert stabilised[-4:].mean() < 0.05
     assert stabilised[-4:].mean() < 0.3 * explicit[-4:].mean()
+
+
+def test_subloop_projection_leaves_a_divergence_free_field_and_updates_rhs_and_pressure() -> None:
+    """``FluidModel.project_subloop``: u* becomes divergence-free, and the right-hand side loses
+    the same α_kΔt Gφ as u* while p gains φ (so the next Crank–Nicolson solve starts from the
+    updated pressure)."""
+    from bedload.fluid import operators as ops
+    from bedload.fluid.model import FluidModel
+    from bedload.fluid.stepper import ALPHA
+    from bedload.grid import Grid
+
+    zero = (0.0, 0.0, 0.0)
+    grid = Grid((8, 10, 6), 0.1, (True, False, True), ((zero, zero), (zero, (1.0, 0.0, 0.0)), (zero, zero)))
+    fluid = FluidModel(grid, 0.05, 1.0, scheme="y", cfl=0.5)
+    rng = np.random.default_rng(3)
+    u_star = [rng.normal(size=grid.shape) for _ in range(3)]
+    rhs = [rng.normal(size=grid.shape) for _ in range(3)]
+    ops.fill_velocity_ghosts(grid, u_star)
+    u_before, rhs_before = [a.copy() for a in u_star], [a.copy() for a in rhs]
+    p_before = fluid.pressure.copy()
+    dt, k = 0.01, 1
+    fluid.project_subloop(u_star, rhs, k, dt)
+    divergence = ops.divergence(grid, u_star)
+    assert np.max(np.abs(divergence)) < 1e-11 * np.max(np.abs(ops.divergence(grid, u_before)))
+    phi = fluid.pressure - p_before
+    coef = ALPHA[k] * dt / grid.dx
+    inner = (slice(1, -1),) * 3
+    for c in range(3):
+        step = [0, 0, 0]
+        step[c] = 1
+        below = tuple(slice(1 - s, phi.shape[a] - 1 - s) for a, s in enumerate(step))
+        gradient = coef * (phi[inner] - phi[below])
+        removed = (u_before[c] - u_star[c])[inner]
+        np.testing.assert_allclose(removed, gradient, rtol=0, atol=1e-12 * np.max(np.abs(gradient)))
+        np.testing.assert_allclose((rhs_before[c] - rhs[c])[inner], removed, rtol=0, atol=1e-15)

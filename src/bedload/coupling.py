@@ -7,7 +7,9 @@
 2. fluid predictor without particles (explicit terms and predictor in one pass;
    ``FluidModel.explicit_rhs_and_predictor``);
 3. ``forcing_subloops`` times: IBM force increment of eq. (3) from the current predictor →
-   unsteady Stokes (Crank–Nicolson) solve with the accumulated force → predictor updated;
+   unsteady Stokes (Crank–Nicolson) solve with the accumulated force → predictor updated
+   (with ``subloop_projection``, and for every subloop but the last: → projected, pressure
+   updated);
 4. projection (divergence-free u^k, p^k);
 5. hydrodynamic force and torque of eqs. (6)–(7) from the forcing and the change of the fluid
    velocity inside each grain (``bedload.ibm.loads``);
@@ -68,6 +70,11 @@ class CouplingParameters:
     """δ_c (cells) of the resolved-gap lubrication correction (docs/ibm.md); 0 = the paper's D1."""
     max_overlap: float = 0.1
     """Largest grain overlap (fraction of the mean diameter) before the run is stopped."""
+    subloop_projection: bool = False
+    """End every forcing subloop but the last with a projection (``FluidModel.project_subloop``):
+    the next subloop forces the divergence-free field, so the imposed motion survives the
+    substep (docs/coupling.md "Stability"). False = the paper's subloop (forcing and
+    Crank–Nicolson only)."""
     markers_every_substep: bool = True
     """Rebuild markers at every RK substep (default) or once per fluid step (faster; the markers
     then lag the grains by up to their displacement over the step, <= CFL·Δx)."""
@@ -197,10 +204,12 @@ class CoupledModel:
             sums = ForcingSums.zeros(p.n)
             for f in self._force:
                 f.fill(0.0)
-            for _ in range(self.params.forcing_subloops):                # 3. forcing subloops
+            for loop in range(self.params.forcing_subloops):             # 3. forcing subloops
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
                 u_tilde = fluid.viscous_solve(rhs, k, dt, self._force)
                 fluid_ops.fill_velocity_ghosts(fluid.grid, u_tilde)
+                if self.params.subloop_projection and loop < self.params.forcing_subloops - 1:
+                    fluid.project_subloop(u_tilde, rhs, k, dt)
             fluid.project(u_tilde, k, dt)                                # 4. projection
             after = self.ibm.field_moments(fluid.velocity)
             loads = self._substep_loads(before, after, sums, sub_dt)     # 5. eqs. (6)-(7)
@@ -512,6 +521,7 @@ def build_bedload_simulation(config: Any) -> Any:
     params = CouplingParameters(thickness=config["ibm"]["transition_width"],
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
                                 virtual_mass=config["ibm"]["virtual_mass"],
+                                subloop_projection=config["ibm"]["subloop_projection"],
                                 lubrication=dem_cfg["lubrication"])
     model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
     sim = Simulation(model, run["t_end"], run["dt_max"], **checkpointing(config),

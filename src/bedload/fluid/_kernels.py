@@ -108,6 +108,16 @@ def _cn_terms(uc, i, j, k, c0, c1, c2):  # pragma: no cover - numba
             + c2 * (uc[i, j, k + 1] - 2.0 * f + uc[i, j, k - 1]))
 
 
+@njit(cache=True, inline="always")
+def _subtract_gradient_at(u, v, w, phi, i, j, k, coef):  # pragma: no cover - numba
+    """u_c(P) −= coef · [φ(P) − φ(P − e_c)] for the three components at cell index P; φ(P)."""
+    f = phi[i, j, k]
+    u[i, j, k] -= coef * (f - phi[i - 1, j, k])
+    v[i, j, k] -= coef * (f - phi[i, j - 1, k])
+    w[i, j, k] -= coef * (f - phi[i, j, k - 1])
+    return f
+
+
 @njit(cache=True, parallel=True)
 def project_velocity(u, v, w, p, phi, cells, coef):  # pragma: no cover - numba
     """u_c −= coef · [φ(P) − φ(P − e_c)] for the three components and p += φ, over every cell
@@ -116,11 +126,16 @@ def project_velocity(u, v, w, p, phi, cells, coef):  # pragma: no cover - numba
     for i in prange(1, cells[0] + 1):
         for j in range(1, cells[1] + 1):
             for k in range(1, cells[2] + 1):
-                f = phi[i, j, k]
-                u[i, j, k] -= coef * (f - phi[i - 1, j, k])
-                v[i, j, k] -= coef * (f - phi[i, j - 1, k])
-                w[i, j, k] -= coef * (f - phi[i, j, k - 1])
-                p[i, j, k] += f
+                p[i, j, k] += _subtract_gradient_at(u, v, w, phi, i, j, k, coef)
+
+
+@njit(cache=True, parallel=True)
+def subtract_gradient(u, v, w, phi, cells, coef):  # pragma: no cover - numba
+    """``project_velocity`` without the pressure update (a right-hand side's pressure term)."""
+    for i in prange(1, cells[0] + 1):
+        for j in range(1, cells[1] + 1):
+            for k in range(1, cells[2] + 1):
+                _subtract_gradient_at(u, v, w, phi, i, j, k, coef)
 
 
 @njit(cache=True, parallel=True)

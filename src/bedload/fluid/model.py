@@ -201,6 +201,20 @@ class FluidModel:
         self.velocity = list(u_star)
         self._substep_start += sub_dt
 
+    def project_subloop(self, u_star: Field3, rhs: Field3, k: int, dt: float) -> None:
+        """The projection that ends a forcing subloop other than the last (the coupling's
+        ``subloop_projection``, docs/coupling.md): φ from D u*, then u* and ``rhs`` lose
+        α_kΔt Gφ and p gains φ, so the next subloop forces the projected u* and solves
+        Crank–Nicolson from the updated pressure; the substep's final projection adds its own
+        φ (p^k = p^{k−1} + Σ φ). ``u_star`` stays the caller's array (ghosts filled)."""
+        sub_dt = ALPHA[k] * dt
+        phi = self.solve_pressure(u_star, k, dt)
+        coef = sub_dt / self.grid.dx
+        K.project_velocity(u_star[0], u_star[1], u_star[2], self.pressure, phi, self._cells, coef)
+        K.subtract_gradient(rhs[0], rhs[1], rhs[2], phi, self._cells, coef)
+        ops.fill_scalar_ghosts(self.grid, self.pressure)
+        ops.fill_velocity_ghosts(self.grid, u_star)
+
     def project(self, u_star: Field3, k: int, dt: float) -> None:
         """Make ``u_star`` divergence-free, update the pressure; it becomes ``model.velocity``."""
         self.correct(u_star, self.solve_pressure(u_star, k, dt), k, dt)

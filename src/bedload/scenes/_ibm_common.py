@@ -25,6 +25,8 @@ IBM_SECTION = Section(
         Key("radius_shift", float, 0.0, "Δx", "optional hydrodynamic-radius correction of the α profile (0 = the paper's method)"),
         Key("virtual_mass", float, VIRTUAL_MASS_COEFFICIENT, "",
             "C_v of the virtual-mass stabilisation (docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
+        Key("subloop_projection", bool, False, "", "end each forcing subloop but the last with "
+            "a projection (docs/coupling.md \"Stability\"; false = the paper's subloop)"),
     ),
     doc="Immersed boundary (Sec. II A) and the optional lubrication of Appendix D.",
 )
@@ -36,6 +38,7 @@ def coupling_parameters(config: Config) -> CouplingParameters:
         radius_shift=ibm["radius_shift"],
         thickness=ibm["transition_width"], forcing_subloops=ibm["forcing_subloops"],
         lubrication=ibm["lubrication"], virtual_mass=ibm["virtual_mass"],
+        subloop_projection=ibm["subloop_projection"],
     )
 
 

@@ -119,6 +119,8 @@ IBM = Section(
         # default = bedload.coupling.VIRTUAL_MASS_COEFFICIENT (tests/test_coupling_stability.py)
         Key("virtual_mass", float, 0.0, "", "C_v of the virtual-mass stabilisation "
             "(docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
+        Key("subloop_projection", bool, False, "", "end each forcing subloop but the last with "
+            "a projection (docs/coupling.md \"Stability\"; false = the paper's subloop)"),
     ),
     doc="Immersed boundary (Sec. II A).",
 )

@@ -1,0 +1,109 @@
+"""Stability of the coupling in a dense bed (issue 5): the kicked top layer of the demo bed.
+
+The column runs of ``stability.py`` probe one grain; the coupling also fails collectively in a
+dense bed (docs/coupling.md "Stability"). This case starts from the demo bed
+(``configs/demo.toml``: d/Δx = 5, r = 2.5, Re_p = 1, θ = 0.67) at t = 54.5/Γ̇, the checkpoint
+``tests/data/demo_bed_t54.5.chk.h5`` (its README says how it was made), gives the grains of
+the top layer (4.0 < y < 5.4 d) a vertical velocity kick δ = 0.01 Γ̇d and steps the coupled
+model with a fixed Δt, once with and once without the kick. With d_n the kicked minus the
+unkicked mean vertical velocity of the layer after step n, divided by δ, the alternating part
+a_n = |d_{n+1} − 2 d_n + d_{n−1}| / 4 measures the mode that grows in the unstable runs (the
+layer oscillating in phase with period 2Δt).
+
+A run is *stable* when it stays healthy for ``STEPS`` steps and the ringing decays: the mean of
+a_n over the last 4 steps is below its mean over the first 4 (``decay`` < 1, also recorded).
+Varied: the coupling scheme (the paper's forcing subloop; the virtual-mass stabilisation
+C_v = 1; the subloop ended by a projection, ``subloop_projection``, with 2 and 3 subloops) and
+Δt (the demo's dt_max = 0.01/Γ̇ and two halvings; the instability does not shrink with Δt).
+The code accepts every one of these configurations (a run that goes unstable stops with a
+message and keeps its last good checkpoint), so the expected value of every record is 1
+(stable): an unstable record is a configuration the code lets a user run. The quick form runs
+the two configurations of the bedload scene's default scheme at Δt = 0.005 and 0.0025.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bedload.validation import Record, compare, validation_case
+
+ROOT = Path(__file__).resolve().parents[4]
+CHECKPOINT = ROOT / "tests" / "data" / "demo_bed_t54.5.chk.h5"
+KICK = 1e-2
+STEPS = 24
+SCHEMES: dict[str, dict[str, Any]] = {
+    "paper (2 subloops)": {"forcing_subloops": 2, "subloop_projection": False, "virtual_mass": 0.0},
+    "virtual mass C_v=1": {"forcing_subloops": 2, "subloop_projection": False, "virtual_mass": 1.0},
+    "subloop projection, 2": {"forcing_subloops": 2, "subloop_projection": True, "virtual_mass": 0.0},
+    "subloop projection, 3": {"forcing_subloops": 3, "subloop_projection": True, "virtual_mass": 0.0},
+}
+TIME_STEPS = (0.01, 0.005, 0.0025)
+QUICK = (("subloop projection, 3", 0.005), ("subloop projection, 3", 0.0025))
+SOURCE = ("criterion: healthy and the kicked layer's alternating response decays over "
+          f"{STEPS} steps (module docstring)")
+
+
+def kicked_layer_response(ibm: dict[str, Any], dt: float, steps: int = STEPS,
+                          kick: float = KICK) -> tuple[np.ndarray, str | None]:
+    """(a_n, problem) of the demo bed's top layer kicked vertically (module docstring), with
+    the ``[ibm]`` settings ``ibm`` and a fixed Δt ``dt``; ``problem`` is the model's health
+    message if a run went unhealthy (a_n then stops there)."""
+    from bedload import build_simulation, load_config
+
+    with tempfile.TemporaryDirectory() as scratch:
+        config = load_config(ROOT / "configs" / "demo.toml").replace(
+            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm)
+        sim = build_simulation(config)  # not prepared: the checkpoint replaces the initialisation
+        histories = []
+        for size in (0.0, kick):
+            sim.restore(CHECKPOINT)
+            p = sim.model.dem.particles
+            layer = (p.kind == 1) & (p.position[:, 1] > 4.0) & (p.position[:, 1] < 5.4)
+            p.velocity[layer, 1] += size
+            history = []
+            for _ in range(steps):
+                sim.model.time_step(dt)
+                problem = sim.model.health()
+                if problem is not None:
+                    return np.array([]), problem
+                history.append(p.velocity[layer, 1].mean())
+            histories.append(np.array(history))
+    d = (histories[1] - histories[0]) / kick
+    return np.abs(d[2:] - 2.0 * d[1:-1] + d[:-2]) / 4.0, None
+
+
+def ringing_decay(alternating: np.ndarray) -> float:
+    """Mean alternating response of the last 4 steps over that of the first 4."""
+    return float(alternating[-4:].mean() / alternating[:4].mean())
+
+
+@validation_case(
+    "stability_kicked_bed",
+    title="Coupling stability of a dense bed: the kicked top layer of the demo bed",
+    reference_source=SOURCE,
+    tolerance_note="stable (1) expected for every configuration: the code accepts them all",
+    topic="stability",
+    quick={"runs": [f"{s}, dt={dt:g}" for s, dt in QUICK]},
+    full={"schemes": list(SCHEMES), "dt": list(TIME_STEPS)},
+)
+def kicked_bed(quick: bool) -> list[Record]:
+    runs = QUICK if quick else [(s, dt) for s in SCHEMES for dt in TIME_STEPS]
+    records = []
+    for scheme, dt in runs:
+        start = time.perf_counter()
+        alternating, problem = kicked_layer_response(SCHEMES[scheme], dt)
+        wall = time.perf_counter() - start
+        decay = ringing_decay(alternating) if problem is None else None
+        stable = decay is not None and decay < 1.0
+        records.append(compare(
+            "stability_kicked_bed", "stable", "range", 1.0 if stable else 0.0, [1.0, 1.0], None,
+            SOURCE, resolution=5, wall_s=wall,
+            parameters={"dt": dt, "scheme": scheme, "decay": None if decay is None else round(decay, 4),
+                        "problem": problem or ""},
+        ))
+    return records
