@@ -194,25 +194,54 @@ def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mod
     ``per_mode``: the factorisation has one entry per (i, k) (spectral space); otherwise a single
     one (i = k = 0) serves every column (physical space, where the operator does not vary).
     Forward sweep ``x_j = (r_j − off·x_{j−1})/pivot_j``, back substitution
-    ``x_j −= cp_j x_{j+1}``; k is innermost, so both sweeps vectorise over the modes.
+    ``x_j −= cp_j x_{j+1}``; k is innermost, so both sweeps vectorise over the modes. In
+    physical space each row's pivot and ``cp`` are read once per row, outside the k loop
+    (with an index that varies with k the loop does not vectorise).
     """
     j0, j1 = lo[1], hi[1]
-    b = 1 if per_mode else 0
     for i in prange(lo[0], hi[0]):
-        fi = (i - lo[0]) * b
-        last = b_hi if j1 - j0 == 1 else 0.0
-        for k in range(lo[2], hi[2]):
-            rhs = r[i, j0, k] + force_coef * force[i, j0, k]
-            x[i, j0, k] = (rhs + b_lo + last) * inv_den[fi, 0, (k - lo[2]) * b]
-        for j in range(j0 + 1, j1):
+        fi = i - lo[0] if per_mode else 0
+        for j in range(j0, j1):
             extra = b_hi if j == j1 - 1 else 0.0
-            for k in range(lo[2], hi[2]):
-                fk = (k - lo[2]) * b
-                rhs = r[i, j, k] + force_coef * force[i, j, k]
-                x[i, j, k] = (rhs + extra - off * x[i, j - 1, k]) * inv_den[fi, j - j0, fk]
+            if per_mode:
+                _forward_row_modes(r, force, force_coef, x, inv_den, off, i, j, j0, lo[2], hi[2], fi,
+                                   b_lo, extra)
+            else:
+                _forward_row(r, force, force_coef, x, inv_den[0, j - j0, 0], off, i, j, j0, lo[2], hi[2],
+                             b_lo, extra)
         for j in range(j1 - 2, j0 - 1, -1):
-            for k in range(lo[2], hi[2]):
-                x[i, j, k] -= cp[fi, j - j0, (k - lo[2]) * b] * x[i, j + 1, k]
+            if per_mode:
+                for k in range(lo[2], hi[2]):
+                    x[i, j, k] -= cp[fi, j - j0, k - lo[2]] * x[i, j + 1, k]
+            else:
+                c = cp[0, j - j0, 0]
+                for k in range(lo[2], hi[2]):
+                    x[i, j, k] -= c * x[i, j + 1, k]
+
+
+@njit(cache=True, inline="always")
+def _forward_row(r, force, force_coef, x, pivot, off, i, j, j0, k0, k1, b_lo, extra):  # pragma: no cover
+    """Forward sweep of row j of column slab i with one pivot for every column (``b_lo`` added
+    on the first row, ``extra`` on this one)."""
+    if j == j0:
+        for k in range(k0, k1):
+            x[i, j, k] = (r[i, j, k] + force_coef * force[i, j, k] + b_lo + extra) * pivot
+    else:
+        for k in range(k0, k1):
+            x[i, j, k] = (r[i, j, k] + force_coef * force[i, j, k] + extra - off * x[i, j - 1, k]) * pivot
+
+
+@njit(cache=True, inline="always")
+def _forward_row_modes(r, force, force_coef, x, inv_den, off, i, j, j0, k0, k1, fi, b_lo, extra):  # pragma: no cover
+    """Forward sweep of row j of slab i with one pivot per mode (i, k) (``b_lo``, ``extra`` as
+    in ``_forward_row``)."""
+    for k in range(k0, k1):
+        rhs = r[i, j, k] + force_coef * force[i, j, k]
+        if j == j0:
+            rhs = rhs + b_lo + extra
+        else:
+            rhs = rhs + extra - off * x[i, j - 1, k]
+        x[i, j, k] = rhs * inv_den[fi, j - j0, k - k0]
 
 
 @njit(cache=True, parallel=True)

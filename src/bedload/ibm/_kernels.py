@@ -62,6 +62,10 @@ OVERLAP_MARGIN = 0.01
 """Safety margin (in h) of the overlap test that selects the CANDIDATE entries: far above the
 rounding of r, so every truly shared entry is a candidate."""
 
+DEEP_MARGIN = 1e-6
+"""Margin (in h) inside R − Δ_α/2 of the chord of nodes given α_p = 1 without evaluating the
+profile: far above the rounding of the chord ends, so every node it holds has α_p = 1 exactly."""
+
 
 @njit(cache=True)
 def sinusoidal_fraction(s: float, thickness: float) -> float:
@@ -243,7 +247,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
     Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
-    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 − h get α_p = 1 without
+    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 (less ``DEEP_MARGIN``) get α_p = 1 without
     evaluating the profile; shell nodes (α_p < 1) get their ``_interpolation_weights``. An entry
     within reach of one of the particle's ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked
     CANDIDATE, and its chord in ``row_shared``.
@@ -257,7 +261,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
         lo1, hi1 = _index_range(centres[p, 1], reach, h, offset[1], n[1], periodic[1])
         lo2, hi2 = _index_range(centres[p, 2], reach, h, offset[2], n[2], periodic[2])
         reach2 = reach * reach
-        deep = radius - half_t - h  # nodes this close to the centre have α_p = 1
+        deep = radius - half_t - DEEP_MARGIN * h  # nodes this close to the centre have α_p = 1
         i_first, i_stop = image_start[p], image_start[p + 1]
         near_x = np.empty(i_stop - i_first, np.int64)
         near_z = np.empty(i_stop - i_first)
@@ -444,6 +448,32 @@ def expand_entries(centres, h, offset, ghost, shape, rows, row_entry, row_range,
                 r[m, 2] = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
                 m += 1
     return idx, node, part, alpha, r
+
+
+@njit(cache=True)
+def chord_spans(rows, row_range, ghost, shape):
+    """Flat index of the first node and length of every chord (particle order): the nodes a
+    forcing with these markers writes, kept after the marker buffers are rebuilt."""
+    C = 0
+    for p in range(row_range.shape[0]):
+        C += row_range[p, 1] - row_range[p, 0]
+    start = np.empty(C, np.int64)
+    length = np.empty(C, np.int64)
+    m = 0
+    for p in range(row_range.shape[0]):
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            start[m] = _chord_start(rows, c, ghost, shape)[3]
+            length[m] = rows[c, 3]
+            m += 1
+    return start, length
+
+
+@njit(cache=True)
+def zero_spans(field, start, length):
+    """field[start[m] : start[m] + length[m]] = 0 for every span m (flat ``field``)."""
+    for m in range(start.shape[0]):
+        for t in range(length[m]):
+            field[start[m] + t] = 0.0
 
 
 @njit(cache=True)
