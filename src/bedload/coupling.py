@@ -196,10 +196,11 @@ class CoupledModel:
             rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)       # 2. predictor
             sums = ForcingSums.zeros(p.n)
             self.ibm.clear_forcing(self._force)
-            for _ in range(self.params.forcing_subloops):                # 3. forcing subloops
+            for loop in range(self.params.forcing_subloops):             # 3. forcing subloops
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
                 u_tilde = fluid.viscous_solve(rhs, k, dt, self._force)
-                fluid_ops.fill_velocity_ghosts(fluid.grid, u_tilde)
+                if loop + 1 < self.params.forcing_subloops:  # the projection fills the last's
+                    fluid_ops.fill_velocity_ghosts(fluid.grid, u_tilde)
             fluid.project(u_tilde, k, dt)                                # 4. projection
             after = self.ibm.field_moments(fluid.velocity)
             loads = self._substep_loads(before, after, sums, sub_dt)     # 5. eqs. (6)-(7)

@@ -254,12 +254,15 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
     """
     P = centres.shape[0]
     half_t = 0.5 * thickness
+    inv_h = 1.0 / h  # chord ends: a node just outside the ball (α_p = 0) or deep chord is harmless
+    n2, periodic2, o2 = n[2], periodic[2], offset[2]
     for p in prange(P):
         radius = radii[p]
         reach = radius + half_t
-        lo0, hi0 = _index_range(centres[p, 0], reach, h, offset[0], n[0], periodic[0])
-        lo1, hi1 = _index_range(centres[p, 1], reach, h, offset[1], n[1], periodic[1])
-        lo2, hi2 = _index_range(centres[p, 2], reach, h, offset[2], n[2], periodic[2])
+        cx, cy, cz = centres[p, 0], centres[p, 1], centres[p, 2]
+        lo0, hi0 = _index_range(cx, reach, h, offset[0], n[0], periodic[0])
+        lo1, hi1 = _index_range(cy, reach, h, offset[1], n[1], periodic[1])
+        lo2, hi2 = _index_range(cz, reach, h, o2, n2, periodic2)
         reach2 = reach * reach
         deep = radius - half_t - DEEP_MARGIN * h  # nodes this close to the centre have α_p = 1
         i_first, i_stop = image_start[p], image_start[p + 1]
@@ -270,7 +273,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
         row = slot[p]
         row_range[p, 0] = row
         for i in range(lo0, hi0 + 1):
-            rx = (i + offset[0]) * h - centres[p, 0]
+            rx = (i + offset[0]) * h - cx
             wi = i % n[0] if periodic[0] else i
             near_i = 0  # the images the plane x_i crosses
             for q in range(i_first, i_stop):
@@ -278,20 +281,20 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                     near_x[near_i] = q
                     near_i += 1
             for j in range(lo1, hi1 + 1):
-                ry = (j + offset[1]) * h - centres[p, 1]
+                ry = (j + offset[1]) * h - cy
                 left = reach2 - rx * rx - ry * ry
                 if left < 0.0:
                     continue
                 wj = j % n[1] if periodic[1] else j
                 half = math.sqrt(left)
-                k_lo = max(lo2, int(math.ceil((centres[p, 2] - half) / h - offset[2])))
-                k_hi = min(hi2, int(math.floor((centres[p, 2] + half) / h - offset[2])))
+                k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
+                k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
                 deep_lo, deep_hi = k_hi + 1, k_hi
                 inner = deep * deep - rx * rx - ry * ry
                 if deep > 0.0 and inner > 0.0:
                     chord = math.sqrt(inner)
-                    deep_lo = int(math.ceil((centres[p, 2] - chord) / h - offset[2]))
-                    deep_hi = int(math.floor((centres[p, 2] + chord) / h - offset[2]))
+                    deep_lo = int(math.ceil((cz - chord) * inv_h - o2))
+                    deep_hi = int(math.floor((cz + chord) * inv_h - o2))
                 near = 0  # the images the row (x_i, y_j) crosses
                 for t in range(near_i):
                     q = near_x[t]
@@ -303,15 +306,15 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                         near_z[near] = image_shift[q, 2]
                         near_left[near] = lq
                         near += 1
-                wk = k_lo % n[2] if periodic[2] else k_lo
-                is_open = False
+                wk = k_lo % n2 if periodic2 else k_lo
+                length = 0  # of the open chord (row − 1); 0: none open
                 for k in range(k_lo, k_hi + 1):
                     if k > k_lo:
                         wk += 1
-                        if wk == n[2]:  # the periodic seam: wrapped k restarts at 0
+                        if wk == n2:  # the periodic seam: wrapped k restarts at 0
                             wk = 0
-                            is_open = False
-                    rz = (k + offset[2]) * h - centres[p, 2]
+                            length = 0
+                    rz = (k + o2) * h - cz
                     dist = 0.0
                     if deep_lo <= k <= deep_hi:
                         a_p = 1.0
@@ -319,16 +322,16 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                         dist = math.sqrt(rx * rx + ry * ry + rz * rz)
                         a_p = sinusoidal_fraction(dist - radius, thickness)
                     if a_p <= 0.0:
-                        is_open = False
+                        length = 0
                         continue
-                    if not is_open:
-                        rows[row, 0], rows[row, 1], rows[row, 2], rows[row, 3] = i, j, k, 0
+                    if length == 0:
+                        rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
                         rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
                         row_entry[row] = e
                         row_shared[row] = 0
                         row += 1
-                        is_open = True
-                    rows[row - 1, 3] += 1
+                    length += 1
+                    rows[row - 1, 3] = length
                     weight[e] = a_p
                     if a_p < 1.0:
                         interp[e, 0], interp[e, 1], interp[e, 2], interp[e, 3] = _interpolation_weights(
