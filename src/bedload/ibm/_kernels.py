@@ -70,12 +70,33 @@ profile: far above the rounding of the chord ends, so every node it holds has α
 @njit(cache=True)
 def sinusoidal_fraction(s: float, thickness: float) -> float:
     """α_p at signed distance ``s`` = |r| − R from the surface (the profile drawn above)."""
-    half = 0.5 * thickness
+    return _profile(s, 0.5 * thickness, math.pi / thickness)
+
+
+_SINE_TAYLOR = tuple((-1.0) ** m / math.factorial(2 * m + 1) for m in range(1, 11))
+"""Taylor coefficients of sin x / x − 1 in x² up to x²⁰: on |x| <= π/2 the first term left out
+is below 2e-18, so ``_sine`` is within one rounding of the correctly rounded sine."""
+
+
+@njit(cache=True, inline="always")
+def _sine(x):
+    """sin x for |x| <= π/2 (the profile's range): its Taylor polynomial to x²¹ in Horner form,
+    within 1 ulp of ``math.sin`` and half its cost here (no range reduction, inlined)."""
+    c = _SINE_TAYLOR
+    z = x * x
+    return x + x * z * (c[0] + z * (c[1] + z * (c[2] + z * (c[3] + z * (c[4] + z * (c[5] + z * (
+        c[6] + z * (c[7] + z * (c[8] + z * c[9])))))))))
+
+
+@njit(cache=True, inline="always")
+def _profile(s, half, pi_t):
+    """``sinusoidal_fraction`` with Δ_α/2 = ``half`` and π/Δ_α = ``pi_t`` given (a product per
+    node instead of a division)."""
     if s <= -half:
         return 1.0
     if s >= half:
         return 0.0
-    return 0.5 * (1.0 - math.sin(math.pi * s / thickness))
+    return 0.5 * (1.0 - _sine(s * pi_t))
 
 
 @njit(cache=True)
@@ -216,29 +237,35 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
     """
     if dist == 0.0:
         return 0.0, 0.0, 0.0, 0.0
+    # two divisions per node (this kernel is bound by them): 1/|r|, and one reciprocal for the
+    # three c_a and the normalisation, β_a = n_a² s Π_{b≠a}(s + h|n_b|) / (Π_b (s + h|n_b|) Σ n_b²)
+    inv_dist = 1.0 / dist
     s = dist - radius
-    h_dist = h / dist  # reciprocals: this kernel is bound by its divisions
-    b0, w0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0])
-    b1, w1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1])
-    b2, w2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2])
+    h_dist = h * inv_dist
+    w0, d0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0])
+    w1, d1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1])
+    w2, d2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2])
     weight = w0 + w1 + w2
+    b0 = b1 = b2 = 0.0
     if weight > 0.0:
-        inv = 1.0 / weight
-        b0, b1, b2 = b0 * inv, b1 * inv, b2 * inv
-    return radius / dist, b0, b1, b2
+        common = s / (d0 * d1 * d2 * weight)
+        b0 = w0 * (d1 * d2 * common)
+        b1 = w1 * (d0 * d2 * common)
+        b2 = w2 * (d0 * d1 * common)
+    return radius * inv_dist, b0, b1, b2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _axis_weight(ra, h_dist, s, w, n, periodic):
-    """(n_a² c_a, n_a²) h² of one axis of ``_interpolation_weights``, (0, 0) if it is left out
-    (``h_dist`` = h/|r|)."""
+    """(n_a², s + h|n_a|) h² ... of one axis of ``_interpolation_weights``: the weight h²n_a²
+    and the denominator s + h|n_a| of c_a; (0, 1) if the axis is left out (``h_dist`` = h/|r|)."""
     reach = abs(ra) * h_dist
     if reach == 0.0 or s + reach < 0.5 * reach:
-        return 0.0, 0.0
+        return 0.0, 1.0
     q = w + (1 if ra > 0.0 else -1)
     if not periodic and (q < 0 or q >= n):
-        return 0.0, 0.0
-    return reach * reach * s / (s + reach), reach * reach
+        return 0.0, 1.0
+    return reach * reach, s + reach
 
 
 @njit(cache=True, parallel=True)
@@ -254,6 +281,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
     """
     P = centres.shape[0]
     half_t = 0.5 * thickness
+    pi_t = math.pi / thickness
     inv_h = 1.0 / h  # chord ends: a node just outside the ball (α_p = 0) or deep chord is harmless
     n2, periodic2, o2 = n[2], periodic[2], offset[2]
     for p in prange(P):
@@ -320,7 +348,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                         a_p = 1.0
                     else:
                         dist = math.sqrt(rx * rx + ry * ry + rz * rz)
-                        a_p = sinusoidal_fraction(dist - radius, thickness)
+                        a_p = _profile(dist - radius, half_t, pi_t)
                     if a_p <= 0.0:
                         length = 0
                         continue
