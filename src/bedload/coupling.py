@@ -195,7 +195,8 @@ class CoupledModel:
             before = after if after is not None else self.ibm.field_moments(fluid.velocity)
             rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)       # 2. predictor
             sums = ForcingSums.zeros(p.n)
-            self.ibm.clear_forcing(self._force)
+            for f in self._force:
+                f.fill(0.0)
             for loop in range(self.params.forcing_subloops):             # 3. forcing subloops
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
                 u_tilde = fluid.viscous_solve(rhs, k, dt, self._force)

@@ -482,32 +482,6 @@ def expand_entries(centres, h, offset, ghost, shape, rows, row_entry, row_range,
 
 
 @njit(cache=True)
-def chord_spans(rows, row_range, ghost, shape):
-    """Flat index of the first node and length of every chord (particle order): the nodes a
-    forcing with these markers writes, kept after the marker buffers are rebuilt."""
-    C = 0
-    for p in range(row_range.shape[0]):
-        C += row_range[p, 1] - row_range[p, 0]
-    start = np.empty(C, np.int64)
-    length = np.empty(C, np.int64)
-    m = 0
-    for p in range(row_range.shape[0]):
-        for c in range(row_range[p, 0], row_range[p, 1]):
-            start[m] = _chord_start(rows, c, ghost, shape)[3]
-            length[m] = rows[c, 3]
-            m += 1
-    return start, length
-
-
-@njit(cache=True)
-def zero_spans(field, start, length):
-    """field[start[m] : start[m] + length[m]] = 0 for every span m (flat ``field``)."""
-    for m in range(start.shape[0]):
-        for t in range(length[m]):
-            field[start[m] + t] = 0.0
-
-
-@njit(cache=True)
 def add_fraction(node, alpha, out):
     """Σ_p α_p at the listed nodes of the flat array ``out`` (serial: nodes may repeat)."""
     for m in range(node.shape[0]):

@@ -75,10 +75,6 @@ class ImmersedBoundary:
         self.radii = np.zeros(0)
         self.positions = np.zeros((0, 3))
         self._scratch = [np.zeros(int(np.prod(s))) for s in self.shapes[:3]]
-        # spans of the nodes add_forcing wrote since the last clear_forcing, one list entry per
-        # marker placement used (None: not known, clear_forcing zeroes everything)
-        self._forced_spans: list[list[tuple[np.ndarray, np.ndarray]]] | None = None
-        self._spans_recorded = False
 
     def place(self, positions: np.ndarray, radii: np.ndarray) -> None:
         """Markers of the velocity node sets for spheres at ``positions`` (copied)."""
@@ -89,7 +85,6 @@ class ImmersedBoundary:
         self.markers = [b.build(self.positions, self.radii, self._images) for b in self._builders[:3]]
         self._centre_markers = None
         self._alpha = None
-        self._spans_recorded = False
 
     @property
     def centre_markers(self) -> Markers:
@@ -121,11 +116,6 @@ class ImmersedBoundary:
         """
         velocity = np.ascontiguousarray(velocity, dtype=np.float64)
         omega = np.ascontiguousarray(omega, dtype=np.float64)
-        if self._forced_spans is not None and not self._spans_recorded:
-            self._forced_spans.append([
-                _kernels.chord_spans(m.rows, m.row_range, m.nodes.ghost_array, m.shape_array)
-                for m in self.markers])
-        self._spans_recorded = True
         for c, m in enumerate(self.markers):
             n, sh = m.nodes, m.shared
             _kernels.ibm_forcing(
@@ -135,21 +125,6 @@ class ImmersedBoundary:
                 velocity, omega, float(dt), n.h ** 3, self._scratch[c],
                 _flat(force[c]), sums.force, sums.torque, sums.moment,
             )
-
-    def clear_forcing(self, force: Sequence[np.ndarray]) -> None:
-        """Zero the force arrays (u, v, w) that ``add_forcing`` writes into: only at the nodes it
-        wrote since the last clear (the chords of the markers it used; the force is zero
-        everywhere else), everywhere on the first call. Cheaper than a full fill: the markers
-        touch a fraction of the nodes."""
-        if self._forced_spans is None:
-            for f in force:
-                f.fill(0.0)
-        else:
-            for spans in self._forced_spans:
-                for f, (start, length) in zip(force, spans):
-                    _kernels.zero_spans(_flat(f), start, length)
-        self._forced_spans = []
-        self._spans_recorded = False
 
     def field_moments(self, fields: Sequence[np.ndarray]) -> FieldMoments:
         """∫α_p u dv, ∫α_p r×u dv and ∫α_p u⊗r dv per particle of the velocity ``fields``."""
