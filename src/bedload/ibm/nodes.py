@@ -28,19 +28,19 @@ class NodeSet:
     periodic: tuple[bool, bool, bool]
     ghost: tuple[int, int, int] = (0, 0, 0)
 
-    @property
+    @cached_property
     def offset_array(self) -> np.ndarray:
         return np.asarray(self.offset, dtype=np.float64)
 
-    @property
+    @cached_property
     def count_array(self) -> np.ndarray:
         return np.asarray(self.count, dtype=np.int64)
 
-    @property
+    @cached_property
     def periodic_array(self) -> np.ndarray:
         return np.asarray(self.periodic, dtype=np.bool_)
 
-    @property
+    @cached_property
     def ghost_array(self) -> np.ndarray:
         return np.asarray(self.ghost, dtype=np.int64)
 
@@ -95,7 +95,7 @@ class Markers:
     kind: np.ndarray
     shared: SharedEntries
 
-    @property
+    @cached_property
     def shape_array(self) -> np.ndarray:
         return np.asarray(self.shape, dtype=np.int64)
 
