@@ -79,6 +79,31 @@ def _couette_grid(n=(6, 8, 4), speed=1.0):
     return Grid(n, 0.25, (True, False, True), ((Z, Z), (Z, (speed, 0.0, 0.0)), (Z, Z)))
 
 
+def test_tridiagonal_sweep_with_one_factorisation_equals_the_per_mode_sweep():
+    # the physical-space path (one pivot per row, hoisted) against the per-mode path given the
+    # same factorisation for every column, with wall terms and a force
+    from bedload.fluid import _kernels as K
+    from bedload.fluid.direct import TridiagonalY
+
+    rng = np.random.default_rng(5)
+    lo, hi = np.array([1, 2, 1]), np.array([5, 9, 7])
+    r, force = rng.random((6, 10, 8)), rng.random((6, 10, 8))
+    one = TridiagonalY(np.zeros(1), np.zeros(1), hi[1] - lo[1], 2.0, False)
+    many = TridiagonalY(np.zeros(hi[0] - lo[0]), np.zeros(hi[2] - lo[2]), hi[1] - lo[1], 2.0, False)
+    x_one, x_many = np.zeros_like(r), np.zeros_like(r)
+    one.solve(r, x_one, 1.0, 0.3, lo, hi, 0.2, -0.1, force, 0.5)
+    many.solve(r, x_many, 1.0, 0.3, lo, hi, 0.2, -0.1, force, 0.5)
+    assert np.array_equal(x_one, x_many)
+    inner = (slice(1, 5), slice(2, 9), slice(1, 7))
+    rows = hi[1] - lo[1]
+    a = np.diag(np.full(rows, 1.0 + 0.6)) + np.diag(np.full(rows - 1, -0.3), 1) + np.diag(np.full(rows - 1, -0.3), -1)
+    b = (r + 0.5 * force)[inner].copy()
+    b[:, 0, :] += 0.2
+    b[:, -1, :] += -0.1
+    expected = np.einsum("jl,ilk->ijk", np.linalg.inv(a), b)
+    assert np.allclose(x_one[inner], expected, rtol=1e-12, atol=1e-12)
+
+
 def test_ghosts_mirror_the_moving_wall_and_copy_periodic_layers():
     g = _couette_grid()
     u = [np.random.default_rng(2).standard_normal(g.shape) for _ in range(3)]

@@ -40,6 +40,15 @@ def test_profile_endpoints_and_symmetry():
         assert _kernels.sinusoidal_fraction(s, t) + _kernels.sinusoidal_fraction(-s, t) == pytest.approx(1.0)
 
 
+def test_profile_sine_is_within_two_ulp_of_math_sin():
+    # the profile's inlined Taylor sine (its only range is |x| <= π/2)
+    x = np.concatenate([np.linspace(-np.pi / 2, np.pi / 2, 20001),
+                        np.random.default_rng(3).uniform(-np.pi / 2, np.pi / 2, 20000)])
+    mine = np.array([_kernels._sine(v) for v in x])
+    assert np.all(np.abs(mine - np.sin(x)) <= 2 * np.spacing(np.abs(np.sin(x))))
+    assert _kernels._sine(0.0) == 0.0 and _kernels._sine(np.pi / 2) == 1.0
+
+
 def test_periodic_image_gives_same_fraction_sum():
     h, n = 0.1, 24
     nodes = cube_nodes(n, h, offset=(0.0, 0.5, 0.5))

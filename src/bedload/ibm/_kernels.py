@@ -75,13 +75,14 @@ def sinusoidal_fraction(s: float, thickness: float) -> float:
 
 _SINE_TAYLOR = tuple((-1.0) ** m / math.factorial(2 * m + 1) for m in range(1, 11))
 """Taylor coefficients of sin x / x − 1 in x² up to x²⁰: on |x| <= π/2 the first term left out
-is below 2e-18, so ``_sine`` is within one rounding of the correctly rounded sine."""
+is below 2e-18, so ``_sine``'s error is its own rounding (measured: at most 2 ulp from
+``math.sin``, 2.3e-16)."""
 
 
 @njit(cache=True, inline="always")
 def _sine(x):
     """sin x for |x| <= π/2 (the profile's range): its Taylor polynomial to x²¹ in Horner form,
-    within 1 ulp of ``math.sin`` and half its cost here (no range reduction, inlined)."""
+    within 2 ulp of ``math.sin`` and half its cost here (no range reduction, inlined)."""
     c = _SINE_TAYLOR
     z = x * x
     return x + x * z * (c[0] + z * (c[1] + z * (c[2] + z * (c[3] + z * (c[4] + z * (c[5] + z * (
