@@ -19,6 +19,7 @@ import math
 import statistics
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from typing import Any
 
 import numba
@@ -91,17 +92,17 @@ def body_centred_bed(count: int, rng: np.random.Generator) -> np.ndarray:
     return centres + rng.uniform(-0.02, 0.02, centres.shape)
 
 
-def _instrument(model: CoupledModel, phases: dict[str, float]) -> None:
+def _instrument(model: CoupledModel, phases: dict[str, float], clock: Callable[[], float]) -> None:
     """Wrap the phases of the loop with timers (instance attributes; the class is untouched)."""
     def timed(owner: Any, name: str, phase: str) -> None:
         method = getattr(owner, name)
 
         def wrapper(*args: Any, **kwargs: Any) -> Any:
-            start = time.perf_counter()
+            start = clock()
             try:
                 return method(*args, **kwargs)
             finally:
-                phases[phase] += time.perf_counter() - start
+                phases[phase] += clock() - start
 
         setattr(owner, name, wrapper)
 
@@ -119,25 +120,29 @@ def run(quick: bool) -> list[dict[str, Any]]:
     return [measure(quick, every) for every in (True, False)]
 
 
-def measure(quick: bool, markers_every_substep: bool) -> dict[str, Any]:
+def measure(quick: bool, markers_every_substep: bool,
+            clock: Callable[[], float] = time.perf_counter) -> dict[str, Any]:
+    """One entry of the benchmark (module docstring). ``clock`` times it: wall time by default;
+    ``time.process_time`` (the CPU time of the process) compares code versions on a shared
+    machine with one thread (``NUMBA_NUM_THREADS=1``), where wall times mostly measure the load."""
     steps = 2 if quick else 10
     model = reference_model(5 if quick else CELLS_PER_D, markers_every_substep=markers_every_substep)
     model.time_step(model.stable_dt())  # warm-up: compilation, first list build
     phases: dict[str, float] = defaultdict(float)
-    _instrument(model, phases)
+    _instrument(model, phases, clock)
     total_dt = 0.0
     step_times = []
-    start = time.perf_counter()
+    start = clock()
     for _ in range(steps):
-        t0 = time.perf_counter()
+        t0 = clock()
         dt = model.stable_dt()
         model.time_step(dt)
-        step_times.append(time.perf_counter() - t0)
+        step_times.append(clock() - t0)
         total_dt += dt
-    wall = time.perf_counter() - start
-    out_start = time.perf_counter()
+    wall = clock() - start
+    out_start = clock()
     model.snapshot()
-    output = time.perf_counter() - out_start
+    output = clock() - out_start
     ms = 1e3 * wall / steps
     breakdown = {k: 1e3 * v / steps for k, v in phases.items()}
     breakdown["other"] = ms - sum(v for k, v in breakdown.items())
