@@ -119,6 +119,23 @@ def test_ghosts_mirror_the_moving_wall_and_copy_periodic_layers():
     np.testing.assert_array_equal(u[2][-1], u[2][1])
 
 
+@pytest.mark.parametrize("scheme", ["explicit", "y", "all"])
+def test_viscous_solve_can_clear_the_force_it_read(scheme):
+    g = _couette_grid()
+    model = FluidModel(g, 0.01, scheme=scheme, dt_max=1e-3)
+    rng = np.random.default_rng(4)
+    rhs = [rng.standard_normal(g.shape) for _ in range(3)]
+    force = [np.zeros(g.shape) for _ in range(3)]
+    for c in range(3):
+        force[c][g.interior_slices(c)] = rng.standard_normal(force[c][g.interior_slices(c)].shape)
+    kept = [f.copy() for f in force]
+    expected = [u.copy() for u in model.viscous_solve(rhs, 1, 1e-3, kept)]
+    got = model.viscous_solve(rhs, 1, 1e-3, force, clear_force=True)
+    for c in range(3):
+        assert np.array_equal(got[c][g.interior_slices(c)], expected[c][g.interior_slices(c)])
+        assert not force[c].any()
+
+
 @pytest.mark.parametrize("periodic", [(True, False, True), (False, False, False), (True, True, True)])
 @pytest.mark.parametrize("scheme", ["explicit", "all"])
 def test_projection_leaves_no_divergence(periodic, scheme):

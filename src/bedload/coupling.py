@@ -195,19 +195,19 @@ class CoupledModel:
             before = after if after is not None else self.ibm.field_moments(fluid.velocity)
             rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)       # 2. predictor
             sums = ForcingSums.zeros(p.n)
-            for f in self._force:
-                f.fill(0.0)
             for loop in range(self.params.forcing_subloops):             # 3. forcing subloops
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
-                u_tilde = fluid.viscous_solve(rhs, k, dt, self._force)
-                if loop + 1 < self.params.forcing_subloops:  # the projection fills the last's
+                last = loop + 1 == self.params.forcing_subloops
+                # the last solve leaves the force zero for the next substep; the projection
+                # fills the last predictor's ghosts
+                u_tilde = fluid.viscous_solve(rhs, k, dt, self._force, clear_force=last)
+                if not last:
                     fluid_ops.fill_velocity_ghosts(fluid.grid, u_tilde)
             fluid.project(u_tilde, k, dt)                                # 4. projection
             after = self.ibm.field_moments(fluid.velocity)
             loads = self._substep_loads(before, after, sums, sub_dt)     # 5. eqs. (6)-(7)
             self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))   # 6. DEM subcycles
             self._accumulate(step_loads, loads, sub_dt / dt)
-        fluid.ibm_force = self._force
         fluid.end_step(dt)
         self.time, self.iteration = fluid.time, fluid.iteration
         self.loads = step_loads

@@ -184,12 +184,15 @@ def tridiagonal_factor(lam0, lam2, s, c, n_rows, end_lo, end_hi, pin_singular, c
 
 
 @njit(cache=True, parallel=True)
-def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi):  # pragma: no cover
+def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mode, b_lo, b_hi,
+                      clear_force):  # pragma: no cover
     """Solve along axis 1 over ``[lo, hi)`` with a ``tridiagonal_factor`` factorisation.
 
     The right-hand side is ``r + force_coef · force`` (the IBM force of a forcing subloop, read
     in the forward sweep instead of a summed copy; pass ``force = r`` and 0 without one), ``x``
-    the solution (may be ``r``); ``b_lo``/``b_hi``
+    the solution (may be ``r``); with ``clear_force`` (only for a ``force`` distinct from ``r``
+    and ``x``) each force value is set to 0 once read, instead of a separate pass that zeroes
+    it for the next substep; ``b_lo``/``b_hi``
     are added to the first/last row of every column (a moving wall's known mirror value).
     ``per_mode``: the factorisation has one entry per (i, k) (spectral space); otherwise a single
     one (i = k = 0) serves every column (physical space, where the operator does not vary).
@@ -209,6 +212,9 @@ def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mod
             else:
                 _forward_row(r, force, force_coef, x, inv_den[0, j - j0, 0], off, i, j, j0, lo[2], hi[2],
                              b_lo, extra)
+            if clear_force:
+                for k in range(lo[2], hi[2]):
+                    force[i, j, k] = 0.0
         for j in range(j1 - 2, j0 - 1, -1):
             if per_mode:
                 for k in range(lo[2], hi[2]):

@@ -84,15 +84,16 @@ class TridiagonalY:
     def solve(
         self, r: np.ndarray, x: np.ndarray, s: float, c: float, lo: np.ndarray, hi: np.ndarray,
         b_lo: float = 0.0, b_hi: float = 0.0, force: np.ndarray | None = None, force_coef: float = 0.0,
+        clear_force: bool = False,
     ) -> None:
         """x ← solution for right-hand side ``r + force_coef · force`` over the index box
         ``[lo, hi)`` (y = axis 1); ``b_lo``/``b_hi`` are added to the first/last row; ``x`` may
-        be ``r``."""
+        be ``r``; ``clear_force``: ``force`` is zero over the box afterwards (read first)."""
         cp, inv = self.factors(float(s), float(c))
         if force is None:
-            force, force_coef = r, 0.0
+            force, force_coef, clear_force = r, 0.0, False
         K.tridiagonal_solve(r, force, float(force_coef), x, cp, inv, -float(c), lo, hi, self.per_mode,
-                            float(b_lo), float(b_hi))
+                            float(b_lo), float(b_hi), bool(clear_force))
 
 
 class TransformSolver:

@@ -173,10 +173,14 @@ class FluidModel:
         ops.fill_velocity_ghosts(self.grid, out)
         return list(out)
 
-    def viscous_solve(self, rhs: Field3, k: int, dt: float, force: Field3 | None = None) -> Field3:
-        """u* from ``(1 − (α_kΔtν/2) δ²_I) u* = rhs + α_kΔt force`` (model-owned arrays)."""
+    def viscous_solve(self, rhs: Field3, k: int, dt: float, force: Field3 | None = None,
+                      clear_force: bool = False) -> Field3:
+        """u* from ``(1 − (α_kΔtν/2) δ²_I) u* = rhs + α_kΔt force`` (model-owned arrays).
+        ``clear_force``: leave ``force`` zero over the unknowns (a caller that builds the force
+        anew every substep; in the `y` scheme the sweep does it while it reads the force)."""
         sub_dt = ALPHA[k] * dt
-        return [self._viscous.solve(rhs[c], c, sub_dt, self._spare[c], None if force is None else force[c])
+        return [self._viscous.solve(rhs[c], c, sub_dt, self._spare[c], None if force is None else force[c],
+                                    clear_force)
                 for c in range(3)]
 
     def solve_pressure(self, u_star: Field3, k: int, dt: float) -> np.ndarray:

@@ -126,9 +126,10 @@ class ViscousSolver:
         return 0.5 * sub_dt * self.nu / self.grid.dx**2
 
     def solve(self, rhs: np.ndarray, component: int, sub_dt: float, out: np.ndarray,
-              force: np.ndarray | None = None) -> np.ndarray:
+              force: np.ndarray | None = None, clear_force: bool = False) -> np.ndarray:
         """u* of ``component`` from ``rhs + sub_dt · force`` (full field arrays, not modified;
-        no ``force``: ``rhs`` alone).
+        no ``force``: ``rhs`` alone). ``clear_force``: ``force`` is zero over the unknowns
+        afterwards (the `y` sweep zeroes it as it reads it, the other schemes after the solve).
 
         Returns ``out`` holding u* — or ``rhs`` itself for the explicit scheme without a force,
         where u* = rhs."""
@@ -138,11 +139,12 @@ class ViscousSolver:
                 return rhs
             np.multiply(force, sub_dt, out=out)
             out += rhs
+            self._clear(force, c, clear_force)
             return out
         coef = self.coefficient(sub_dt)
         if self.scheme == "y":
             b_lo, b_hi = (0.0, 0.0) if c == 1 else (2.0 * coef * g.wall_velocity[1][0][c], 2.0 * coef * g.wall_velocity[1][1][c])
-            self.sweeps[c].solve(rhs, out, 1.0, coef, *self.bounds[c], b_lo, b_hi, force, sub_dt)
+            self.sweeps[c].solve(rhs, out, 1.0, coef, *self.bounds[c], b_lo, b_hi, force, sub_dt, clear_force)
             return out
         inner = g.interior_slices(c)
         if force is None:
@@ -150,9 +152,14 @@ class ViscousSolver:
         else:
             r = np.multiply(force[inner], sub_dt)
             r += rhs[inner]
+            self._clear(force, c, clear_force)
         self._add_wall_terms(r, c, coef)
         self.direct[c].solve(r, 1.0, coef, out=out[inner])
         return out
+
+    def _clear(self, force: np.ndarray, c: int, clear: bool) -> None:
+        if clear:
+            force[self.grid.interior_slices(c)] = 0.0
 
     def _add_wall_terms(self, r: np.ndarray, c: int, coef: float) -> None:
         """Mirror ghost ``2U_wall − u`` on a walled axis: its known ``2U_wall`` part goes to the
