@@ -238,7 +238,8 @@ def _forward_row(r, force, force_coef, x, pivot, off, i, j, j0, k0, k1, b_lo, ex
 
 
 @njit(cache=True, inline="always")
-def _forward_row_modes(r, force, force_coef, x, inv_den, off, i, j, j0, k0, k1, fi, b_lo, extra):  # pragma: no cover
+def _forward_row_modes(r, force, force_coef, x, inv_den, off, i, j, j0, k0, k1, fi, b_lo,
+                       extra):  # pragma: no cover
     """Forward sweep of row j of slab i with one pivot per mode (i, k) (``b_lo``, ``extra`` as
     in ``_forward_row``)."""
     for k in range(k0, k1):

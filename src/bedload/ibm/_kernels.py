@@ -258,8 +258,8 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
 
 @njit(cache=True, inline="always")
 def _axis_weight(ra, h_dist, s, w, n, periodic):
-    """(n_a², s + h|n_a|) h² ... of one axis of ``_interpolation_weights``: the weight h²n_a²
-    and the denominator s + h|n_a| of c_a; (0, 1) if the axis is left out (``h_dist`` = h/|r|)."""
+    """(h² n_a², s + h|n_a|) of one axis of ``_interpolation_weights``: its weight and the
+    denominator of its c_a; (0, 1) if the axis is left out (``h_dist`` = h/|r|)."""
     reach = abs(ra) * h_dist
     if reach == 0.0 or s + reach < 0.5 * reach:
         return 0.0, 1.0
@@ -275,10 +275,11 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
     Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
-    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 (less ``DEEP_MARGIN``) get α_p = 1 without
-    evaluating the profile; shell nodes (α_p < 1) get their ``_interpolation_weights``. An entry
-    within reach of one of the particle's ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked
-    CANDIDATE, and its chord in ``row_shared``.
+    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 (less ``DEEP_MARGIN``)
+    get α_p = 1 without evaluating the profile; shell nodes (α_p < 1) get their
+    ``_interpolation_weights``. An entry within reach of one of the particle's
+    ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
+    ``row_shared``.
     """
     P = centres.shape[0]
     half_t = 0.5 * thickness
