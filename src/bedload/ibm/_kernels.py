@@ -62,16 +62,42 @@ OVERLAP_MARGIN = 0.01
 """Safety margin (in h) of the overlap test that selects the CANDIDATE entries: far above the
 rounding of r, so every truly shared entry is a candidate."""
 
+DEEP_MARGIN = 1e-6
+"""Margin (in h) inside R − Δ_α/2 of the chord of nodes given α_p = 1 without evaluating the
+profile: far above the rounding of the chord ends, so every node it holds has α_p = 1 exactly."""
+
 
 @njit(cache=True)
 def sinusoidal_fraction(s: float, thickness: float) -> float:
     """α_p at signed distance ``s`` = |r| − R from the surface (the profile drawn above)."""
-    half = 0.5 * thickness
+    return _profile(s, 0.5 * thickness, math.pi / thickness)
+
+
+_SINE_TAYLOR = tuple((-1.0) ** m / math.factorial(2 * m + 1) for m in range(1, 11))
+"""Taylor coefficients of sin x / x − 1 in x² up to x²⁰: on |x| <= π/2 the first term left out
+is below 2e-18, so ``_sine``'s error is its own rounding (measured: at most 2 ulp from
+``math.sin``, 2.3e-16)."""
+
+
+@njit(cache=True, inline="always")
+def _sine(x):
+    """sin x for |x| <= π/2 (the profile's range): its Taylor polynomial to x²¹ in Horner form,
+    within 2 ulp of ``math.sin`` and half its cost here (no range reduction, inlined)."""
+    c = _SINE_TAYLOR
+    z = x * x
+    return x + x * z * (c[0] + z * (c[1] + z * (c[2] + z * (c[3] + z * (c[4] + z * (c[5] + z * (
+        c[6] + z * (c[7] + z * (c[8] + z * c[9])))))))))
+
+
+@njit(cache=True, inline="always")
+def _profile(s, half, pi_t):
+    """``sinusoidal_fraction`` with Δ_α/2 = ``half`` and π/Δ_α = ``pi_t`` given (a product per
+    node instead of a division)."""
     if s <= -half:
         return 1.0
     if s >= half:
         return 0.0
-    return 0.5 * (1.0 - math.sin(math.pi * s / thickness))
+    return 0.5 * (1.0 - _sine(s * pi_t))
 
 
 @njit(cache=True)
@@ -212,29 +238,35 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
     """
     if dist == 0.0:
         return 0.0, 0.0, 0.0, 0.0
+    # two divisions per node (this kernel is bound by them): 1/|r|, and one reciprocal for the
+    # three c_a and the normalisation, β_a = n_a² s Π_{b≠a}(s + h|n_b|) / (Π_b (s + h|n_b|) Σ n_b²)
+    inv_dist = 1.0 / dist
     s = dist - radius
-    h_dist = h / dist  # reciprocals: this kernel is bound by its divisions
-    b0, w0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0])
-    b1, w1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1])
-    b2, w2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2])
+    h_dist = h * inv_dist
+    w0, d0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0])
+    w1, d1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1])
+    w2, d2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2])
     weight = w0 + w1 + w2
+    b0 = b1 = b2 = 0.0
     if weight > 0.0:
-        inv = 1.0 / weight
-        b0, b1, b2 = b0 * inv, b1 * inv, b2 * inv
-    return radius / dist, b0, b1, b2
+        common = s / (d0 * d1 * d2 * weight)
+        b0 = w0 * (d1 * d2 * common)
+        b1 = w1 * (d0 * d2 * common)
+        b2 = w2 * (d0 * d1 * common)
+    return radius * inv_dist, b0, b1, b2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _axis_weight(ra, h_dist, s, w, n, periodic):
-    """(n_a² c_a, n_a²) h² of one axis of ``_interpolation_weights``, (0, 0) if it is left out
-    (``h_dist`` = h/|r|)."""
+    """(h² n_a², s + h|n_a|) of one axis of ``_interpolation_weights``: its weight and the
+    denominator of its c_a; (0, 1) if the axis is left out (``h_dist`` = h/|r|)."""
     reach = abs(ra) * h_dist
     if reach == 0.0 or s + reach < 0.5 * reach:
-        return 0.0, 0.0
+        return 0.0, 1.0
     q = w + (1 if ra > 0.0 else -1)
     if not periodic and (q < 0 or q >= n):
-        return 0.0, 0.0
-    return reach * reach * s / (s + reach), reach * reach
+        return 0.0, 1.0
+    return reach * reach, s + reach
 
 
 @njit(cache=True, parallel=True)
@@ -243,21 +275,26 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
     Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
-    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 − h get α_p = 1 without
-    evaluating the profile; shell nodes (α_p < 1) get their ``_interpolation_weights``. An entry
-    within reach of one of the particle's ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked
-    CANDIDATE, and its chord in ``row_shared``.
+    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 (less ``DEEP_MARGIN``)
+    get α_p = 1 without evaluating the profile; shell nodes (α_p < 1) get their
+    ``_interpolation_weights``. An entry within reach of one of the particle's
+    ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
+    ``row_shared``.
     """
     P = centres.shape[0]
     half_t = 0.5 * thickness
+    pi_t = math.pi / thickness
+    inv_h = 1.0 / h  # chord ends: a node just outside the ball (α_p = 0) or deep chord is harmless
+    n2, periodic2, o2 = n[2], periodic[2], offset[2]
     for p in prange(P):
         radius = radii[p]
         reach = radius + half_t
-        lo0, hi0 = _index_range(centres[p, 0], reach, h, offset[0], n[0], periodic[0])
-        lo1, hi1 = _index_range(centres[p, 1], reach, h, offset[1], n[1], periodic[1])
-        lo2, hi2 = _index_range(centres[p, 2], reach, h, offset[2], n[2], periodic[2])
+        cx, cy, cz = centres[p, 0], centres[p, 1], centres[p, 2]
+        lo0, hi0 = _index_range(cx, reach, h, offset[0], n[0], periodic[0])
+        lo1, hi1 = _index_range(cy, reach, h, offset[1], n[1], periodic[1])
+        lo2, hi2 = _index_range(cz, reach, h, o2, n2, periodic2)
         reach2 = reach * reach
-        deep = radius - half_t - h  # nodes this close to the centre have α_p = 1
+        deep = radius - half_t - DEEP_MARGIN * h  # nodes this close to the centre have α_p = 1
         i_first, i_stop = image_start[p], image_start[p + 1]
         near_x = np.empty(i_stop - i_first, np.int64)
         near_z = np.empty(i_stop - i_first)
@@ -266,7 +303,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
         row = slot[p]
         row_range[p, 0] = row
         for i in range(lo0, hi0 + 1):
-            rx = (i + offset[0]) * h - centres[p, 0]
+            rx = (i + offset[0]) * h - cx
             wi = i % n[0] if periodic[0] else i
             near_i = 0  # the images the plane x_i crosses
             for q in range(i_first, i_stop):
@@ -274,20 +311,20 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                     near_x[near_i] = q
                     near_i += 1
             for j in range(lo1, hi1 + 1):
-                ry = (j + offset[1]) * h - centres[p, 1]
+                ry = (j + offset[1]) * h - cy
                 left = reach2 - rx * rx - ry * ry
                 if left < 0.0:
                     continue
                 wj = j % n[1] if periodic[1] else j
                 half = math.sqrt(left)
-                k_lo = max(lo2, int(math.ceil((centres[p, 2] - half) / h - offset[2])))
-                k_hi = min(hi2, int(math.floor((centres[p, 2] + half) / h - offset[2])))
+                k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
+                k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
                 deep_lo, deep_hi = k_hi + 1, k_hi
                 inner = deep * deep - rx * rx - ry * ry
                 if deep > 0.0 and inner > 0.0:
                     chord = math.sqrt(inner)
-                    deep_lo = int(math.ceil((centres[p, 2] - chord) / h - offset[2]))
-                    deep_hi = int(math.floor((centres[p, 2] + chord) / h - offset[2]))
+                    deep_lo = int(math.ceil((cz - chord) * inv_h - o2))
+                    deep_hi = int(math.floor((cz + chord) * inv_h - o2))
                 near = 0  # the images the row (x_i, y_j) crosses
                 for t in range(near_i):
                     q = near_x[t]
@@ -299,32 +336,32 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                         near_z[near] = image_shift[q, 2]
                         near_left[near] = lq
                         near += 1
-                wk = k_lo % n[2] if periodic[2] else k_lo
-                is_open = False
+                wk = k_lo % n2 if periodic2 else k_lo
+                length = 0  # of the open chord (row − 1); 0: none open
                 for k in range(k_lo, k_hi + 1):
                     if k > k_lo:
                         wk += 1
-                        if wk == n[2]:  # the periodic seam: wrapped k restarts at 0
+                        if wk == n2:  # the periodic seam: wrapped k restarts at 0
                             wk = 0
-                            is_open = False
-                    rz = (k + offset[2]) * h - centres[p, 2]
+                            length = 0
+                    rz = (k + o2) * h - cz
                     dist = 0.0
                     if deep_lo <= k <= deep_hi:
                         a_p = 1.0
                     else:
                         dist = math.sqrt(rx * rx + ry * ry + rz * rz)
-                        a_p = sinusoidal_fraction(dist - radius, thickness)
+                        a_p = _profile(dist - radius, half_t, pi_t)
                     if a_p <= 0.0:
-                        is_open = False
+                        length = 0
                         continue
-                    if not is_open:
-                        rows[row, 0], rows[row, 1], rows[row, 2], rows[row, 3] = i, j, k, 0
+                    if length == 0:
+                        rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
                         rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
                         row_entry[row] = e
                         row_shared[row] = 0
                         row += 1
-                        is_open = True
-                    rows[row - 1, 3] += 1
+                    length += 1
+                    rows[row - 1, 3] = length
                     weight[e] = a_p
                     if a_p < 1.0:
                         interp[e, 0], interp[e, 1], interp[e, 2], interp[e, 3] = _interpolation_weights(
