@@ -22,7 +22,7 @@ def error_of(text: str) -> str:
     return message
 
 
-def test_defaults_are_the_paper_reference_setup():
+def test_defaults_are_the_paper_reference_setup_but_the_coupling_scheme():
     cfg = loads_config(BEDLOAD_MINIMAL)
     assert cfg.kind == "bedload_couette"
     assert cfg.geometry.box == (4.0, 20.0, 4.0)
@@ -32,7 +32,9 @@ def test_defaults_are_the_paper_reference_setup():
     assert cfg.dem.stiffness_ratio == 0.2857
     assert cfg.dem.friction == 0.25
     assert cfg.ibm.transition_width == 1.3
-    assert cfg.ibm.forcing_subloops == 2
+    # the one departure from the paper's defaults: its forcing subloop (2, no projection) is
+    # unstable in the dense bed (docs/coupling.md "Stability"; bedload.coupling.BEDLOAD_SCHEME)
+    assert (cfg.ibm.forcing_subloops, cfg.ibm.subloop_projection) == (3, True)
     assert cfg.dem.lubrication is False
     d = cfg.derived
     assert (d["density_ratio"], d["Re_p"], d["theta"]) == (2.5, 1.0, 0.67)

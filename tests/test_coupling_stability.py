@@ -58,6 +58,17 @@ def test_gravity_acts_on_the_true_mass() -> None:
     assert undriven.particles.acceleration[0, 1] == pytest.approx(-9.81 / 1.4, rel=1e-12)
 
 
+def test_bedload_scene_defaults_are_the_bedload_scheme() -> None:
+    from bedload.coupling import BEDLOAD_SCHEME
+    from bedload.scenes import bedload_couette
+    from bedload.scenes._ibm_common import IBM_SECTION
+
+    for name in ("forcing_subloops", "subloop_projection"):
+        assert bedload_couette.IBM.key(name).default == getattr(BEDLOAD_SCHEME, name)
+        assert IBM_SECTION.key(name).default == getattr(CouplingParameters(), name)  # the paper's
+    assert (BEDLOAD_SCHEME.forcing_subloops, BEDLOAD_SCHEME.subloop_projection) == (3, True)
+
+
 def test_virtual_mass_parameter_and_scene_defaults() -> None:
     from bedload.scenes import bedload_couette
     from bedload.scenes._ibm_common import IBM_SECTION

@@ -98,6 +98,14 @@ class CouplingParameters:
             raise ConfigError(f"ibm.virtual_mass = {self.virtual_mass!r}: expected a number >= 0")
 
 
+BEDLOAD_SCHEME = CouplingParameters(forcing_subloops=3, subloop_projection=True)
+"""The coupling scheme of the bedload scene (``[ibm]`` defaults of ``bedload_couette``): three
+forcing subloops, each but the last ended by a projection. The paper's scheme (two subloops,
+no projection) is unstable in the dense bed at the scene's time steps (``stability_kicked_bed``,
+docs/coupling.md "Stability"); this one is stable at every Δt of that map and is validated at
+d/Δx = 10 by ``ibm_bedload_scheme``. The validation scenes keep the paper's scheme."""
+
+
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,
                     "thickness_min": 0.0}
 """Limits outside which the coupling is known to be unstable (docs/stability.md, generated from

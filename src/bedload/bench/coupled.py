@@ -7,7 +7,7 @@ r = 2.5 (units d, 1/Γ̇, ρ_f: η_f = 1, g = 1/((r − 1)θ)), two forcing subl
 A fixed number of coupled steps of the Δt the model chooses (CFL 0.5) is timed after a warm-up
 (``ms_per_step`` their mean, also their median and minimum: the machine is shared);
 the breakdown wraps the phases of ``CoupledModel.time_step``: ``fluid`` (explicit terms,
-predictor, implicit solves, projection), ``ibm_forcing`` (markers + eq. 3), ``loads``
+predictor, implicit solves, projections), ``ibm_forcing`` (markers + eq. 3), ``loads``
 (the fluid-momentum integrals of eqs. 6–7), ``dem`` (the subcycles), ``other`` (the rest:
 load assembly, bookkeeping) and ``output_per_snapshot`` (one snapshot: particles, stresslets,
 contact moments, planes; not part of a step). ``wall_s_per_time_unit`` = time per step / Δt.
@@ -46,7 +46,7 @@ WALL_SPEED = 10.0
 
 
 def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
-                    markers_every_substep: bool = True) -> CoupledModel:
+                    params: CouplingParameters = CouplingParameters()) -> CoupledModel:
     """The reference coupled box (module docstring), ready to step."""
     g = 1.0 / ((DENSITY_RATIO - 1.0) * SHIELDS * REYNOLDS)
     eta = 1.0 / REYNOLDS
@@ -72,7 +72,7 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
         lambda x, y, z: WALL_SPEED * np.clip((y - bed_top) / (BOX[1] - bed_top), 0.0, 1.0),
         lambda x, y, z: 0.0 * y, lambda x, y, z: 0.0 * y,
     ))
-    return CoupledModel(fluid, dem, CouplingParameters(markers_every_substep=markers_every_substep),
+    return CoupledModel(fluid, dem, params,
                         gravity, (0.0, BOX[1], 0.0))
 
 
@@ -106,7 +106,7 @@ def _instrument(model: CoupledModel, phases: dict[str, float], clock: Callable[[
 
         setattr(owner, name, wrapper)
 
-    for name in ("explicit_rhs_and_predictor", "viscous_solve", "project"):
+    for name in ("explicit_rhs_and_predictor", "viscous_solve", "project_subloop", "project"):
         timed(model.fluid, name, "fluid")
     timed(model, "place_markers", "ibm_forcing")
     timed(model.ibm, "add_forcing", "ibm_forcing")
@@ -116,17 +116,21 @@ def _instrument(model: CoupledModel, phases: dict[str, float], clock: Callable[[
 
 @bench_scene("coupled")
 def run(quick: bool) -> list[dict[str, Any]]:
-    """Markers rebuilt every substep (the default) and once per step."""
-    return [measure(quick, every) for every in (True, False)]
+    """The paper's scheme with markers rebuilt every substep (the default) and once per step,
+    and the bedload scene's default (3 forcing subloops, each but the last ended by a
+    projection; docs/coupling.md "Stability")."""
+    return [measure(quick, params) for params in (
+        CouplingParameters(), CouplingParameters(markers_every_substep=False),
+        CouplingParameters(forcing_subloops=3, subloop_projection=True))]
 
 
-def measure(quick: bool, markers_every_substep: bool,
+def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
             clock: Callable[[], float] = time.perf_counter) -> dict[str, Any]:
     """One entry of the benchmark (module docstring). ``clock`` times it: wall time by default;
     ``time.process_time`` (the CPU time of the process) compares code versions on a shared
     machine with one thread (``NUMBA_NUM_THREADS=1``), where wall times mostly measure the load."""
     steps = 2 if quick else 10
-    model = reference_model(5 if quick else CELLS_PER_D, markers_every_substep=markers_every_substep)
+    model = reference_model(5 if quick else CELLS_PER_D, params=params)
     model.time_step(model.stable_dt())  # warm-up: compilation, first list build
     phases: dict[str, float] = defaultdict(float)
     _instrument(model, phases, clock)
@@ -150,10 +154,12 @@ def measure(quick: bool, markers_every_substep: bool,
     cells = math.prod(model.fluid.grid.cells)
     n = model.dem.particles.n
     dem_steps = total_dt / model.dem.dt_dem
-    markers = "markers every substep" if markers_every_substep else "markers once per step"
+    markers = "markers every substep" if params.markers_every_substep else "markers once per step"
+    subloops = f"{params.forcing_subloops} forcing subloops" + (
+        " (each but the last ended by a projection)" if params.subloop_projection else "")
     return {
         "label": f"{model.fluid.grid.cells[0]}x{model.fluid.grid.cells[1]}x{model.fluid.grid.cells[2]}, "
-                 f"{n} grains ({PARTICLES} mobile), 2 forcing subloops, {markers}, "
+                 f"{n} grains ({PARTICLES} mobile), {subloops}, {markers}, "
                  f"scheme {model.fluid.scheme}",
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
         "threading_layer": numba.threading_layer(),

@@ -1,0 +1,128 @@
+"""The IBM validation cases at d/Δx = 10 with the bedload scene's scheme (issue 5).
+
+The bedload scene runs the forcing subloop ended by a projection with three subloops
+(``BEDLOAD_SCHEME``; docs/coupling.md "Stability": the paper's subloop is unstable in a dense
+bed). The cases of ``ibm.py`` validate the paper's scheme; this one repeats their d/Δx = 10
+forms with the bedload scheme against the same references and the same tolerances (fixed
+there from the paper scheme's convergence, not re-derived): Zick & Homsy at φ = 0.064, 0.125,
+0.216 and 0.343, the rotating sphere, the torque-free sphere in shear, ten Cate E1 (r = 1.16,
+the stability-critical case) and E4 (the highest Re), and the bouncing sphere at St = 27 and 152
+with the paper's lubrication (D1). Quantities carry the suffix ``_bedload_scheme``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from bedload.coupling import BEDLOAD_SCHEME
+from bedload.validation import Record, compare, validation_case
+from bedload.validation.cases.ibm import (
+    ARRAY_TOLERANCE,
+    BOUNCE_CASES,
+    BOUNCE_DT_MAX,
+    BOUNCE_SOURCE,
+    BOUNCE_TOLERANCE,
+    ROTATION_TOLERANCE,
+    SETTLING_BOUNDS,
+    SHEAR_TOLERANCE,
+    TEN_CATE,
+    ZICK_HOMSY,
+    zick_homsy_table,
+)
+
+CASE = "ibm_bedload_scheme"
+SUFFIX = "_bedload_scheme"
+CELLS = 10
+SHEAR_SOURCE = "Stokes flow: ω = Γ̇/2 (Jeffery 1922), S = (20/3)π η a³ E (Batchelor & Green 1972)"
+
+
+@validation_case(
+    CASE,
+    title="IBM validation at d/Δx = 10 with the bedload scene's scheme (subloop projection, 3 subloops)",
+    reference_source=f"{ZICK_HOMSY}; Stokes flow; {TEN_CATE}; {BOUNCE_SOURCE}",
+    tolerance_note="the tolerances of the paper-scheme cases (ibm_*) at d/Δx = 10, unchanged",
+    topic="ibm",
+    quick={"solid_fractions": [0.064]},
+    full={"solid_fractions": [0.064, 0.125, 0.216, 0.343], "rotating": True, "shear": True,
+          "ten Cate": ["E1", "E4"], "bounce St": [27, 152]},
+)
+def bedload_scheme(quick: bool) -> list[Record]:
+    records = _arrays([0.064] if quick else [0.064, 0.125, 0.216, 0.343])
+    if not quick:
+        records += _rotating() + _shear() + _settling(["E1", "E4"]) + _bouncing()
+    return records
+
+
+def _arrays(fractions: list[float]) -> list[Record]:
+    from bedload.scenes.periodic_array import drag_coefficient
+
+    table = zick_homsy_table()
+    records = []
+    for phi in fractions:
+        result = drag_coefficient(phi, CELLS, BEDLOAD_SCHEME)
+        tol = ARRAY_TOLERANCE[CELLS]["dilute" if phi <= 0.216 else "dense"]
+        records.append(compare(
+            CASE, f"K(phi={phi:g}){SUFFIX}", "relative", result.K, table[phi], tol, ZICK_HOMSY,
+            resolution=round(result.cells_per_d, 3), wall_s=result.wall_s,
+            parameters={"solid_fraction": phi, "steps": result.steps, "converged": result.converged}))
+    return records
+
+
+def _rotating() -> list[Record]:
+    from bedload.scenes.rotating_sphere import rotating_torque
+
+    ratio, result = rotating_torque(4.0, CELLS, BEDLOAD_SCHEME)
+    return [compare(CASE, f"torque/(8 pi eta a^3 omega){SUFFIX}", "relative", ratio, 1.0,
+                    ROTATION_TOLERANCE[CELLS], "Stokes: T = 8π η a³ ω", resolution=CELLS,
+                    wall_s=result.wall_s, parameters={"box_d": 4.0, "steps": result.steps,
+                                                      "converged": result.converged})]
+
+
+def _shear() -> list[Record]:
+    from bedload.scenes.shear_sphere import shear_response
+
+    omega, stresslet, result = shear_response((4.0, 5.0, 4.0), CELLS, BEDLOAD_SCHEME)
+    tol = SHEAR_TOLERANCE[CELLS]
+    common = dict(resolution=CELLS, wall_s=result.wall_s,
+                  parameters={"box_d": [4.0, 5.0, 4.0], "steps": result.steps,
+                              "converged": result.converged})
+    return [compare(CASE, f"omega/(shear/2){SUFFIX}", "relative", omega, 1.0, tol["omega"],
+                    SHEAR_SOURCE, **common),
+            compare(CASE, f"S_xy/((20/3) pi eta a^3 E){SUFFIX}", "relative", stresslet, 1.0,
+                    tol["stresslet"], SHEAR_SOURCE, **common)]
+
+
+def _settling(cases: list[str]) -> list[Record]:
+    from bedload.dem.contacts import ContactLaw
+    from bedload.scenes.settling_sphere import settle, settling_model, setup
+
+    records = []
+    for case in cases:
+        s = setup({"case": case})
+        run = settle(settling_model(s, CELLS, BEDLOAD_SCHEME, ContactLaw(0.97, 0.05), 50.0), 6.0)
+        common = dict(resolution=CELLS, wall_s=run.wall_s,
+                      parameters={"case": case, "density_ratio": s.density_ratio,
+                                  "reynolds": s.reynolds, "problem": run.problem or ""})
+        records.append(compare(CASE, f"u_max/u_inf ({case}){SUFFIX}", "range", run.max_velocity,
+                               list(SETTLING_BOUNDS), None, TEN_CATE, **common))
+        records.append(compare(CASE, f"stable to t_end ({case}){SUFFIX}", "range",
+                               1.0 if run.problem is None else 0.0, [1.0, 1.0], None, TEN_CATE,
+                               **common))
+    return records
+
+
+def _bouncing() -> list[Record]:
+    from bedload.scenes.bouncing_sphere import bounce
+
+    records = []
+    for stokes, reynolds in BOUNCE_CASES.items():
+        result = bounce(stokes, reynolds, cells_per_d=CELLS, t_end=3.5, dt_max=BOUNCE_DT_MAX,
+                        params=replace(BEDLOAD_SCHEME, lubrication=True))
+        records.append(compare(
+            CASE, f"e_wet/e_dry (St={stokes:g}){SUFFIX}", "absolute", result.e_wet / 0.97,
+            math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE, BOUNCE_SOURCE,
+            resolution=CELLS, wall_s=result.wall_s,
+            parameters={"stokes_nominal": stokes, "stokes_impact": result.stokes_impact,
+                        "dt_max": BOUNCE_DT_MAX, "problem": result.problem or ""}))
+    return records
