@@ -105,11 +105,19 @@ def test_info_estimates_the_wall_time_from_a_benchmark(tmp_path):
     cfg = load_config(ROOT / "configs" / "demo.toml").replace(run={"t_end": 100.0})
     assert "no benchmark yet" in wall_time_text(cfg, tmp_path)
     (tmp_path / "coupled.json").write_text(
-        '{"machine": {}, "scenes": [{"scene": "coupled", "label": "small", "cells": 10000, '
-        '"wall_s_per_time_unit": 3.0, "threads": 2}]}'
+        '{"machine": {}, "scenes": ['
+        '{"scene": "coupled", "label": "paper", "cells": 10000, "wall_s_per_time_unit": 30.0, '
+        '"threads": 2, "forcing_subloops": 2, "subloop_projection": false, '
+        '"markers_every_substep": true}, '
+        '{"scene": "coupled", "label": "small", "cells": 10000, "wall_s_per_time_unit": 3.0, '
+        '"threads": 2, "forcing_subloops": 3, "subloop_projection": true, '
+        '"markers_every_substep": true}]}'
     )
-    # 100/Γ̇ at 2e4 cells from 3 s per 1/Γ̇ at 1e4 cells, linear in cells: 600 s
+    # the entry of the demo's scheme (3 subloops, subloop projection): 100/Γ̇ at 2e4 cells from
+    # 3 s per 1/Γ̇ at 1e4 cells, linear in cells: 600 s
     assert "about 10 min" in wall_time_text(cfg, tmp_path)
+    paper = cfg.replace(ibm={"forcing_subloops": 2, "subloop_projection": False})
+    assert "about 100 min" in wall_time_text(paper, tmp_path)  # the paper scheme's entry: 10×
 
 
 def test_info_summarises_a_run_file(tmp_path, capsys):

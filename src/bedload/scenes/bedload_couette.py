@@ -380,11 +380,16 @@ def run_geometry(config: Config) -> dict[str, Any]:
 
 
 def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[float, str] | None:
-    """Rough wall time of a run from the ``coupled`` benchmark: its wall time per 1/Γ̇,
+    """Rough wall time of a run from the ``coupled`` benchmark entry of the run's coupling scheme
+    (forcing subloops, subloop projection, markers every substep): its wall time per 1/Γ̇,
     scaled linearly with the number of cells (the fluid dominates at d/Δx = 10)."""
+    ibm = config["ibm"]
+    scheme = {"forcing_subloops": ibm["forcing_subloops"],
+              "subloop_projection": ibm["subloop_projection"], "markers_every_substep": True}
     entries = [
         e for e in benchmarks.get("coupled", {}).get("scenes", [])
         if e.get("wall_s_per_time_unit") and e.get("cells")
+        and all(e.get(k) == v for k, v in scheme.items())
     ]
     if not entries:
         return None

@@ -15,10 +15,11 @@ a_n over the last 4 steps is below its mean over the first 4 (``decay`` < 1, als
 Varied: the coupling scheme (the paper's forcing subloop; the virtual-mass stabilisation
 C_v = 1; the subloop ended by a projection, ``subloop_projection``, with 2 and 3 subloops) and
 Δt (the demo's dt_max = 0.01/Γ̇ and two halvings; the instability does not shrink with Δt).
-The code accepts every one of these configurations (a run that goes unstable stops with a
+The last scheme is the bedload scene's default (``BEDLOAD_SCHEME``). The code accepts every
+one of these configurations (a run that goes unstable stops with a
 message and keeps its last good checkpoint), so the expected value of every record is 1
 (stable): an unstable record is a configuration the code lets a user run. The quick form runs
-the two configurations of the bedload scene's default scheme at Δt = 0.005 and 0.0025.
+the bedload scene's scheme at Δt = 0.005 and 0.0025.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from bedload.coupling import BEDLOAD_SCHEME
 from bedload.validation import Record, compare, validation_case
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -40,8 +42,11 @@ SCHEMES: dict[str, dict[str, Any]] = {
     "paper (2 subloops)": {"forcing_subloops": 2, "subloop_projection": False, "virtual_mass": 0.0},
     "virtual mass C_v=1": {"forcing_subloops": 2, "subloop_projection": False, "virtual_mass": 1.0},
     "subloop projection, 2": {"forcing_subloops": 2, "subloop_projection": True, "virtual_mass": 0.0},
-    "subloop projection, 3": {"forcing_subloops": 3, "subloop_projection": True, "virtual_mass": 0.0},
+    "subloop projection, 3": {"forcing_subloops": BEDLOAD_SCHEME.forcing_subloops,
+                              "subloop_projection": BEDLOAD_SCHEME.subloop_projection,
+                              "virtual_mass": BEDLOAD_SCHEME.virtual_mass},
 }
+"""The schemes compared; the last is the bedload scene's (``BEDLOAD_SCHEME``)."""
 TIME_STEPS = (0.01, 0.005, 0.0025)
 QUICK = (("subloop projection, 3", 0.005), ("subloop projection, 3", 0.0025))
 SOURCE = ("criterion: healthy and the kicked layer's alternating response decays over "
