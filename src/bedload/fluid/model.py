@@ -213,9 +213,8 @@ class FluidModel:
         φ (p^k = p^{k−1} + Σ φ). ``u_star`` stays the caller's array (ghosts filled)."""
         sub_dt = ALPHA[k] * dt
         phi = self.solve_pressure(u_star, k, dt)
-        coef = sub_dt / self.grid.dx
-        K.project_velocity(u_star[0], u_star[1], u_star[2], self.pressure, phi, self._cells, coef)
-        K.subtract_gradient(rhs[0], rhs[1], rhs[2], phi, self._cells, coef)
+        self._projection.correct(u_star, self.pressure, phi, sub_dt)
+        K.subtract_gradient(rhs[0], rhs[1], rhs[2], phi, self._cells, sub_dt / self.grid.dx)
         ops.fill_scalar_ghosts(self.grid, self.pressure)
         ops.fill_velocity_ghosts(self.grid, u_star)
 
