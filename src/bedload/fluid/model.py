@@ -36,6 +36,10 @@ Field3 = list[np.ndarray]
 BodyForceHook = Callable[["FluidModel", float], Sequence[Any] | None]
 
 
+CFL_STOP = 1.7
+"""Advective CFL number above which ``health`` stops a run: just below the RK3 limit √3."""
+
+
 class Forcing(Protocol):
     """IBM forcing callback, called in every forcing subloop of every substep.
 
@@ -279,8 +283,9 @@ class FluidModel:
             return "fluid velocity is not finite (NaN/inf): the time step was unstable"
         if math.isfinite(self.last_dt):
             cfl = self.last_dt * sum(speeds) / self.grid.dx
-            if cfl > 1.7:
-                return f"advective CFL number {cfl:.3g} exceeds the RK3 limit √3"
+            if cfl > CFL_STOP:
+                return (f"advective CFL number {cfl:.3g} exceeds {CFL_STOP:g} (the RK3 limit is √3): "
+                        "the coupling or the time step was unstable")
         return None
 
     def divergence(self) -> np.ndarray:

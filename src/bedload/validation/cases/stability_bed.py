@@ -20,6 +20,10 @@ one of these configurations (a run that goes unstable stops with a
 message and keeps its last good checkpoint), so the expected value of every record is 1
 (stable): an unstable record is a configuration the code lets a user run. The quick form runs
 the bedload scene's scheme at Δt = 0.005 and 0.0025.
+
+``stability_refined_bed`` maps the same schemes and time steps at the paper's resolution
+d/Δx = 10 (``refined_bed_run``): the bed of the checkpoint on the finer grid, its fluid
+interpolated from the d/Δx = 5 field, stepped for 1/Γ̇; stable when the run stays healthy.
 """
 
 from __future__ import annotations
@@ -110,5 +114,81 @@ def kicked_bed(quick: bool) -> list[Record]:
             SOURCE, resolution=5, wall_s=wall,
             parameters={"dt": dt, "scheme": scheme, "decay": None if decay is None else round(decay, 4),
                         "problem": problem or ""},
+        ))
+    return records
+
+
+# ---------------------------------------------------------------------- the bed at d/Δx = 10
+REFINED_CELLS_PER_D = 10
+REFINED_QUICK = (("subloop projection, 3", 0.005),)
+REFINED_SOURCE = ("criterion: the demo bed carried to d/Δx = 10 stays healthy for 1/Γ̇ "
+                  "(``refined_bed_run``)")
+
+
+def _node_coordinates(dx: float, shape: tuple[int, ...], component: int, axis: int) -> np.ndarray:
+    """Coordinates along ``axis`` of the ghosted array of velocity ``component`` (``bedload.grid``:
+    face I at (I − 1)Δx, centre at (I − ½)Δx)."""
+    index = np.arange(shape[axis])
+    return (index - 1.0) * dx if axis == component else (index - 0.5) * dx
+
+
+def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0) -> tuple[str | None, int]:
+    """(problem, steps run) of the demo bed at t = 54.5 carried to d/Δx = 10: the grains of the
+    checkpoint, the fluid velocity interpolated trilinearly from its d/Δx = 5 field, the
+    pressure zero, stepped for ``duration`` (1/Γ̇) with the fixed Δt ``dt`` and the ``[ibm]``
+    settings ``ibm``. The finer fluid adapts to the grains in the first steps: the transient
+    that the paper's subloop does not survive (docs/coupling.md "Stability")."""
+    from scipy.interpolate import RegularGridInterpolator
+
+    from bedload import build_simulation, load_config
+    from bedload.fluid import operators as ops
+    from bedload.io.checkpoint import load_checkpoint
+
+    state = load_checkpoint(CHECKPOINT)["model"]
+    demo = load_config(ROOT / "configs" / "demo.toml")
+    coarse_dx = 1.0 / demo["grid"]["cells_per_d"]
+    with tempfile.TemporaryDirectory() as scratch:
+        config = demo.replace(run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0},
+                              grid={"cells_per_d": REFINED_CELLS_PER_D}, ibm=ibm)
+        model = build_simulation(config).model  # not prepared: the checkpoint's bed replaces it
+        model.dem.load_state(state["dem"])
+        fluid = model.fluid
+        for c, name in enumerate("uvw"):
+            coarse = np.asarray(state["fluid"][name])
+            axes = [_node_coordinates(coarse_dx, coarse.shape, c, a) for a in range(3)]
+            interpolate = RegularGridInterpolator(axes, coarse, bounds_error=False, fill_value=None)
+            fine = np.meshgrid(*[_node_coordinates(fluid.grid.dx, fluid.velocity[c].shape, c, a)
+                                 for a in range(3)], indexing="ij")
+            fluid.velocity[c][...] = interpolate(np.stack(fine, axis=-1))
+        ops.fill_velocity_ghosts(fluid.grid, fluid.velocity)
+        model.place_markers()
+        steps = int(round(duration / dt))
+        for n in range(steps):
+            model.time_step(dt)
+            problem = model.health()
+            if problem is not None:
+                return problem, n + 1
+    return None, steps
+
+
+@validation_case(
+    "stability_refined_bed",
+    title="Coupling stability of a dense bed at d/Δx = 10: the demo bed carried to the finer grid",
+    reference_source=REFINED_SOURCE,
+    tolerance_note="stable (1) expected for every configuration: the code accepts them all",
+    topic="stability",
+    quick={"runs": [f"{s}, dt={dt:g}" for s, dt in REFINED_QUICK]},
+    full={"schemes": list(SCHEMES), "dt": list(TIME_STEPS)},
+)
+def refined_bed(quick: bool) -> list[Record]:
+    runs = REFINED_QUICK if quick else [(s, dt) for s in SCHEMES for dt in TIME_STEPS]
+    records = []
+    for scheme, dt in runs:
+        start = time.perf_counter()
+        problem, steps = refined_bed_run(SCHEMES[scheme], dt)
+        records.append(compare(
+            "stability_refined_bed", "stable", "range", 1.0 if problem is None else 0.0, [1.0, 1.0],
+            None, REFINED_SOURCE, resolution=REFINED_CELLS_PER_D, wall_s=time.perf_counter() - start,
+            parameters={"dt": dt, "scheme": scheme, "steps": steps, "problem": problem or ""},
         ))
     return records
