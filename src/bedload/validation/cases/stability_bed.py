@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -101,19 +102,28 @@ def ringing_decay(alternating: np.ndarray) -> float:
     full={"schemes": list(SCHEMES), "dt": list(TIME_STEPS)},
 )
 def kicked_bed(quick: bool) -> list[Record]:
-    runs = QUICK if quick else [(s, dt) for s in SCHEMES for dt in TIME_STEPS]
-    records = []
-    for scheme, dt in runs:
-        start = time.perf_counter()
+    def kicked(scheme: str, dt: float) -> tuple[bool, dict[str, Any]]:
         alternating, problem = kicked_layer_response(SCHEMES[scheme], dt)
-        wall = time.perf_counter() - start
         decay = ringing_decay(alternating) if problem is None else None
-        stable = decay is not None and decay < 1.0
+        return (decay is not None and decay < 1.0,
+                {"decay": None if decay is None else round(decay, 4), "problem": problem or ""})
+
+    return _scheme_map("stability_kicked_bed", QUICK if quick else None, kicked, SOURCE, 5)
+
+
+def _scheme_map(case: str, runs: Sequence[tuple[str, float]] | None,
+                run_one: Callable[[str, float], tuple[bool, dict[str, Any]]], source: str,
+                resolution: int) -> list[Record]:
+    """One record per (scheme, Δt) of ``runs`` (None: every scheme × ``TIME_STEPS``): value 1 when
+    ``run_one(scheme, dt)`` reports a stable run, expected 1 (module docstring)."""
+    records = []
+    for scheme, dt in runs or [(s, dt) for s in SCHEMES for dt in TIME_STEPS]:
+        start = time.perf_counter()
+        stable, parameters = run_one(scheme, dt)
         records.append(compare(
-            "stability_kicked_bed", "stable", "range", 1.0 if stable else 0.0, [1.0, 1.0], None,
-            SOURCE, resolution=5, wall_s=wall,
-            parameters={"dt": dt, "scheme": scheme, "decay": None if decay is None else round(decay, 4),
-                        "problem": problem or ""},
+            case, "stable", "range", 1.0 if stable else 0.0, [1.0, 1.0], None, source,
+            resolution=resolution, wall_s=time.perf_counter() - start,
+            parameters={"dt": dt, "scheme": scheme, **parameters},
         ))
     return records
 
@@ -181,14 +191,9 @@ def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0) -> tu
     full={"schemes": list(SCHEMES), "dt": list(TIME_STEPS)},
 )
 def refined_bed(quick: bool) -> list[Record]:
-    runs = REFINED_QUICK if quick else [(s, dt) for s in SCHEMES for dt in TIME_STEPS]
-    records = []
-    for scheme, dt in runs:
-        start = time.perf_counter()
+    def refined(scheme: str, dt: float) -> tuple[bool, dict[str, Any]]:
         problem, steps = refined_bed_run(SCHEMES[scheme], dt)
-        records.append(compare(
-            "stability_refined_bed", "stable", "range", 1.0 if problem is None else 0.0, [1.0, 1.0],
-            None, REFINED_SOURCE, resolution=REFINED_CELLS_PER_D, wall_s=time.perf_counter() - start,
-            parameters={"dt": dt, "scheme": scheme, "steps": steps, "problem": problem or ""},
-        ))
-    return records
+        return problem is None, {"steps": steps, "problem": problem or ""}
+
+    return _scheme_map("stability_refined_bed", REFINED_QUICK if quick else None, refined,
+                       REFINED_SOURCE, REFINED_CELLS_PER_D)
