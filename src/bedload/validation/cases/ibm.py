@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
+from typing import Any
 
 from bedload.coupling import CALIBRATED_RADIUS_SHIFT, CouplingParameters
 from bedload.data import REFERENCE_DIR
@@ -162,15 +163,10 @@ SETTLING_BOUNDS = (0.69, 1.0)
     full={"cases": ["E1", "E2", "E3", "E4"], "cells_per_d": [5, 10], "t_end": 6.0},
 )
 def settling_sphere(quick: bool) -> list[Record]:
-    from bedload.dem.contacts import ContactLaw
-    from bedload.scenes.settling_sphere import settle, settling_model, setup
-
     records = []
     for case in ["E1"] if quick else ["E1", "E2", "E3", "E4"]:
         for cells in [5] if quick else [5, 10]:
-            s = setup({"case": case})
-            model = settling_model(s, cells, CouplingParameters(), ContactLaw(0.97, 0.05), 50.0)
-            run = settle(model, 4.0 if quick else 6.0)
+            s, run = settling_run(case, cells, CouplingParameters(), 4.0 if quick else 6.0)
             common = dict(resolution=cells, wall_s=run.wall_s,
                           parameters={"case": case, "density_ratio": s.density_ratio,
                                       "reynolds": s.reynolds, "problem": run.problem or ""})
@@ -182,6 +178,16 @@ def settling_sphere(quick: bool) -> list[Record]:
             if not quick:
                 _write_history(case, cells, run)
     return records
+
+
+def settling_run(case: str, cells: int, params: CouplingParameters, t_end: float) -> tuple[Any, Any]:
+    """(setup, run) of ten Cate case ``case`` at d/Δx = ``cells``: dry restitution 0.97,
+    t_col = 0.05, 50 DEM steps per contact, run to ``t_end``."""
+    from bedload.dem.contacts import ContactLaw
+    from bedload.scenes.settling_sphere import settle, settling_model, setup
+
+    s = setup({"case": case})
+    return s, settle(settling_model(s, cells, params, ContactLaw(0.97, 0.05), 50.0), t_end)
 
 
 def _write_history(case: str, cells: int, run) -> None:
@@ -223,8 +229,6 @@ BOUNCE_DT_MAX = 0.02  # d/u_in: the fluid step of every run (CFL 0.5 allows more
     full={"stokes": [27, 152], "cells_per_d": [5, 8, 10], "lubrication": ["D1", "resolved-gap"]},
 )
 def bouncing_sphere(quick: bool) -> list[Record]:
-    from bedload.scenes.bouncing_sphere import bounce
-
     records = []
     for stokes, reynolds in BOUNCE_CASES.items():
         if quick and stokes != 27.0:
@@ -233,8 +237,8 @@ def bouncing_sphere(quick: bool) -> list[Record]:
             for suffix, cutoff in BOUNCE_LUBRICATION.items():
                 if quick and suffix:
                     continue
-                result = bounce(stokes, reynolds, cells_per_d=cells, t_end=3.5,
-                                dt_max=BOUNCE_DT_MAX, lubrication_cutoff=cutoff)
+                result = bounce_run(stokes, reynolds, cells, CouplingParameters(lubrication=True),
+                                    cutoff)
                 records.append(compare(
                     "ibm_bouncing_sphere", f"e_wet/e_dry (St={stokes:g}){suffix}", "absolute",
                     result.e_wet / 0.97, math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE,
@@ -245,3 +249,13 @@ def bouncing_sphere(quick: bool) -> list[Record]:
                                 "problem": result.problem or ""},
                 ))
     return records
+
+
+def bounce_run(stokes: float, reynolds: float, cells: int, params: CouplingParameters,
+               cutoff: float = 0.0) -> Any:
+    """One bounce of the case (3.5 d/u_in, fluid step ``BOUNCE_DT_MAX``) with ``params``
+    (lubrication on) and the lubrication cut-off ``cutoff`` (Δx; 0 = eq. D1)."""
+    from bedload.scenes.bouncing_sphere import bounce
+
+    return bounce(stokes, reynolds, cells_per_d=cells, t_end=3.5, dt_max=BOUNCE_DT_MAX,
+                  params=params, lubrication_cutoff=cutoff)

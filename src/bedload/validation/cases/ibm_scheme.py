@@ -28,6 +28,8 @@ from bedload.validation.cases.ibm import (
     SHEAR_TOLERANCE,
     TEN_CATE,
     ZICK_HOMSY,
+    bounce_run,
+    settling_run,
     zick_homsy_table,
 )
 
@@ -94,13 +96,9 @@ def _shear() -> list[Record]:
 
 
 def _settling(cases: list[str]) -> list[Record]:
-    from bedload.dem.contacts import ContactLaw
-    from bedload.scenes.settling_sphere import settle, settling_model, setup
-
     records = []
     for case in cases:
-        s = setup({"case": case})
-        run = settle(settling_model(s, CELLS, BEDLOAD_SCHEME, ContactLaw(0.97, 0.05), 50.0), 6.0)
+        s, run = settling_run(case, CELLS, BEDLOAD_SCHEME, 6.0)
         common = dict(resolution=CELLS, wall_s=run.wall_s,
                       parameters={"case": case, "density_ratio": s.density_ratio,
                                   "reynolds": s.reynolds, "problem": run.problem or ""})
@@ -113,12 +111,9 @@ def _settling(cases: list[str]) -> list[Record]:
 
 
 def _bouncing() -> list[Record]:
-    from bedload.scenes.bouncing_sphere import bounce
-
     records = []
     for stokes, reynolds in BOUNCE_CASES.items():
-        result = bounce(stokes, reynolds, cells_per_d=CELLS, t_end=3.5, dt_max=BOUNCE_DT_MAX,
-                        params=replace(BEDLOAD_SCHEME, lubrication=True))
+        result = bounce_run(stokes, reynolds, CELLS, replace(BEDLOAD_SCHEME, lubrication=True))
         records.append(compare(
             CASE, f"e_wet/e_dry (St={stokes:g}){SUFFIX}", "absolute", result.e_wet / 0.97,
             math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE, BOUNCE_SOURCE,
