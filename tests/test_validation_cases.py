@@ -11,6 +11,8 @@ CASES = list(all_cases())
 KNOWN_FAILING = {
     "ibm_bouncing_sphere": "e_wet is not converged in the fluid step: the IBM load near the wall "
     "grows like 1/Δt once the α shell reaches the wall (docs/ibm.md, bouncing sphere)",
+    "ibm_bounce_time_step": "the same bounce at Δt = 0.02 with two contact durations: e_wet is "
+    "2× the experiments' with either (docs/ibm.md, bouncing sphere)",
 }
 
 

@@ -214,6 +214,7 @@ BOUNCE_CASES = {27.0: 30.0, 152.0: 164.0}  # St: Re (bedload/data/reference/gond
 # resolved-gap correction below δ_c = 1 Δx (the gap down to which the grid carries the film).
 BOUNCE_LUBRICATION = {"": 0.0, " resolved-gap lubrication": 1.0}
 BOUNCE_DT_MAX = 0.02  # d/u_in: the fluid step of every run (CFL 0.5 allows more at d/Δx <= 10)
+BOUNCE_T_COL = 0.02  # d/u_in: the contact duration (one fluid step)
 
 
 @validation_case(
@@ -252,10 +253,11 @@ def bouncing_sphere(quick: bool) -> list[Record]:
 
 
 def bounce_run(stokes: float, reynolds: float, cells: int, params: CouplingParameters,
-               cutoff: float = 0.0) -> Any:
-    """One bounce of the case (3.5 d/u_in, fluid step ``BOUNCE_DT_MAX``) with ``params``
-    (lubrication on) and the lubrication cut-off ``cutoff`` (Δx; 0 = eq. D1)."""
+               cutoff: float = 0.0, dt: float = BOUNCE_DT_MAX, t_col: float = BOUNCE_T_COL) -> Any:
+    """One bounce of the case (3.5 d/u_in, fluid step ``dt``, contact duration ``t_col``, both
+    in d/u_in) with ``params`` (lubrication on) and the lubrication cut-off ``cutoff`` (Δx;
+    0 = eq. D1)."""
     from bedload.scenes.bouncing_sphere import bounce
 
-    return bounce(stokes, reynolds, cells_per_d=cells, t_end=3.5, dt_max=BOUNCE_DT_MAX,
+    return bounce(stokes, reynolds, cells_per_d=cells, t_end=3.5, dt_max=dt, t_col=t_col,
                   params=params, lubrication_cutoff=cutoff)

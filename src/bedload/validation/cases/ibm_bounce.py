@@ -1,0 +1,71 @@
+"""Where the bouncing sphere fails: its dependence on the fluid step (issue 5; docs/ibm.md).
+
+``ibm_bouncing_sphere`` runs every bounce at Δt = 0.02 d/u_in, and at St = 27 its e_wet/e_dry
+is about twice the experiments'. This case records how that number moves with the fluid step
+and whether the contact's own time resolution is the cause. The St = 27 bounce is run with the
+paper's scheme and its lubrication (eq. D1):
+
+- at d/Δx = 10 for Δt = 0.02, 0.01, 0.005, 0.0025 and 0.00125 d/u_in, with t_col = 0.02 d/u_in
+  (the contact spans one to sixteen fluid steps);
+- at d/Δx = 5 for Δt = 0.02, 0.01 and 0.005, once with t_col = 0.02 and once with the contact
+  stretched to t_col = 0.1 d/u_in (five to twenty fluid steps). The stretched contact is the
+  remedy of Kempe & Fröhlich (2012), J. Fluid Mech. 709, 445, for a contact shorter than a
+  fluid step.
+
+Every record compares with the fit of ``ibm_bouncing_sphere``, within its tolerance (±0.1).
+Wherever the records of one resolution change with Δt by more than that tolerance, the case's
+d/Δx = 10 result is not converged in time. The quick form is the two contact durations at
+d/Δx = 5 and Δt = 0.02.
+"""
+
+from __future__ import annotations
+
+import math
+
+from bedload.coupling import CouplingParameters
+from bedload.validation import Record, compare, validation_case
+from bedload.validation.cases.ibm import (
+    BOUNCE_CASES,
+    BOUNCE_SOURCE,
+    BOUNCE_T_COL,
+    BOUNCE_TOLERANCE,
+    bounce_run,
+)
+
+CASE = "ibm_bounce_time_step"
+STOKES = 27.0
+STRETCHED_T_COL = 0.1
+"""d/u_in: the contact stretched over several fluid steps (Kempe & Fröhlich 2012)."""
+FULL = {10: ((0.02, 0.01, 0.005, 0.0025, 0.00125), (BOUNCE_T_COL,)),
+        5: ((0.02, 0.01, 0.005), (BOUNCE_T_COL, STRETCHED_T_COL))}
+"""d/Δx: (fluid steps Δt, contact durations t_col), both in d/u_in."""
+QUICK = {5: ((0.02,), (BOUNCE_T_COL, STRETCHED_T_COL))}
+
+
+@validation_case(
+    CASE,
+    title="Bouncing sphere at St = 27: e_wet/e_dry against the fluid step and the contact duration",
+    reference_source=BOUNCE_SOURCE,
+    tolerance_note="absolute 0.1 in e_wet/e_dry, that of ibm_bouncing_sphere (not widened)",
+    topic="ibm",
+    quick={"cells_per_d": [5], "dt": [0.02], "t_col": [BOUNCE_T_COL, STRETCHED_T_COL]},
+    full={"cells_per_d=10": {"dt": list(FULL[10][0]), "t_col": list(FULL[10][1])},
+          "cells_per_d=5": {"dt": list(FULL[5][0]), "t_col": list(FULL[5][1])}},
+)
+def bounce_time_step(quick: bool) -> list[Record]:
+    reynolds = BOUNCE_CASES[STOKES]
+    records = []
+    for cells, (steps, durations) in (QUICK if quick else FULL).items():
+        for t_col in durations:
+            for dt in steps:
+                result = bounce_run(STOKES, reynolds, cells, CouplingParameters(lubrication=True),
+                                    dt=dt, t_col=t_col)
+                records.append(compare(
+                    CASE, f"e_wet/e_dry (St={STOKES:g}, Δt={dt:g}, t_col={t_col:g})", "absolute",
+                    result.e_wet / 0.97, math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE,
+                    BOUNCE_SOURCE, resolution=cells, wall_s=result.wall_s,
+                    parameters={"dt": dt, "t_col": t_col, "stokes_impact": result.stokes_impact,
+                                "approach_velocity": result.approach, "reynolds": reynolds,
+                                "problem": result.problem or ""},
+                ))
+    return records
