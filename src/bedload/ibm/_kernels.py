@@ -219,9 +219,10 @@ def overlap_images(centres, cut, box, periodic):
 
 
 @njit(cache=True, inline="always")
-def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic):
+def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic, shape):
     """Geometric factors of U_I at one shell node (wrapped index (wi, wj, wk), r, |r| = dist):
-    (R/|r|, β_0, β_1, β_2), β_a = 0 for an axis left out.
+    (R/|r|, β_0, β_1, β_2) and the flat offsets (o_0, o_1, o_2) of the fluid-side neighbours;
+    β_a = 0 and o_a = 0 (the node itself) for an axis left out.
 
     U_I, the multidirectional linear interpolation of Ikeno & Kajishima (2007), is
     U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s), u_s the rigid velocity at the surface point
@@ -235,17 +236,19 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
     c_a = s/(s + h|n_a|). Exact for a field linear in the normal distance that equals u_s on a
     plane surface. Axes whose fluid node lies less than h|n_a|/2 outside the surface (deep
     nodes, where 1 − α ≈ 0) or does not exist (a wall) are left out; with none, U_I = u_s.
+    The offsets (periodic wrap included) let the forcing read U_I without a branch: a left-out
+    axis adds 0 · (ũ(x) − u_s), which leaves the sum's value unchanged.
     """
     if dist == 0.0:
-        return 0.0, 0.0, 0.0, 0.0
+        return 0.0, 0.0, 0.0, 0.0, 0, 0, 0
     # two divisions per node (this kernel is bound by them): 1/|r|, and one reciprocal for the
     # three c_a and the normalisation, β_a = n_a² s Π_{b≠a}(s + h|n_b|) / (Π_b (s + h|n_b|) Σ n_b²)
     inv_dist = 1.0 / dist
     s = dist - radius
     h_dist = h * inv_dist
-    w0, d0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0])
-    w1, d1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1])
-    w2, d2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2])
+    w0, d0, o0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0], shape[1] * shape[2])
+    w1, d1, o1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1], shape[2])
+    w2, d2, o2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2], 1)
     weight = w0 + w1 + w2
     b0 = b1 = b2 = 0.0
     if weight > 0.0:
@@ -253,33 +256,36 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
         b0 = w0 * (d1 * d2 * common)
         b1 = w1 * (d0 * d2 * common)
         b2 = w2 * (d0 * d1 * common)
-    return radius * inv_dist, b0, b1, b2
+    return radius * inv_dist, b0, b1, b2, o0, o1, o2
 
 
 @njit(cache=True, inline="always")
-def _axis_weight(ra, h_dist, s, w, n, periodic):
-    """(h² n_a², s + h|n_a|) of one axis of ``_interpolation_weights``: its weight and the
-    denominator of its c_a; (0, 1) if the axis is left out (``h_dist`` = h/|r|)."""
+def _axis_weight(ra, h_dist, s, w, n, periodic, stride):
+    """(h² n_a², s + h|n_a|, flat offset of the neighbour) of one axis of
+    ``_interpolation_weights`` (``h_dist`` = h/|r|, ``w`` the node's wrapped index on the axis,
+    ``stride`` its flat stride); (0, 1, 0) if the axis is left out. Written with selects, not
+    branches: which axes are left out changes from node to node without a pattern."""
     reach = abs(ra) * h_dist
-    if reach == 0.0 or s + reach < 0.5 * reach:
-        return 0.0, 1.0
     q = w + (1 if ra > 0.0 else -1)
-    if not periodic and (q < 0 or q >= n):
-        return 0.0, 1.0
-    return reach * reach, s + reach
+    inside = 0 <= q < n
+    if periodic:
+        q += n * ((q < 0) - (q >= n))
+    keep = (reach != 0.0) & (s + reach >= 0.5 * reach) & (periodic | inside)
+    return (reach * reach if keep else 0.0), (s + reach if keep else 1.0), ((q - w) * stride if keep else 0)
 
 
 @njit(cache=True, parallel=True)
-def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start, image_shift,
-                 image_reach, slot, rows, row_entry, row_range, row_shared, weight, interp, kind):
+def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image_start, image_shift,
+                 image_reach, slot, rows, row_entry, row_shell, row_range, row_shared, weight,
+                 interp, neighbour, kind):
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
     Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
     row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 (less ``DEEP_MARGIN``)
-    get α_p = 1 without evaluating the profile; shell nodes (α_p < 1) get their
-    ``_interpolation_weights``. An entry within reach of one of the particle's
-    ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
-    ``row_shared``.
+    form the chord's deep run and get α_p = 1 without evaluating the profile; the other (shell)
+    nodes get the profile and their ``_interpolation_weights`` in the particle's next shell
+    slot. An entry within reach of one of the particle's ``overlap_images`` (plus
+    ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in ``row_shared``.
     """
     P = centres.shape[0]
     half_t = 0.5 * thickness
@@ -300,6 +306,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
         near_z = np.empty(i_stop - i_first)
         near_left = np.empty(i_stop - i_first)
         e = slot[p]
+        sh = slot[p]  # next shell slot
         row = slot[p]
         row_range[p, 0] = row
         for i in range(lo0, hi0 + 1):
@@ -345,27 +352,36 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start,
                             wk = 0
                             length = 0
                     rz = (k + o2) * h - cz
+                    in_deep = deep_lo <= k <= deep_hi
+                    a_p = 1.0
                     dist = 0.0
-                    if deep_lo <= k <= deep_hi:
-                        a_p = 1.0
-                    else:
+                    if not in_deep:
                         dist = math.sqrt(rx * rx + ry * ry + rz * rz)
                         a_p = _profile(dist - radius, half_t, pi_t)
-                    if a_p <= 0.0:
-                        length = 0
-                        continue
+                        if a_p <= 0.0:
+                            length = 0
+                            continue
                     if length == 0:
                         rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
                         rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
+                        rows[row, 7] = rows[row, 8] = 0  # the deep run [d0, d1) of the chord
                         row_entry[row] = e
+                        row_shell[row] = sh
                         row_shared[row] = 0
                         row += 1
+                    # the deep k range is an interval, so a chord's deep entries are consecutive
+                    if in_deep:
+                        rows[row - 1, 8] = length + 1
+                    else:
+                        if rows[row - 1, 7] == rows[row - 1, 8] == length:  # before the deep run
+                            rows[row - 1, 7] = rows[row - 1, 8] = length + 1
+                        (interp[sh, 0], interp[sh, 1], interp[sh, 2], interp[sh, 3], neighbour[sh, 0],
+                         neighbour[sh, 1], neighbour[sh, 2]) = _interpolation_weights(
+                            rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic, shape)
+                        sh += 1
                     length += 1
                     rows[row - 1, 3] = length
                     weight[e] = a_p
-                    if a_p < 1.0:
-                        interp[e, 0], interp[e, 1], interp[e, 2], interp[e, 3] = _interpolation_weights(
-                            rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
                     flag = SINGLE
                     for t in range(near):
                         ez = rz - near_z[t]
@@ -386,15 +402,27 @@ def _chord_start(rows, c, ghost, shape):
     return wi, wj, wk, node
 
 
+@njit(cache=True, inline="always")
+def _shell_slot(rows, row_shell, c, t):
+    """Shell slot of entry ``t`` of chord ``c``, or −1 for an entry of its deep run."""
+    d0, d1 = rows[c, 7], rows[c, 8]
+    if t < d0:
+        return row_shell[c] + t
+    if t >= d1:
+        return row_shell[c] + t - (d1 - d0)
+    return -1
+
+
 @njit(cache=True)
-def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range, row_shared,
-                   weight, interp, kind, count, raw):
+def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_shell, row_range,
+                   row_shared, weight, interp, neighbour, kind, count, raw):
     """Turn the CANDIDATE entries into SINGLE or SHARED (serial; candidates are few).
 
     Counts the entries and sums α_p of each candidate node in ``count``/``raw`` (flat, zero on
-    entry and left zero). Returns the shared list in entry order: particle, flat node,
-    wrapped (i, j, k), r, ``interp``, ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q).
-    ``row_shared`` ends up 1 exactly for the chords holding SHARED entries.
+    entry and left zero). Returns the shared list in entry order: particle, flat node, r, the
+    shell slot's ``interp`` and ``neighbour`` (zero where α_p = 1), ``share`` = α_p / Σ_q α_q
+    and ``total`` = min(1, Σ_q α_q). ``row_shared`` ends up 1 exactly for the chords holding
+    SHARED entries.
     """
     P = row_range.shape[0]
     candidates = 0
@@ -411,9 +439,9 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
                     candidates += 1
     part = np.empty(candidates, np.int64)
     node_of = np.empty(candidates, np.int64)
-    idx = np.empty((candidates, 3), np.int64)
     r = np.empty((candidates, 3))
     geometry = np.zeros((candidates, 4))
+    offsets = np.zeros((candidates, 3), np.int32)
     share = np.empty(candidates)
     total = np.empty(candidates)
     s = 0
@@ -421,7 +449,7 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
         for c in range(row_range[p, 0], row_range[p, 1]):
             if row_shared[c] == 0:
                 continue
-            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+            node = _chord_start(rows, c, ghost, shape)[3]
             has_shared = 0
             for t in range(rows[c, 3]):
                 e = row_entry[c] + t
@@ -436,13 +464,15 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
                 kind[e] = SHARED
                 has_shared = 1
                 part[s], node_of[s] = p, q
-                idx[s, 0], idx[s, 1], idx[s, 2] = wi, wj, wk + t
                 r[s, 0] = (rows[c, 0] + offset[0]) * h - centres[p, 0]
                 r[s, 1] = (rows[c, 1] + offset[1]) * h - centres[p, 1]
                 r[s, 2] = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
-                if weight[e] < 1.0:
+                slot = _shell_slot(rows, row_shell, c, t)
+                if weight[e] < 1.0:  # then a shell entry
                     for b in range(4):
-                        geometry[s, b] = interp[e, b]
+                        geometry[s, b] = interp[slot, b]
+                    for b in range(3):
+                        offsets[s, b] = neighbour[slot, b]
                 share[s] = weight[e] / raw[q]
                 total[s] = min(1.0, raw[q])
                 s += 1
@@ -450,7 +480,7 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
     for m in range(s):
         count[node_of[m]] = 0
         raw[node_of[m]] = 0.0
-    return part[:s], node_of[:s], idx[:s], r[:s], geometry[:s], share[:s], total[:s]
+    return part[:s], node_of[:s], r[:s], geometry[:s], offsets[:s], share[:s], total[:s]
 
 
 @njit(cache=True)
@@ -500,38 +530,38 @@ def _rigid_velocity(velocity, omega, p, c, rx, ry, rz):
     return velocity[p, 2] + omega[p, 0] * ry - omega[p, 1] * rx
 
 
-@njit(cache=True)
-def _neighbour_node(node, w, step, n, periodic, stride):
-    """Flat index of the node ``step`` (±1) away along one axis from ``node`` (wrapped index
-    ``w`` on that axis, ``stride`` its flat stride), wrapped on a periodic axis. The node must
-    exist: β_a ≠ 0 only where it does (``_axis_weight``)."""
-    q = w + step
-    if periodic:
-        if q == n:
-            q = 0
-        elif q < 0:
-            q = n - 1
-    return node + (q - w) * stride
+@njit(cache=True, inline="always")
+def _interpolated_velocity(field, node, o0, o1, o2, rx, ry, rz, scale, b0, b1, b2,
+                           velocity, omega, p, c):
+    """U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s) at one shell node (flat ``node``) from its
+    factors (R/|r|, β_0, β_1, β_2) and neighbour offsets (o_0, o_1, o_2)
+    (``_interpolation_weights``); u_s = u_p + ω_p × (R/|r|) r. No branch: a left-out axis has
+    β_a = 0 and o_a = 0 and adds 0 · (ũ(x) − u_s), a zero that leaves the sum's value as is."""
+    us = _rigid_velocity(velocity, omega, p, c, scale * rx, scale * ry, scale * rz)
+    value = us + b0 * (field[node + o0] - us)
+    value += b1 * (field[node + o1] - us)
+    value += b2 * (field[node + o2] - us)
+    return value
 
 
 @njit(cache=True, inline="always")
-def _interpolated_velocity(field, node, wi, wj, wk, rx, ry, rz, scale, b0, b1, b2, n, periodic,
-                           shape, velocity, omega, p, c):
-    """U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s) at one shell node (flat ``node``, wrapped
-    index (wi, wj, wk)) from its factors (R/|r|, β_0, β_1, β_2) (``_interpolation_weights``);
-    u_s = u_p + ω_p × (R/|r|) r."""
-    us = _rigid_velocity(velocity, omega, p, c, scale * rx, scale * ry, scale * rz)
-    value = us
-    if b0 != 0.0:
-        nb = _neighbour_node(node, wi, 1 if rx > 0.0 else -1, n[0], periodic[0], shape[1] * shape[2])
-        value += b0 * (field[nb] - us)
-    if b1 != 0.0:
-        nb = _neighbour_node(node, wj, 1 if ry > 0.0 else -1, n[1], periodic[1], shape[2])
-        value += b1 * (field[nb] - us)
-    if b2 != 0.0:
-        nb = _neighbour_node(node, wk, 1 if rz > 0.0 else -1, n[2], periodic[2], 1)
-        value += b2 * (field[nb] - us)
-    return value
+def _shell_force(field, q, a, rx, ry, rz, interp, neighbour, s, velocity, omega, p, c, inv_dt):
+    """f of eq. (3) at a shell entry (α = α_p, shell slot ``s``):
+    α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k."""
+    target = _rigid_velocity(velocity, omega, p, c, rx, ry, rz)
+    interpolated = _interpolated_velocity(field, q, neighbour[s, 0], neighbour[s, 1],
+                                          neighbour[s, 2], rx, ry, rz, interp[s, 0], interp[s, 1],
+                                          interp[s, 2], interp[s, 3], velocity, omega, p, c)
+    target = a * target + (1.0 - a) * interpolated
+    return a * (target - field[q]) * inv_dt
+
+
+@njit(cache=True, inline="always")
+def _add_force(force, q, f, cell_volume, rx, ry, rz, total, m0, m1, m2):
+    """force[q] += f; the particle's running sums ∫f and ∫f ⊗ r of the three chords' kernels."""
+    force[q] += f
+    fv = f * cell_volume
+    return total + fv, m0 + fv * rx, m1 + fv * ry, m2 + fv * rz
 
 
 @njit(cache=True)
@@ -553,54 +583,61 @@ def _add_particle_sums(p, c, total, m0, m1, m2, integral, angular, moment):
 
 
 @njit(cache=True, parallel=True)
-def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
-                rows, row_entry, row_range, row_shared, weight, interp, kind,
-                sh_part, sh_node, sh_idx, sh_r, sh_interp, sh_share, sh_total,
+def ibm_forcing(field, component, centres, h, offset, ghost, shape, rows, row_entry, row_shell,
+                row_range, row_shared, weight, interp, neighbour, kind,
+                sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total,
                 velocity, omega, dt, cell_volume, scratch, force, sum_force, sum_torque, sum_moment):
     """IBM body force of eq. (3) on one velocity component (flat arrays), added into ``force``.
 
     f = α (U_d − ũ) / Δt_k,  U_d = α (u_p + ω_p × r) + (1 − α) U_I,  α = min(1, Σ_p α_p),
     ũ = ``field`` (the predictor), Δt_k = ``dt`` the RK substep length, U_I from
-    ``_interpolated_velocity`` with the ``interp`` factors of the build. Each grain's share of f
+    ``_interpolated_velocity`` with the shell factors of the build. Each grain's share of f
     is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
 
-    SINGLE entries (α = α_p): in parallel over particles. SHARED entries (the ``sh_*`` list):
-    serially afterwards; U_d is the share-weighted (α_p/Σα) mean of the grains' targets, built in
-    ``scratch`` (a zeroed flat array of the field's size, left zeroed), and f is shared among
-    the grains in the same proportions.
+    SINGLE entries (α = α_p): in parallel over particles, each chord in three loops without
+    per-entry branches (shell, deep run with α = 1 and U_d = u_p + ω_p × r, shell), summed in
+    entry order. SHARED entries (the ``sh_*`` list): serially afterwards; U_d is the
+    share-weighted (α_p/Σα) mean of the grains' targets, built in ``scratch`` (a zeroed flat
+    array of the field's size, left zeroed), and f is shared among the grains in the same
+    proportions.
     """
     P = row_range.shape[0]
     inv_dt = 1.0 / dt  # a product per entry instead of a division
     for p in prange(P):
-        total_f = m0 = m1 = m2 = 0.0
+        total = m0 = m1 = m2 = 0.0
         for c in range(row_range[p, 0], row_range[p, 1]):
-            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+            node = _chord_start(rows, c, ghost, shape)[3]
             rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
             ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
-            k0 = rows[c, 2]
-            check = row_shared[c] != 0
-            for t in range(rows[c, 3]):
-                e = row_entry[c] + t
-                if check and kind[e] == SHARED:
+            k0, length, d0, d1 = rows[c, 2], rows[c, 3], rows[c, 7], rows[c, 8]
+            e0, s0 = row_entry[c], row_shell[c]
+            check = row_shared[c] != 0  # SHARED entries are skipped here
+            for t in range(d0):
+                if check and kind[e0 + t] == SHARED:
                     continue
                 rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                q = node + t
-                a = weight[e]
+                f = _shell_force(field, node + t, weight[e0 + t], rx, ry, rz, interp, neighbour,
+                                 s0 + t, velocity, omega, p, component, inv_dt)
+                total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                               total, m0, m1, m2)
+            for t in range(d0, d1):
+                if check and kind[e0 + t] == SHARED:
+                    continue
+                rz = (k0 + t + offset[2]) * h - centres[p, 2]
                 target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
-                if a < 1.0:
-                    interpolated = _interpolated_velocity(field, q, wi, wj, wk + t, rx, ry, rz,
-                                                          interp[e, 0], interp[e, 1], interp[e, 2],
-                                                          interp[e, 3], n, periodic, shape,
-                                                          velocity, omega, p, component)
-                    target = a * target + (1.0 - a) * interpolated
-                f = a * (target - field[q]) * inv_dt
-                force[q] += f
-                fv = f * cell_volume
-                total_f += fv
-                m0 += fv * rx
-                m1 += fv * ry
-                m2 += fv * rz
-        _add_particle_sums(p, component, total_f, m0, m1, m2, sum_force, sum_torque, sum_moment)
+                f = (target - field[node + t]) * inv_dt
+                total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                               total, m0, m1, m2)
+            s1 = s0 - (d1 - d0)
+            for t in range(d1, length):
+                if check and kind[e0 + t] == SHARED:
+                    continue
+                rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                f = _shell_force(field, node + t, weight[e0 + t], rx, ry, rz, interp, neighbour,
+                                 s1 + t, velocity, omega, p, component, inv_dt)
+                total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                               total, m0, m1, m2)
+        _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)
     S = sh_part.shape[0]
     for s in range(S):
         p = sh_part[s]
@@ -608,10 +645,10 @@ def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
         target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
         a_tot = sh_total[s]
         if a_tot < 1.0:
-            interpolated = _interpolated_velocity(field, sh_node[s], sh_idx[s, 0], sh_idx[s, 1],
-                                                  sh_idx[s, 2], rx, ry, rz, sh_interp[s, 0],
-                                                  sh_interp[s, 1], sh_interp[s, 2], sh_interp[s, 3],
-                                                  n, periodic, shape, velocity, omega, p, component)
+            interpolated = _interpolated_velocity(
+                field, sh_node[s], sh_neighbour[s, 0], sh_neighbour[s, 1], sh_neighbour[s, 2],
+                rx, ry, rz, sh_interp[s, 0], sh_interp[s, 1], sh_interp[s, 2], sh_interp[s, 3],
+                velocity, omega, p, component)
             target = a_tot * target + (1.0 - a_tot) * interpolated
         scratch[sh_node[s]] += sh_share[s] * target
     for s in range(S):
@@ -633,7 +670,7 @@ def add_field_moments(field, component, centres, h, offset, ghost, shape,
     integral[p, c] += Σ α_p u_c h³,  angular[p] += Σ α_p r × (u_c e_c) h³,
     moment[p, c, j] += Σ α_p u_c r_j h³ — applied to (u^k − u^{k−1})/Δt_k they give the rate of
     change of the fluid momentum inside the particle (eqs. 6–7, Kempe & Fröhlich 2012).
-    In parallel over particles (each sums its own entries, SINGLE and SHARED).
+    In parallel over particles (each sums its own entries, SINGLE and SHARED, in entry order).
     """
     P = row_range.shape[0]
     for p in prange(P):

@@ -57,14 +57,14 @@ class NodeSet:
 @dataclass(frozen=True)
 class SharedEntries:
     """The entries at nodes shared by several grains (``_kernels.resolve_shared``), in entry
-    order: particle, flat node, wrapped index (S, 3), r (S, 3), interpolation factors (S, 4),
-    share α_p/Σα, total min(1, Σα)."""
+    order: particle, flat node, r (S, 3), interpolation factors (S, 4) and neighbour offsets
+    (S, 3), share α_p/Σα, total min(1, Σα)."""
 
     part: np.ndarray
     node: np.ndarray
-    idx: np.ndarray
     r: np.ndarray
     interp: np.ndarray
+    neighbour: np.ndarray
     share: np.ndarray
     total: np.ndarray
 
@@ -73,11 +73,12 @@ class SharedEntries:
 class Markers:
     """The (node, particle, α_p) entries of all particles on one node set, as chords.
 
-    ``rows`` (C, 7) int32 (i, j, k0, length, i', j', k0') of each chord (unwrapped, wrapped),
-    ``row_entry`` its first entry, ``row_range`` (P, 2) each particle's chords, ``row_shared`` 1
-    for the chords holding SHARED entries; per entry ``weight`` α_p, ``interp`` (E, 4) the
-    factors of U_I (where α_p < 1) and ``kind`` SINGLE/SHARED; ``centres``/``radii`` the
-    particles they were built for. The arrays may be buffers of a ``MarkerBuilder``: valid
+    ``rows`` (C, 9) int32 (i, j, k0, length, i', j', k0', d0, d1) of each chord (unwrapped,
+    wrapped, its deep run [d0, d1)), ``row_entry`` its first entry, ``row_shell`` its first shell
+    slot, ``row_range`` (P, 2) each particle's chords, ``row_shared`` 1 for the chords holding
+    SHARED entries; per entry ``weight`` α_p and ``kind`` SINGLE/SHARED; per shell slot
+    ``interp`` (S, 4) the factors of U_I and ``neighbour`` (S, 3) the flat offsets of its
+    fluid-side nodes; ``centres``/``radii`` the particles they were built for. The arrays may be buffers of a ``MarkerBuilder``: valid
     until its next build. ``idx``, ``node``, ``part``, ``alpha``, ``r`` expand every entry into
     flat arrays in entry order (for inspection; the kernels never need them).
     """
@@ -88,10 +89,12 @@ class Markers:
     radii: np.ndarray
     rows: np.ndarray
     row_entry: np.ndarray
+    row_shell: np.ndarray
     row_range: np.ndarray
     row_shared: np.ndarray
     weight: np.ndarray
     interp: np.ndarray
+    neighbour: np.ndarray
     kind: np.ndarray
     shared: SharedEntries
 
@@ -157,6 +160,8 @@ class MarkerBuilder:
 
     def __init__(self, nodes: NodeSet, shape: tuple[int, int, int], thickness: float):
         self.nodes, self.shape, self.thickness = nodes, tuple(shape), float(thickness)
+        if np.prod(shape, dtype=np.int64) >= np.iinfo(np.int32).max:
+            raise ValueError("too many grid nodes for the IBM (int32 neighbour offsets)")
         self._count = np.zeros(int(np.prod(shape)), np.int32)
         self._raw = np.zeros(int(np.prod(shape)))
         self._capacity = -1
@@ -166,11 +171,13 @@ class MarkerBuilder:
         if capacity <= self._capacity:
             return
         capacity = max(capacity + capacity // 8, 1024)  # headroom: the particles move
-        self._rows = np.empty((capacity, 7), np.int32)
+        self._rows = np.empty((capacity, 9), np.int32)
         self._row_entry = np.empty(capacity, np.int64)
+        self._row_shell = np.empty(capacity, np.int64)
         self._row_shared = np.empty(capacity, np.int8)
         self._weight = np.empty(capacity)
         self._interp = np.empty((capacity, 4))
+        self._neighbour = np.empty((capacity, 3), np.int32)
         self._kind = np.empty(capacity, np.int8)
         self._capacity = capacity
 
@@ -190,15 +197,17 @@ class MarkerBuilder:
             raise ValueError("too many IBM marker entries for one node set (int32 chord indices)")
         self._allocate(int(slot[-1]))
         row_range = np.empty((centres.shape[0], 2), np.int64)
-        _kernels.fill_markers(centres, radii, t, h, offset, n, periodic, *images, slot, self._rows,
-                              self._row_entry, row_range, self._row_shared, self._weight,
-                              self._interp, self._kind)
+        _kernels.fill_markers(centres, radii, t, h, offset, n, periodic, shape, *images, slot,
+                              self._rows, self._row_entry, self._row_shell, row_range,
+                              self._row_shared, self._weight, self._interp, self._neighbour,
+                              self._kind)
         shared = _kernels.resolve_shared(
-            centres, h, offset, ghost, shape, self._rows, self._row_entry, row_range,
-            self._row_shared, self._weight, self._interp, self._kind, self._count, self._raw)
-        return Markers(nodes, self.shape, centres, radii, self._rows, self._row_entry, row_range,
-                       self._row_shared, self._weight, self._interp, self._kind,
-                       SharedEntries(*shared))
+            centres, h, offset, ghost, shape, self._rows, self._row_entry, self._row_shell,
+            row_range, self._row_shared, self._weight, self._interp, self._neighbour, self._kind,
+            self._count, self._raw)
+        return Markers(nodes, self.shape, centres, radii, self._rows, self._row_entry,
+                       self._row_shell, row_range, self._row_shared, self._weight, self._interp,
+                       self._neighbour, self._kind, SharedEntries(*shared))
 
 
 def build_markers(nodes: NodeSet, centres: np.ndarray, radii: np.ndarray, thickness: float,
