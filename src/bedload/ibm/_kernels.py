@@ -62,6 +62,10 @@ OVERLAP_MARGIN = 0.01
 """Safety margin (in h) of the overlap test that selects the CANDIDATE entries: far above the
 rounding of r, so every truly shared entry is a candidate."""
 
+ROW_BLOCK = 4
+"""``fill_markers`` evaluates a row's nodes in multiples of this (LLVM vectorises that loop 4
+wide here): the few nodes past the row's end cost less than a scalar remainder loop."""
+
 DEEP_MARGIN = 1e-6
 """Margin (in h) inside R − Δ_α/2 of the chord of nodes given α_p = 1 without evaluating the
 profile: far above the rounding of the chord ends, so every node it holds has α_p = 1 exactly."""
@@ -218,11 +222,11 @@ def overlap_images(centres, cut, box, periodic):
     return start, shift, reach
 
 
-@njit(cache=True, inline="always")
-def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic, shape):
-    """Geometric factors of U_I at one shell node (wrapped index (wi, wj, wk), r, |r| = dist):
-    (R/|r|, β_0, β_1, β_2) and the flat offsets (o_0, o_1, o_2) of the fluid-side neighbours;
-    β_a = 0 and o_a = 0 (the node itself) for an axis left out.
+@njit(cache=True, inline="always", error_model="numpy")
+def _interpolation_weights(rx, ry, rz, dist, radius, h, exists0, exists1, exists2):
+    """Geometric factors of U_I at one shell node (r, |r| = dist; ``exists_a``: the node has a
+    neighbour on the fluid side of axis a): (R/|r|, β_0, β_1, β_2) and whether each axis is
+    kept; β_a = 0 for an axis left out.
 
     U_I, the multidirectional linear interpolation of Ikeno & Kajishima (2007), is
     U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s), u_s the rigid velocity at the surface point
@@ -236,62 +240,88 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic,
     c_a = s/(s + h|n_a|). Exact for a field linear in the normal distance that equals u_s on a
     plane surface. Axes whose fluid node lies less than h|n_a|/2 outside the surface (deep
     nodes, where 1 − α ≈ 0) or does not exist (a wall) are left out; with none, U_I = u_s.
-    The offsets (periodic wrap included) let the forcing read U_I without a branch: a left-out
-    axis adds 0 · (ũ(x) − u_s), which leaves the sum's value unchanged.
+    Selects, no branches (the row loop of ``fill_markers`` vectorises); ``error_model="numpy"``
+    drops numba's division-by-zero test, the one obstacle (|r| = 0 gives zeros by a select).
     """
-    if dist == 0.0:
-        return 0.0, 0.0, 0.0, 0.0, 0, 0, 0
-    # two divisions per node (this kernel is bound by them): 1/|r|, and one reciprocal for the
-    # three c_a and the normalisation, β_a = n_a² s Π_{b≠a}(s + h|n_b|) / (Π_b (s + h|n_b|) Σ n_b²)
+    # two divisions per node: 1/|r|, and one reciprocal for the three c_a and the
+    # normalisation, β_a = n_a² s Π_{b≠a}(s + h|n_b|) / (Π_b (s + h|n_b|) Σ n_b²)
     inv_dist = 1.0 / dist
     s = dist - radius
     h_dist = h * inv_dist
-    w0, d0, o0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0], shape[1] * shape[2])
-    w1, d1, o1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1], shape[2])
-    w2, d2, o2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2], 1)
+    w0, d0, keep0 = _axis_weight(rx, h_dist, s, exists0)
+    w1, d1, keep1 = _axis_weight(ry, h_dist, s, exists1)
+    w2, d2, keep2 = _axis_weight(rz, h_dist, s, exists2)
     weight = w0 + w1 + w2
-    b0 = b1 = b2 = 0.0
-    if weight > 0.0:
-        common = s / (d0 * d1 * d2 * weight)
-        b0 = w0 * (d1 * d2 * common)
-        b1 = w1 * (d0 * d2 * common)
-        b2 = w2 * (d0 * d1 * common)
-    return radius * inv_dist, b0, b1, b2, o0, o1, o2
+    common = s / (d0 * d1 * d2 * (weight if weight > 0.0 else 1.0))  # all w_a = 0 if not
+    off = dist != 0.0
+    return ((radius * inv_dist if off else 0.0), (w0 * (d1 * d2 * common) if off else 0.0),
+            (w1 * (d0 * d2 * common) if off else 0.0), (w2 * (d0 * d1 * common) if off else 0.0),
+            keep0 & off, keep1 & off, keep2 & off)
 
 
 @njit(cache=True, inline="always")
-def _axis_weight(ra, h_dist, s, w, n, periodic, stride):
-    """(h² n_a², s + h|n_a|, flat offset of the neighbour) of one axis of
-    ``_interpolation_weights`` (``h_dist`` = h/|r|, ``w`` the node's wrapped index on the axis,
-    ``stride`` its flat stride); (0, 1, 0) if the axis is left out. Written with selects, not
-    branches: which axes are left out changes from node to node without a pattern."""
+def _axis_weight(ra, h_dist, s, exists):
+    """(h² n_a², s + h|n_a|, kept) of one axis of ``_interpolation_weights`` (``h_dist`` =
+    h/|r|); (0, 1, False) if the axis is left out."""
     reach = abs(ra) * h_dist
-    q = w + (1 if ra > 0.0 else -1)
-    inside = 0 <= q < n
+    keep = (reach != 0.0) & (s + reach >= 0.5 * reach) & exists
+    return (reach * reach if keep else 0.0), (s + reach if keep else 1.0), keep
+
+
+@njit(cache=True, inline="always")
+def _neighbour_offset(w, step, n, periodic, stride):
+    """Flat offset of the node ``step`` (±1) away along one axis from wrapped index ``w``
+    (wrapped on a periodic axis) and whether it exists."""
+    q = w + step
     if periodic:
         q += n * ((q < 0) - (q >= n))
-    keep = (reach != 0.0) & (s + reach >= 0.5 * reach) & (periodic | inside)
-    return (reach * reach if keep else 0.0), (s + reach if keep else 1.0), ((q - w) * stride if keep else 0)
+        return (q - w) * stride, True
+    return step * stride, 0 <= q < n
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, inline="always", error_model="numpy")
+def _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1, n2,
+               periodic2, alpha, scale, b0, b1, b2, keep):
+    """α_p and the ``_interpolation_weights`` of the ``count`` nodes k_lo, k_lo + 1, ... of one
+    row (x_i, y_j) into the row buffers; ``keep`` = kept axes (bits 0–2) and r_z > 0 (bit 3).
+    No branch in the loop, so it vectorises (the profile is a select too: the values of
+    ``_profile``)."""
+    for t in range(count):
+        k = k_lo + t
+        rz = (k + o2) * h - cz
+        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+        sd = dist - radius
+        inside = 0.5 * (1.0 - _sine(sd * pi_t))
+        alpha[t] = 1.0 if sd <= -half_t else (0.0 if sd >= half_t else inside)
+        up = rz > 0.0
+        q = k + (1 if up else -1)
+        exists2 = periodic2 | ((q >= 0) & (q < n2))
+        scale[t], b0[t], b1[t], b2[t], keep0, keep1, keep2 = _interpolation_weights(
+            rx, ry, rz, dist, radius, h, exists0, exists1, exists2)
+        keep[t] = np.int64(keep0) | (np.int64(keep1) << 1) | (np.int64(keep2) << 2) | (np.int64(up) << 3)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
 def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image_start, image_shift,
                  image_reach, slot, rows, row_entry, row_shell, row_range, row_shared, weight,
                  interp, neighbour, kind):
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
     Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
-    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 (less ``DEEP_MARGIN``)
-    form the chord's deep run and get α_p = 1 without evaluating the profile; the other (shell)
-    nodes get the profile and their ``_interpolation_weights`` in the particle's next shell
-    slot. An entry within reach of one of the particle's ``overlap_images`` (plus
-    ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in ``row_shared``.
+    row inside the ball of radius R + Δ_α/2. ``_row_shell`` evaluates the profile and the
+    ``_interpolation_weights`` of the whole row at once (a vectorised loop); then the nodes
+    deeper than R − Δ_α/2 (less ``DEEP_MARGIN``) form the chord's deep run with α_p = 1, and
+    the other (shell) nodes with α_p > 0 take their profile value and the particle's next shell
+    slot, with their neighbour offsets. An entry within reach of one of the particle's
+    ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
+    ``row_shared``.
     """
     P = centres.shape[0]
     half_t = 0.5 * thickness
     pi_t = math.pi / thickness
     inv_h = 1.0 / h  # chord ends: a node just outside the ball (α_p = 0) or deep chord is harmless
     n2, periodic2, o2 = n[2], periodic[2], offset[2]
+    stride0, stride1 = shape[1] * shape[2], shape[2]
     for p in prange(P):
         radius = radii[p]
         reach = radius + half_t
@@ -305,6 +335,10 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
         near_x = np.empty(i_stop - i_first, np.int64)
         near_z = np.empty(i_stop - i_first)
         near_left = np.empty(i_stop - i_first)
+        span = max(hi2 - lo2 + 1, 0) + ROW_BLOCK  # the row buffers of _row_shell
+        alpha, scale = np.empty(span), np.empty(span)
+        b0, b1, b2 = np.empty(span), np.empty(span), np.empty(span)
+        keep = np.empty(span, np.int64)
         e = slot[p]
         sh = slot[p]  # next shell slot
         row = slot[p]
@@ -312,6 +346,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
         for i in range(lo0, hi0 + 1):
             rx = (i + offset[0]) * h - cx
             wi = i % n[0] if periodic[0] else i
+            off0, exists0 = _neighbour_offset(wi, 1 if rx > 0.0 else -1, n[0], periodic[0], stride0)
             near_i = 0  # the images the plane x_i crosses
             for q in range(i_first, i_stop):
                 if abs(rx - image_shift[q, 0]) < image_reach[q]:
@@ -323,6 +358,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
                 if left < 0.0:
                     continue
                 wj = j % n[1] if periodic[1] else j
+                off1, exists1 = _neighbour_offset(wj, 1 if ry > 0.0 else -1, n[1], periodic[1], stride1)
                 half = math.sqrt(left)
                 k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
                 k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
@@ -343,7 +379,11 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
                         near_z[near] = image_shift[q, 2]
                         near_left[near] = lq
                         near += 1
+                count = (k_hi - k_lo + ROW_BLOCK) // ROW_BLOCK * ROW_BLOCK  # no scalar remainder
+                _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1,
+                           n2, periodic2, alpha, scale, b0, b1, b2, keep)
                 wk = k_lo % n2 if periodic2 else k_lo
+                row_first = row
                 length = 0  # of the open chord (row − 1); 0: none open
                 for k in range(k_lo, k_hi + 1):
                     if k > k_lo:
@@ -351,46 +391,50 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
                         if wk == n2:  # the periodic seam: wrapped k restarts at 0
                             wk = 0
                             length = 0
-                    rz = (k + o2) * h - cz
+                    t = k - k_lo
                     in_deep = deep_lo <= k <= deep_hi
-                    a_p = 1.0
-                    dist = 0.0
-                    if not in_deep:
-                        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
-                        a_p = _profile(dist - radius, half_t, pi_t)
-                        if a_p <= 0.0:
-                            length = 0
-                            continue
+                    a_p = 1.0 if in_deep else alpha[t]
+                    if a_p <= 0.0:
+                        length = 0
+                        continue
                     if length == 0:
                         rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
                         rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
-                        rows[row, 7] = rows[row, 8] = 0  # the deep run [d0, d1) of the chord
+                        # the deep k range relative to k0, clipped to the chord after the row
+                        rows[row, 7], rows[row, 8] = deep_lo - k, deep_hi + 1 - k
                         row_entry[row] = e
                         row_shell[row] = sh
                         row_shared[row] = 0
                         row += 1
-                    # the deep k range is an interval, so a chord's deep entries are consecutive
-                    if in_deep:
-                        rows[row - 1, 8] = length + 1
-                    else:
-                        if rows[row - 1, 7] == rows[row - 1, 8] == length:  # before the deep run
-                            rows[row - 1, 7] = rows[row - 1, 8] = length + 1
-                        (interp[sh, 0], interp[sh, 1], interp[sh, 2], interp[sh, 3], neighbour[sh, 0],
-                         neighbour[sh, 1], neighbour[sh, 2]) = _interpolation_weights(
-                            rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic, shape)
+                    if not in_deep:
+                        bits = keep[t]
+                        interp[sh, 0], interp[sh, 1], interp[sh, 2], interp[sh, 3] = scale[t], b0[t], b1[t], b2[t]
+                        neighbour[sh, 0] = off0 if bits & 1 else 0
+                        neighbour[sh, 1] = off1 if bits & 2 else 0
+                        neighbour[sh, 2] = (_neighbour_offset(wk, 1 if bits & 8 else -1, n2, periodic2, 1)[0]
+                                            if bits & 4 else 0)
                         sh += 1
                     length += 1
-                    rows[row - 1, 3] = length
                     weight[e] = a_p
+                    rz = (k + o2) * h - cz
                     flag = SINGLE
-                    for t in range(near):
-                        ez = rz - near_z[t]
-                        if ez * ez < near_left[t]:
+                    for u in range(near):
+                        ez = rz - near_z[u]
+                        if ez * ez < near_left[u]:
                             flag = CANDIDATE
                             row_shared[row - 1] = 1
                             break
                     kind[e] = flag
                     e += 1
+                # lengths, and the deep runs [d0, d1) clipped to the chords (the deep k range is
+                # an interval, so a chord's deep entries are consecutive)
+                for c in range(row_first, row):
+                    end = row_entry[c + 1] if c + 1 < row else e
+                    length = end - row_entry[c]
+                    rows[c, 3] = length
+                    d0 = min(max(rows[c, 7], 0), length)
+                    rows[c, 7] = d0
+                    rows[c, 8] = min(max(rows[c, 8], d0), length)
         row_range[p, 1] = row
 
 
