@@ -225,8 +225,8 @@ def overlap_images(centres, cut, box, periodic):
 @njit(cache=True, inline="always", error_model="numpy")
 def _interpolation_weights(rx, ry, rz, dist, radius, h, exists0, exists1, exists2):
     """Geometric factors of U_I at one shell node (r, |r| = dist; ``exists_a``: the node has a
-    neighbour on the fluid side of axis a): (R/|r|, β_0, β_1, β_2) and whether each axis is
-    kept; β_a = 0 for an axis left out.
+    neighbour on the fluid side of axis a): (β_0, β_1, β_2) and whether each axis is kept;
+    β_a = 0 for an axis left out (R/|r| is ``_surface_scale``).
 
     U_I, the multidirectional linear interpolation of Ikeno & Kajishima (2007), is
     U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s), u_s the rigid velocity at the surface point
@@ -254,9 +254,15 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, exists0, exists1, exists
     weight = w0 + w1 + w2
     common = s / (d0 * d1 * d2 * (weight if weight > 0.0 else 1.0))  # all w_a = 0 if not
     off = dist != 0.0
-    return ((radius * inv_dist if off else 0.0), (w0 * (d1 * d2 * common) if off else 0.0),
-            (w1 * (d0 * d2 * common) if off else 0.0), (w2 * (d0 * d1 * common) if off else 0.0),
-            keep0 & off, keep1 & off, keep2 & off)
+    return ((w0 * (d1 * d2 * common) if off else 0.0), (w1 * (d0 * d2 * common) if off else 0.0),
+            (w2 * (d0 * d1 * common) if off else 0.0), keep0 & off, keep1 & off, keep2 & off)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _surface_scale(rx, ry, rz, radius):
+    """R/|r| (0 at the centre), so that x_p + (R/|r|) r is the surface point of U_I."""
+    dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+    return radius * (1.0 / dist) if dist != 0.0 else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -279,11 +285,30 @@ def _neighbour_offset(w, step, n, periodic, stride):
     return step * stride, 0 <= q < n
 
 
+@njit(cache=True, inline="always")
+def _shell_neighbours(code, wk, off0, off1, n2, periodic2):
+    """Flat offsets (o_0, o_1, o_2) of a shell node's fluid-side neighbours from its ``code``
+    (bit a: axis a kept; bit 3: r_z > 0), its wrapped z index ``wk`` and the chord's offsets
+    ``off0``/``off1`` of the x and y neighbours; 0 (the node itself) for an axis left out."""
+    o2 = _neighbour_offset(wk, 1 if code & 8 else -1, n2, periodic2, 1)[0]
+    return (off0 if code & 1 else 0), (off1 if code & 2 else 0), (o2 if code & 4 else 0)
+
+
+@njit(cache=True, inline="always")
+def _chord_offsets(wi, wj, rx, ry, n, periodic, shape):
+    """Flat offsets of the x and y fluid-side neighbours of a chord's nodes (r_x, r_y are the
+    chord's) and whether they exist."""
+    off0, exists0 = _neighbour_offset(wi, 1 if rx > 0.0 else -1, n[0], periodic[0], shape[1] * shape[2])
+    off1, exists1 = _neighbour_offset(wj, 1 if ry > 0.0 else -1, n[1], periodic[1], shape[2])
+    return off0, off1, exists0, exists1
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1, n2,
-               periodic2, alpha, scale, b0, b1, b2, keep):
+               periodic2, alpha, b0, b1, b2, keep):
     """α_p and the ``_interpolation_weights`` of the ``count`` nodes k_lo, k_lo + 1, ... of one
-    row (x_i, y_j) into the row buffers; ``keep`` = kept axes (bits 0–2) and r_z > 0 (bit 3).
+    row (x_i, y_j) into the row buffers; ``keep`` = kept axes (bits 0–2) and r_z > 0 (bit 3),
+    the neighbour code of ``_shell_neighbours``.
     No branch in the loop, so it vectorises (the profile is a select too: the values of
     ``_profile``)."""
     for t in range(count):
@@ -296,7 +321,7 @@ def _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, ex
         up = rz > 0.0
         q = k + (1 if up else -1)
         exists2 = periodic2 | ((q >= 0) & (q < n2))
-        scale[t], b0[t], b1[t], b2[t], keep0, keep1, keep2 = _interpolation_weights(
+        b0[t], b1[t], b2[t], keep0, keep1, keep2 = _interpolation_weights(
             rx, ry, rz, dist, radius, h, exists0, exists1, exists2)
         keep[t] = np.int64(keep0) | (np.int64(keep1) << 1) | (np.int64(keep2) << 2) | (np.int64(up) << 3)
 
@@ -304,7 +329,7 @@ def _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, ex
 @njit(cache=True, parallel=True, error_model="numpy")
 def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image_start, image_shift,
                  image_reach, slot, rows, row_entry, row_shell, row_range, row_shared, weight,
-                 interp, neighbour, kind):
+                 shell, code, kind):
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
     Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
@@ -312,7 +337,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
     ``_interpolation_weights`` of the whole row at once (a vectorised loop); then the nodes
     deeper than R − Δ_α/2 (less ``DEEP_MARGIN``) form the chord's deep run with α_p = 1, and
     the other (shell) nodes with α_p > 0 take their profile value and the particle's next shell
-    slot, with their neighbour offsets. An entry within reach of one of the particle's
+    slot: (α_p, β_0, β_1, β_2) in ``shell``, the neighbour code in ``code``. An entry within reach of one of the particle's
     ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
     ``row_shared``.
     """
@@ -321,7 +346,6 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
     pi_t = math.pi / thickness
     inv_h = 1.0 / h  # chord ends: a node just outside the ball (α_p = 0) or deep chord is harmless
     n2, periodic2, o2 = n[2], periodic[2], offset[2]
-    stride0, stride1 = shape[1] * shape[2], shape[2]
     for p in prange(P):
         radius = radii[p]
         reach = radius + half_t
@@ -336,7 +360,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
         near_z = np.empty(i_stop - i_first)
         near_left = np.empty(i_stop - i_first)
         span = max(hi2 - lo2 + 1, 0) + ROW_BLOCK  # the row buffers of _row_shell
-        alpha, scale = np.empty(span), np.empty(span)
+        alpha = np.empty(span)
         b0, b1, b2 = np.empty(span), np.empty(span), np.empty(span)
         keep = np.empty(span, np.int64)
         e = slot[p]
@@ -346,7 +370,6 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
         for i in range(lo0, hi0 + 1):
             rx = (i + offset[0]) * h - cx
             wi = i % n[0] if periodic[0] else i
-            off0, exists0 = _neighbour_offset(wi, 1 if rx > 0.0 else -1, n[0], periodic[0], stride0)
             near_i = 0  # the images the plane x_i crosses
             for q in range(i_first, i_stop):
                 if abs(rx - image_shift[q, 0]) < image_reach[q]:
@@ -358,7 +381,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
                 if left < 0.0:
                     continue
                 wj = j % n[1] if periodic[1] else j
-                off1, exists1 = _neighbour_offset(wj, 1 if ry > 0.0 else -1, n[1], periodic[1], stride1)
+                exists0, exists1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[2:]
                 half = math.sqrt(left)
                 k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
                 k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
@@ -381,7 +404,7 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
                         near += 1
                 count = (k_hi - k_lo + ROW_BLOCK) // ROW_BLOCK * ROW_BLOCK  # no scalar remainder
                 _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1,
-                           n2, periodic2, alpha, scale, b0, b1, b2, keep)
+                           n2, periodic2, alpha, b0, b1, b2, keep)
                 wk = k_lo % n2 if periodic2 else k_lo
                 row_first = row
                 length = 0  # of the open chord (row − 1); 0: none open
@@ -407,12 +430,9 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
                         row_shared[row] = 0
                         row += 1
                     if not in_deep:
-                        bits = keep[t]
-                        interp[sh, 0], interp[sh, 1], interp[sh, 2], interp[sh, 3] = scale[t], b0[t], b1[t], b2[t]
-                        neighbour[sh, 0] = off0 if bits & 1 else 0
-                        neighbour[sh, 1] = off1 if bits & 2 else 0
-                        neighbour[sh, 2] = (_neighbour_offset(wk, 1 if bits & 8 else -1, n2, periodic2, 1)[0]
-                                            if bits & 4 else 0)
+                        shell[sh, 0], shell[sh, 1] = a_p, _surface_scale(rx, ry, (k + o2) * h - cz, radius)
+                        shell[sh, 2], shell[sh, 3], shell[sh, 4] = b0[t], b1[t], b2[t]
+                        code[sh] = keep[t]
                         sh += 1
                     length += 1
                     weight[e] = a_p
@@ -458,14 +478,14 @@ def _shell_slot(rows, row_shell, c, t):
 
 
 @njit(cache=True)
-def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_shell, row_range,
-                   row_shared, weight, interp, neighbour, kind, count, raw):
+def resolve_shared(centres, radii, h, offset, n, periodic, ghost, shape, rows, row_entry,
+                   row_shell, row_range, row_shared, weight, shell, code, kind, count, raw):
     """Turn the CANDIDATE entries into SINGLE or SHARED (serial; candidates are few).
 
     Counts the entries and sums α_p of each candidate node in ``count``/``raw`` (flat, zero on
     entry and left zero). Returns the shared list in entry order: particle, flat node, r, the
-    shell slot's ``interp`` and ``neighbour`` (zero where α_p = 1), ``share`` = α_p / Σ_q α_q
-    and ``total`` = min(1, Σ_q α_q). ``row_shared`` ends up 1 exactly for the chords holding
+    interpolation factors (R/|r|, β_0, β_1, β_2) and neighbour offsets (zero where α_p = 1),
+    ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q). ``row_shared`` ends up 1 exactly for the chords holding
     SHARED entries.
     """
     P = row_range.shape[0]
@@ -493,7 +513,10 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_shell,
         for c in range(row_range[p, 0], row_range[p, 1]):
             if row_shared[c] == 0:
                 continue
-            node = _chord_start(rows, c, ghost, shape)[3]
+            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+            off0, off1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[:2]
             has_shared = 0
             for t in range(rows[c, 3]):
                 e = row_entry[c] + t
@@ -508,15 +531,14 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_shell,
                 kind[e] = SHARED
                 has_shared = 1
                 part[s], node_of[s] = p, q
-                r[s, 0] = (rows[c, 0] + offset[0]) * h - centres[p, 0]
-                r[s, 1] = (rows[c, 1] + offset[1]) * h - centres[p, 1]
-                r[s, 2] = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
+                rz = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
+                r[s, 0], r[s, 1], r[s, 2] = rx, ry, rz
                 slot = _shell_slot(rows, row_shell, c, t)
                 if weight[e] < 1.0:  # then a shell entry
                     for b in range(4):
-                        geometry[s, b] = interp[slot, b]
-                    for b in range(3):
-                        offsets[s, b] = neighbour[slot, b]
+                        geometry[s, b] = shell[slot, b + 1]
+                    offsets[s, 0], offsets[s, 1], offsets[s, 2] = _shell_neighbours(
+                        code[slot], wk + t, off0, off1, n[2], periodic[2])
                 share[s] = weight[e] / raw[q]
                 total[s] = min(1.0, raw[q])
                 s += 1
@@ -588,14 +610,17 @@ def _interpolated_velocity(field, node, o0, o1, o2, rx, ry, rz, scale, b0, b1, b
     return value
 
 
-@njit(cache=True, inline="always")
-def _shell_force(field, q, a, rx, ry, rz, interp, neighbour, s, velocity, omega, p, c, inv_dt):
-    """f of eq. (3) at a shell entry (α = α_p, shell slot ``s``):
-    α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k."""
+@njit(cache=True, inline="always", error_model="numpy")
+def _shell_force(field, q, rx, ry, rz, radius, shell, code, s, wk, off0, off1, n2, periodic2,
+                 velocity, omega, p, c, inv_dt):
+    """f of eq. (3) at the shell entry of shell slot ``s`` (α = α_p, wrapped z index ``wk``,
+    the chord's neighbour offsets ``off0``/``off1``): α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k."""
+    a = shell[s, 0]
+    o0, o1, o2 = _shell_neighbours(code[s], wk, off0, off1, n2, periodic2)
     target = _rigid_velocity(velocity, omega, p, c, rx, ry, rz)
-    interpolated = _interpolated_velocity(field, q, neighbour[s, 0], neighbour[s, 1],
-                                          neighbour[s, 2], rx, ry, rz, interp[s, 0], interp[s, 1],
-                                          interp[s, 2], interp[s, 3], velocity, omega, p, c)
+    interpolated = _interpolated_velocity(field, q, o0, o1, o2, rx, ry, rz, shell[s, 1],
+                                          shell[s, 2], shell[s, 3], shell[s, 4], velocity, omega,
+                                          p, c)
     target = a * target + (1.0 - a) * interpolated
     return a * (target - field[q]) * inv_dt
 
@@ -626,9 +651,9 @@ def _add_particle_sums(p, c, total, m0, m1, m2, integral, angular, moment):
         angular[p, 1] -= m0
 
 
-@njit(cache=True, parallel=True)
-def ibm_forcing(field, component, centres, h, offset, ghost, shape, rows, row_entry, row_shell,
-                row_range, row_shared, weight, interp, neighbour, kind,
+@njit(cache=True, parallel=True, error_model="numpy")
+def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost, shape, rows,
+                row_entry, row_shell, row_range, row_shared, shell, code, kind,
                 sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total,
                 velocity, omega, dt, cell_volume, scratch, force, sum_force, sum_torque, sum_moment):
     """IBM body force of eq. (3) on one velocity component (flat arrays), added into ``force``.
@@ -649,10 +674,12 @@ def ibm_forcing(field, component, centres, h, offset, ghost, shape, rows, row_en
     inv_dt = 1.0 / dt  # a product per entry instead of a division
     for p in prange(P):
         total = m0 = m1 = m2 = 0.0
+        radius = radii[p]
         for c in range(row_range[p, 0], row_range[p, 1]):
-            node = _chord_start(rows, c, ghost, shape)[3]
+            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
             rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
             ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+            off0, off1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[:2]
             k0, length, d0, d1 = rows[c, 2], rows[c, 3], rows[c, 7], rows[c, 8]
             e0, s0 = row_entry[c], row_shell[c]
             check = row_shared[c] != 0  # SHARED entries are skipped here
@@ -660,8 +687,8 @@ def ibm_forcing(field, component, centres, h, offset, ghost, shape, rows, row_en
                 if check and kind[e0 + t] == SHARED:
                     continue
                 rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                f = _shell_force(field, node + t, weight[e0 + t], rx, ry, rz, interp, neighbour,
-                                 s0 + t, velocity, omega, p, component, inv_dt)
+                f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t, wk + t,
+                                 off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
                 total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                total, m0, m1, m2)
             for t in range(d0, d1):
@@ -677,8 +704,8 @@ def ibm_forcing(field, component, centres, h, offset, ghost, shape, rows, row_en
                 if check and kind[e0 + t] == SHARED:
                     continue
                 rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                f = _shell_force(field, node + t, weight[e0 + t], rx, ry, rz, interp, neighbour,
-                                 s1 + t, velocity, omega, p, component, inv_dt)
+                f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t, wk + t,
+                                 off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
                 total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                total, m0, m1, m2)
         _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)

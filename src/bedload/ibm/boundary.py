@@ -119,9 +119,10 @@ class ImmersedBoundary:
         for c, m in enumerate(self.markers):
             n, sh = m.nodes, m.shared
             _kernels.ibm_forcing(
-                _flat(predictor[c]), c, m.centres, float(n.h), n.offset_array, n.ghost_array,
-                m.shape_array, m.rows, m.row_entry, m.row_shell, m.row_range, m.row_shared,
-                m.weight, m.interp, m.neighbour, m.kind, sh.part, sh.node, sh.r, sh.interp,
+                _flat(predictor[c]), c, m.centres, m.radii, float(n.h), n.offset_array,
+                n.count_array, n.periodic_array, n.ghost_array, m.shape_array, m.rows,
+                m.row_entry, m.row_shell, m.row_range, m.row_shared, m.shell, m.code, m.kind,
+                sh.part, sh.node, sh.r, sh.interp,
                 sh.neighbour, sh.share, sh.total, velocity, omega, float(dt), n.h ** 3,
                 self._scratch[c],
                 _flat(force[c]), sums.force, sums.torque, sums.moment,

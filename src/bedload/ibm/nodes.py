@@ -77,9 +77,10 @@ class Markers:
     wrapped, its deep run [d0, d1)), ``row_entry`` its first entry, ``row_shell`` its first shell
     slot, ``row_range`` (P, 2) each particle's chords, ``row_shared`` 1 for the chords holding
     SHARED entries; per entry ``weight`` α_p and ``kind`` SINGLE/SHARED; per shell slot
-    ``interp`` (S, 4) the factors of U_I and ``neighbour`` (S, 3) the flat offsets of its
-    fluid-side nodes; ``centres``/``radii`` the particles they were built for. The arrays may be buffers of a ``MarkerBuilder``: valid
-    until its next build. ``idx``, ``node``, ``part``, ``alpha``, ``r`` expand every entry into
+    ``shell`` (S, 5) α_p and the factors (R/|r|, β_0, β_1, β_2) of U_I and ``code`` the axes it
+    interpolates along (``_kernels._shell_neighbours``); ``centres``/``radii`` the particles
+    they were built for. The arrays may be buffers of a ``MarkerBuilder``: valid until its next
+    build. ``idx``, ``node``, ``part``, ``alpha``, ``r`` expand every entry into
     flat arrays in entry order (for inspection; the kernels never need them).
     """
 
@@ -93,8 +94,8 @@ class Markers:
     row_range: np.ndarray
     row_shared: np.ndarray
     weight: np.ndarray
-    interp: np.ndarray
-    neighbour: np.ndarray
+    shell: np.ndarray
+    code: np.ndarray
     kind: np.ndarray
     shared: SharedEntries
 
@@ -176,8 +177,8 @@ class MarkerBuilder:
         self._row_shell = np.empty(capacity, np.int64)
         self._row_shared = np.empty(capacity, np.int8)
         self._weight = np.empty(capacity)
-        self._interp = np.empty((capacity, 4))
-        self._neighbour = np.empty((capacity, 3), np.int32)
+        self._shell = np.empty((capacity, 5))
+        self._code = np.empty(capacity, np.int8)
         self._kind = np.empty(capacity, np.int8)
         self._capacity = capacity
 
@@ -199,15 +200,14 @@ class MarkerBuilder:
         row_range = np.empty((centres.shape[0], 2), np.int64)
         _kernels.fill_markers(centres, radii, t, h, offset, n, periodic, shape, *images, slot,
                               self._rows, self._row_entry, self._row_shell, row_range,
-                              self._row_shared, self._weight, self._interp, self._neighbour,
-                              self._kind)
+                              self._row_shared, self._weight, self._shell, self._code, self._kind)
         shared = _kernels.resolve_shared(
-            centres, h, offset, ghost, shape, self._rows, self._row_entry, self._row_shell,
-            row_range, self._row_shared, self._weight, self._interp, self._neighbour, self._kind,
-            self._count, self._raw)
+            centres, radii, h, offset, n, periodic, ghost, shape, self._rows, self._row_entry,
+            self._row_shell, row_range, self._row_shared, self._weight, self._shell, self._code,
+            self._kind, self._count, self._raw)
         return Markers(nodes, self.shape, centres, radii, self._rows, self._row_entry,
-                       self._row_shell, row_range, self._row_shared, self._weight, self._interp,
-                       self._neighbour, self._kind, SharedEntries(*shared))
+                       self._row_shell, row_range, self._row_shared, self._weight, self._shell,
+                       self._code, self._kind, SharedEntries(*shared))
 
 
 def build_markers(nodes: NodeSet, centres: np.ndarray, radii: np.ndarray, thickness: float,
