@@ -328,7 +328,7 @@ def _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, ex
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image_start, image_shift,
-                 image_reach, slot, rows, row_entry, row_shell, row_range, row_shared, weight,
+                 image_reach, slot, chunks, rows, row_entry, row_shell, row_range, row_shared, weight,
                  shell, code, kind):
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
@@ -341,121 +341,121 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
     ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
     ``row_shared``.
     """
-    P = centres.shape[0]
     half_t = 0.5 * thickness
     pi_t = math.pi / thickness
     inv_h = 1.0 / h  # chord ends: a node just outside the ball (α_p = 0) or deep chord is harmless
     n2, periodic2, o2 = n[2], periodic[2], offset[2]
-    for p in prange(P):
-        radius = radii[p]
-        reach = radius + half_t
-        cx, cy, cz = centres[p, 0], centres[p, 1], centres[p, 2]
-        lo0, hi0 = _index_range(cx, reach, h, offset[0], n[0], periodic[0])
-        lo1, hi1 = _index_range(cy, reach, h, offset[1], n[1], periodic[1])
-        lo2, hi2 = _index_range(cz, reach, h, o2, n2, periodic2)
-        reach2 = reach * reach
-        deep = radius - half_t - DEEP_MARGIN * h  # nodes this close to the centre have α_p = 1
-        i_first, i_stop = image_start[p], image_start[p + 1]
-        near_x = np.empty(i_stop - i_first, np.int64)
-        near_z = np.empty(i_stop - i_first)
-        near_left = np.empty(i_stop - i_first)
-        span = max(hi2 - lo2 + 1, 0) + ROW_BLOCK  # the row buffers of _row_shell
-        alpha = np.empty(span)
-        b0, b1, b2 = np.empty(span), np.empty(span), np.empty(span)
-        keep = np.empty(span, np.int64)
-        e = slot[p]
-        sh = slot[p]  # next shell slot
-        row = slot[p]
-        row_range[p, 0] = row
-        for i in range(lo0, hi0 + 1):
-            rx = (i + offset[0]) * h - cx
-            wi = i % n[0] if periodic[0] else i
-            near_i = 0  # the images the plane x_i crosses
-            for q in range(i_first, i_stop):
-                if abs(rx - image_shift[q, 0]) < image_reach[q]:
-                    near_x[near_i] = q
-                    near_i += 1
-            for j in range(lo1, hi1 + 1):
-                ry = (j + offset[1]) * h - cy
-                left = reach2 - rx * rx - ry * ry
-                if left < 0.0:
-                    continue
-                wj = j % n[1] if periodic[1] else j
-                exists0, exists1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[2:]
-                half = math.sqrt(left)
-                k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
-                k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
-                deep_lo, deep_hi = k_hi + 1, k_hi
-                inner = deep * deep - rx * rx - ry * ry
-                if deep > 0.0 and inner > 0.0:
-                    chord = math.sqrt(inner)
-                    deep_lo = int(math.ceil((cz - chord) * inv_h - o2))
-                    deep_hi = int(math.floor((cz + chord) * inv_h - o2))
-                near = 0  # the images the row (x_i, y_j) crosses
-                for t in range(near_i):
-                    q = near_x[t]
-                    ex = rx - image_shift[q, 0]
-                    ey = ry - image_shift[q, 1]
-                    cut = image_reach[q]
-                    lq = cut * cut - ex * ex - ey * ey
-                    if lq > 0.0:
-                        near_z[near] = image_shift[q, 2]
-                        near_left[near] = lq
-                        near += 1
-                count = (k_hi - k_lo + ROW_BLOCK) // ROW_BLOCK * ROW_BLOCK  # no scalar remainder
-                _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1,
-                           n2, periodic2, alpha, b0, b1, b2, keep)
-                wk = k_lo % n2 if periodic2 else k_lo
-                row_first = row
-                length = 0  # of the open chord (row − 1); 0: none open
-                for k in range(k_lo, k_hi + 1):
-                    if k > k_lo:
-                        wk += 1
-                        if wk == n2:  # the periodic seam: wrapped k restarts at 0
-                            wk = 0
-                            length = 0
-                    t = k - k_lo
-                    in_deep = deep_lo <= k <= deep_hi
-                    a_p = 1.0 if in_deep else alpha[t]
-                    if a_p <= 0.0:
-                        length = 0
+    for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
+        for p in range(chunks[chunk], chunks[chunk + 1]):
+            radius = radii[p]
+            reach = radius + half_t
+            cx, cy, cz = centres[p, 0], centres[p, 1], centres[p, 2]
+            lo0, hi0 = _index_range(cx, reach, h, offset[0], n[0], periodic[0])
+            lo1, hi1 = _index_range(cy, reach, h, offset[1], n[1], periodic[1])
+            lo2, hi2 = _index_range(cz, reach, h, o2, n2, periodic2)
+            reach2 = reach * reach
+            deep = radius - half_t - DEEP_MARGIN * h  # nodes this close to the centre have α_p = 1
+            i_first, i_stop = image_start[p], image_start[p + 1]
+            near_x = np.empty(i_stop - i_first, np.int64)
+            near_z = np.empty(i_stop - i_first)
+            near_left = np.empty(i_stop - i_first)
+            span = max(hi2 - lo2 + 1, 0) + ROW_BLOCK  # the row buffers of _row_shell
+            alpha = np.empty(span)
+            b0, b1, b2 = np.empty(span), np.empty(span), np.empty(span)
+            keep = np.empty(span, np.int64)
+            e = slot[p]
+            sh = slot[p]  # next shell slot
+            row = slot[p]
+            row_range[p, 0] = row
+            for i in range(lo0, hi0 + 1):
+                rx = (i + offset[0]) * h - cx
+                wi = i % n[0] if periodic[0] else i
+                near_i = 0  # the images the plane x_i crosses
+                for q in range(i_first, i_stop):
+                    if abs(rx - image_shift[q, 0]) < image_reach[q]:
+                        near_x[near_i] = q
+                        near_i += 1
+                for j in range(lo1, hi1 + 1):
+                    ry = (j + offset[1]) * h - cy
+                    left = reach2 - rx * rx - ry * ry
+                    if left < 0.0:
                         continue
-                    if length == 0:
-                        rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
-                        rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
-                        # the deep k range relative to k0, clipped to the chord after the row
-                        rows[row, 7], rows[row, 8] = deep_lo - k, deep_hi + 1 - k
-                        row_entry[row] = e
-                        row_shell[row] = sh
-                        row_shared[row] = 0
-                        row += 1
-                    if not in_deep:
-                        shell[sh, 0], shell[sh, 1] = a_p, _surface_scale(rx, ry, (k + o2) * h - cz, radius)
-                        shell[sh, 2], shell[sh, 3], shell[sh, 4] = b0[t], b1[t], b2[t]
-                        code[sh] = keep[t]
-                        sh += 1
-                    length += 1
-                    weight[e] = a_p
-                    rz = (k + o2) * h - cz
-                    flag = SINGLE
-                    for u in range(near):
-                        ez = rz - near_z[u]
-                        if ez * ez < near_left[u]:
-                            flag = CANDIDATE
-                            row_shared[row - 1] = 1
-                            break
-                    kind[e] = flag
-                    e += 1
-                # lengths, and the deep runs [d0, d1) clipped to the chords (the deep k range is
-                # an interval, so a chord's deep entries are consecutive)
-                for c in range(row_first, row):
-                    end = row_entry[c + 1] if c + 1 < row else e
-                    length = end - row_entry[c]
-                    rows[c, 3] = length
-                    d0 = min(max(rows[c, 7], 0), length)
-                    rows[c, 7] = d0
-                    rows[c, 8] = min(max(rows[c, 8], d0), length)
-        row_range[p, 1] = row
+                    wj = j % n[1] if periodic[1] else j
+                    exists0, exists1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[2:]
+                    half = math.sqrt(left)
+                    k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
+                    k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
+                    deep_lo, deep_hi = k_hi + 1, k_hi
+                    inner = deep * deep - rx * rx - ry * ry
+                    if deep > 0.0 and inner > 0.0:
+                        chord = math.sqrt(inner)
+                        deep_lo = int(math.ceil((cz - chord) * inv_h - o2))
+                        deep_hi = int(math.floor((cz + chord) * inv_h - o2))
+                    near = 0  # the images the row (x_i, y_j) crosses
+                    for t in range(near_i):
+                        q = near_x[t]
+                        ex = rx - image_shift[q, 0]
+                        ey = ry - image_shift[q, 1]
+                        cut = image_reach[q]
+                        lq = cut * cut - ex * ex - ey * ey
+                        if lq > 0.0:
+                            near_z[near] = image_shift[q, 2]
+                            near_left[near] = lq
+                            near += 1
+                    count = (k_hi - k_lo + ROW_BLOCK) // ROW_BLOCK * ROW_BLOCK  # no scalar remainder
+                    _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1,
+                               n2, periodic2, alpha, b0, b1, b2, keep)
+                    wk = k_lo % n2 if periodic2 else k_lo
+                    row_first = row
+                    length = 0  # of the open chord (row − 1); 0: none open
+                    for k in range(k_lo, k_hi + 1):
+                        if k > k_lo:
+                            wk += 1
+                            if wk == n2:  # the periodic seam: wrapped k restarts at 0
+                                wk = 0
+                                length = 0
+                        t = k - k_lo
+                        in_deep = deep_lo <= k <= deep_hi
+                        a_p = 1.0 if in_deep else alpha[t]
+                        if a_p <= 0.0:
+                            length = 0
+                            continue
+                        if length == 0:
+                            rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
+                            rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
+                            # the deep k range relative to k0, clipped to the chord after the row
+                            rows[row, 7], rows[row, 8] = deep_lo - k, deep_hi + 1 - k
+                            row_entry[row] = e
+                            row_shell[row] = sh
+                            row_shared[row] = 0
+                            row += 1
+                        if not in_deep:
+                            shell[sh, 0], shell[sh, 1] = a_p, _surface_scale(rx, ry, (k + o2) * h - cz, radius)
+                            shell[sh, 2], shell[sh, 3], shell[sh, 4] = b0[t], b1[t], b2[t]
+                            code[sh] = keep[t]
+                            sh += 1
+                        length += 1
+                        weight[e] = a_p
+                        rz = (k + o2) * h - cz
+                        flag = SINGLE
+                        for u in range(near):
+                            ez = rz - near_z[u]
+                            if ez * ez < near_left[u]:
+                                flag = CANDIDATE
+                                row_shared[row - 1] = 1
+                                break
+                        kind[e] = flag
+                        e += 1
+                    # lengths, and the deep runs [d0, d1) clipped to the chords (the deep k range is
+                    # an interval, so a chord's deep entries are consecutive)
+                    for c in range(row_first, row):
+                        end = row_entry[c + 1] if c + 1 < row else e
+                        length = end - row_entry[c]
+                        rows[c, 3] = length
+                        d0 = min(max(rows[c, 7], 0), length)
+                        rows[c, 7] = d0
+                        rows[c, 8] = min(max(rows[c, 8], d0), length)
+            row_range[p, 1] = row
 
 
 @njit(cache=True, inline="always")
@@ -547,6 +547,18 @@ def resolve_shared(centres, radii, h, offset, n, periodic, ghost, shape, rows, r
         count[node_of[m]] = 0
         raw[node_of[m]] = 0.0
     return part[:s], node_of[:s], r[:s], geometry[:s], offsets[:s], share[:s], total[:s]
+
+
+@njit(cache=True)
+def particle_entries(rows, row_entry, row_range):
+    """Number of entries of each particle."""
+    P = row_range.shape[0]
+    out = np.zeros(P, np.int64)
+    for p in range(P):
+        first, stop = row_range[p, 0], row_range[p, 1]
+        if stop > first:
+            out[p] = row_entry[stop - 1] + rows[stop - 1, 3] - row_entry[first]
+    return out
 
 
 @njit(cache=True)
@@ -652,8 +664,8 @@ def _add_particle_sums(p, c, total, m0, m1, m2, integral, angular, moment):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost, shape, rows,
-                row_entry, row_shell, row_range, row_shared, shell, code, kind,
+def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost, shape, chunks,
+                rows, row_entry, row_shell, row_range, row_shared, shell, code, kind,
                 sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total,
                 velocity, omega, dt, cell_volume, scratch, force, sum_force, sum_torque, sum_moment):
     """IBM body force of eq. (3) on one velocity component (flat arrays), added into ``force``.
@@ -670,45 +682,45 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
     array of the field's size, left zeroed), and f is shared among the grains in the same
     proportions.
     """
-    P = row_range.shape[0]
     inv_dt = 1.0 / dt  # a product per entry instead of a division
-    for p in prange(P):
-        total = m0 = m1 = m2 = 0.0
-        radius = radii[p]
-        for c in range(row_range[p, 0], row_range[p, 1]):
-            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
-            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
-            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
-            off0, off1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[:2]
-            k0, length, d0, d1 = rows[c, 2], rows[c, 3], rows[c, 7], rows[c, 8]
-            e0, s0 = row_entry[c], row_shell[c]
-            check = row_shared[c] != 0  # SHARED entries are skipped here
-            for t in range(d0):
-                if check and kind[e0 + t] == SHARED:
-                    continue
-                rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t, wk + t,
-                                 off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
-                total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
-                                               total, m0, m1, m2)
-            for t in range(d0, d1):
-                if check and kind[e0 + t] == SHARED:
-                    continue
-                rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
-                f = (target - field[node + t]) * inv_dt
-                total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
-                                               total, m0, m1, m2)
-            s1 = s0 - (d1 - d0)
-            for t in range(d1, length):
-                if check and kind[e0 + t] == SHARED:
-                    continue
-                rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t, wk + t,
-                                 off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
-                total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
-                                               total, m0, m1, m2)
-        _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)
+    for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
+        for p in range(chunks[chunk], chunks[chunk + 1]):
+            total = m0 = m1 = m2 = 0.0
+            radius = radii[p]
+            for c in range(row_range[p, 0], row_range[p, 1]):
+                wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+                rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+                ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+                off0, off1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[:2]
+                k0, length, d0, d1 = rows[c, 2], rows[c, 3], rows[c, 7], rows[c, 8]
+                e0, s0 = row_entry[c], row_shell[c]
+                check = row_shared[c] != 0  # SHARED entries are skipped here
+                for t in range(d0):
+                    if check and kind[e0 + t] == SHARED:
+                        continue
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t, wk + t,
+                                     off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
+                    total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                                   total, m0, m1, m2)
+                for t in range(d0, d1):
+                    if check and kind[e0 + t] == SHARED:
+                        continue
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
+                    f = (target - field[node + t]) * inv_dt
+                    total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                                   total, m0, m1, m2)
+                s1 = s0 - (d1 - d0)
+                for t in range(d1, length):
+                    if check and kind[e0 + t] == SHARED:
+                        continue
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t, wk + t,
+                                     off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
+                    total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                                   total, m0, m1, m2)
+            _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)
     S = sh_part.shape[0]
     for s in range(S):
         p = sh_part[s]
@@ -734,7 +746,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
 
 
 @njit(cache=True, parallel=True)
-def add_field_moments(field, component, centres, h, offset, ghost, shape,
+def add_field_moments(field, component, centres, h, offset, ghost, shape, chunks,
                       rows, row_entry, row_range, weight, cell_volume, integral, angular, moment):
     """α_p-weighted integrals of one velocity component (flat ``field``) over each particle.
 
@@ -743,23 +755,23 @@ def add_field_moments(field, component, centres, h, offset, ghost, shape,
     change of the fluid momentum inside the particle (eqs. 6–7, Kempe & Fröhlich 2012).
     In parallel over particles (each sums its own entries, SINGLE and SHARED, in entry order).
     """
-    P = row_range.shape[0]
-    for p in prange(P):
-        total = m0 = m1 = m2 = 0.0
-        for c in range(row_range[p, 0], row_range[p, 1]):
-            node = _chord_start(rows, c, ghost, shape)[3]
-            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
-            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
-            k0 = rows[c, 2]
-            e0 = row_entry[c]
-            for t in range(rows[c, 3]):
-                rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                v = weight[e0 + t] * field[node + t] * cell_volume
-                total += v
-                m0 += v * rx
-                m1 += v * ry
-                m2 += v * rz
-        _add_particle_sums(p, component, total, m0, m1, m2, integral, angular, moment)
+    for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
+        for p in range(chunks[chunk], chunks[chunk + 1]):
+            total = m0 = m1 = m2 = 0.0
+            for c in range(row_range[p, 0], row_range[p, 1]):
+                node = _chord_start(rows, c, ghost, shape)[3]
+                rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+                ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+                k0 = rows[c, 2]
+                e0 = row_entry[c]
+                for t in range(rows[c, 3]):
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    v = weight[e0 + t] * field[node + t] * cell_volume
+                    total += v
+                    m0 += v * rx
+                    m1 += v * ry
+                    m2 += v * rz
+            _add_particle_sums(p, component, total, m0, m1, m2, integral, angular, moment)
 
 
 @njit(cache=True)

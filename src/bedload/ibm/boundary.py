@@ -120,7 +120,7 @@ class ImmersedBoundary:
             n, sh = m.nodes, m.shared
             _kernels.ibm_forcing(
                 _flat(predictor[c]), c, m.centres, m.radii, float(n.h), n.offset_array,
-                n.count_array, n.periodic_array, n.ghost_array, m.shape_array, m.rows,
+                n.count_array, n.periodic_array, n.ghost_array, m.shape_array, m.chunks, m.rows,
                 m.row_entry, m.row_shell, m.row_range, m.row_shared, m.shell, m.code, m.kind,
                 sh.part, sh.node, sh.r, sh.interp,
                 sh.neighbour, sh.share, sh.total, velocity, omega, float(dt), n.h ** 3,
@@ -136,7 +136,8 @@ class ImmersedBoundary:
             n = m.nodes
             _kernels.add_field_moments(
                 _flat(fields[c]), c, m.centres, float(n.h), n.offset_array, n.ghost_array,
-                m.shape_array, *m.chords, m.weight, n.h ** 3, out.integral, out.angular, out.moment,
+                m.shape_array, m.chunks, *m.chords, m.weight, n.h ** 3, out.integral, out.angular,
+                out.moment,
             )
         return out
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+import numba
 import numpy as np
 
 from bedload.ibm import _kernels
@@ -75,7 +76,8 @@ class Markers:
 
     ``rows`` (C, 9) int32 (i, j, k0, length, i', j', k0', d0, d1) of each chord (unwrapped,
     wrapped, its deep run [d0, d1)), ``row_entry`` its first entry, ``row_shell`` its first shell
-    slot, ``row_range`` (P, 2) each particle's chords, ``row_shared`` 1 for the chords holding
+    slot, ``row_range`` (P, 2) each particle's chords, ``chunks`` the particle ranges of the
+    parallel kernels (``balanced_chunks`` of the entries), ``row_shared`` 1 for the chords holding
     SHARED entries; per entry ``weight`` α_p and ``kind`` SINGLE/SHARED; per shell slot
     ``shell`` (S, 5) α_p and the factors (R/|r|, β_0, β_1, β_2) of U_I and ``code`` the axes it
     interpolates along (``_kernels._shell_neighbours``); ``centres``/``radii`` the particles
@@ -88,6 +90,7 @@ class Markers:
     shape: tuple[int, int, int]
     centres: np.ndarray
     radii: np.ndarray
+    chunks: np.ndarray
     rows: np.ndarray
     row_entry: np.ndarray
     row_shell: np.ndarray
@@ -141,6 +144,17 @@ class Markers:
     @property
     def size(self) -> int:
         return int(sum(int(self.rows[a:b, 3].sum()) for a, b in self.row_range))
+
+
+def balanced_chunks(work: np.ndarray, count: int) -> np.ndarray:
+    """Bounds (``count`` + 1) of consecutive particle ranges of about equal total ``work``: the
+    parallel kernels loop over these ranges, so each thread gets one (numba's static schedule
+    of equal particle counts left the second thread 4 % more entries on the reference bed,
+    whose first grains are the half-buried wall grains). Each particle is still summed by one
+    thread, so results do not depend on the ranges."""
+    total = np.concatenate(([0], np.cumsum(work)))
+    inner = np.searchsorted(total, total[-1] * np.arange(1, count) / count)
+    return np.concatenate(([0], inner, [len(work)])).astype(np.int64)
 
 
 def overlap_images(nodes: NodeSet, centres: np.ndarray, radii: np.ndarray,
@@ -198,14 +212,17 @@ class MarkerBuilder:
             raise ValueError("too many IBM marker entries for one node set (int32 chord indices)")
         self._allocate(int(slot[-1]))
         row_range = np.empty((centres.shape[0], 2), np.int64)
+        threads = numba.get_num_threads()
         _kernels.fill_markers(centres, radii, t, h, offset, n, periodic, shape, *images, slot,
-                              self._rows, self._row_entry, self._row_shell, row_range,
+                              balanced_chunks(np.diff(slot), threads), self._rows, self._row_entry, self._row_shell, row_range,
                               self._row_shared, self._weight, self._shell, self._code, self._kind)
         shared = _kernels.resolve_shared(
             centres, radii, h, offset, n, periodic, ghost, shape, self._rows, self._row_entry,
             self._row_shell, row_range, self._row_shared, self._weight, self._shell, self._code,
             self._kind, self._count, self._raw)
-        return Markers(nodes, self.shape, centres, radii, self._rows, self._row_entry,
+        entries = _kernels.particle_entries(self._rows, self._row_entry, row_range)
+        return Markers(nodes, self.shape, centres, radii, balanced_chunks(entries, threads),
+                       self._rows, self._row_entry,
                        self._row_shell, row_range, self._row_shared, self._weight, self._shell,
                        self._code, self._kind, SharedEntries(*shared))
 
