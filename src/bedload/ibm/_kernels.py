@@ -15,24 +15,32 @@ Marker entries. A particle touches the nodes within R + Δ_α/2 of its centre; e
 with α_p > 0 is one *entry* (node, particle, α_p), O(cells touched) per particle. Entries are
 stored particle-major as *chords*, runs of consecutive nodes along z at one (i, j)::
 
-        z →   k0   k0+1  ...  k0+len−1          rows[c]      = (i, j, k0, len, i', j', k0'):
-    (i, j)    ●─────●─────────●                                 unwrapped, length, wrapped
-                                                row_entry[c] = index of the chord's first entry
+        z →   k0   k0+1  ...  k0+len−1          rows[c] = (i, j, k0, len, i', j', k0', d0, d1):
+    (i, j)    ○─────○────●────●───○───○          unwrapped, length, wrapped, deep run [d0, d1)
+              shell       deep      shell        row_entry[c] = index of the chord's first entry
+              t < d0   d0 <= t < d1  t >= d1     row_shell[c] = its first shell slot
                                                 weight[e]    = α_p of entry e
-                                                interp[e]    = (R/|r|, β_0, β_1, β_2) if α_p < 1
+                                                shell[s]     = (α_p, R/|r|, β_0, β_1, β_2)
+                                                code[s]      = axes kept (bits 0-2), r_z > 0 (bit 3)
 
     particle p owns chords row_range[p, 0] .. row_range[p, 1] − 1, in the order i, j, k ascending.
 
 r is recomputed from the unwrapped indices ((i + o0) h − x_p0, ...), never stored; a chord is
-split at the periodic seam of z, so its nodes are consecutive in memory (node0 + t). ``interp``
-holds the geometric factors of the interpolation U_I of the shell entries
-(``_interpolation_weights``), computed once per build: the forcing uses them in every subloop.
+split at the periodic seam of z, so its nodes are consecutive in memory (node0 + t). The nodes
+deeper than R − Δ_α/2 form the chord's *deep run* (α_p = 1, U_d = u_p + ω_p × r: nothing stored
+per node); the others are *shell* entries, whose slots (consecutive per particle: entry t of
+chord c in slot row_shell[c] + t, less d1 − d0 after the deep run) hold α_p and the geometric
+factors of the interpolation U_I (``_interpolation_weights``), computed once per build for
+both forcing subloops, and a 1-byte code from which the forcing finds the fluid-side
+neighbours (``_shell_neighbours``). The forcing thus runs each chord in three loops without a
+per-entry branch.
+
 Where the diffuse shells of several grains overlap a node carries several entries (kind SHARED,
 listed once more in a small *shared list*); the node's solid fraction is α = min(1, Σ_p α_p) and the
 forcing there is shared among the grains in proportion to α_p (docs/ibm.md). Every other entry
 (kind SINGLE) is its node's only one, so a loop over particles writes each of those nodes from
-one thread: the parallel kernels run over particles (prange) and never race; the shared list is
-handled serially after them.
+one thread: the parallel kernels run over particles (prange over one particle range per
+thread, ``chunks``) and never race; the shared list is handled serially after them.
 
 Solid-fraction profile (sinusoidal transition of thickness Δ_α around the sphere of radius R):
 
@@ -41,7 +49,9 @@ Solid-fraction profile (sinusoidal transition of thickness Δ_α around the sphe
                    α_p = 0                         s >=  Δ_α/2
 
 No fastmath; every per-particle sum is taken by one thread in entry order, so results do not
-depend on the thread count (bit-for-bit restarts).
+depend on the thread count (bit-for-bit restarts). The kernels whose loops must vectorise or
+lose no time on numba's division-by-zero test use ``error_model="numpy"`` (IEEE results, the
+same bits; their divisors are never zero, or the result is discarded by a select).
 """
 
 from __future__ import annotations
@@ -337,9 +347,10 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
     ``_interpolation_weights`` of the whole row at once (a vectorised loop); then the nodes
     deeper than R − Δ_α/2 (less ``DEEP_MARGIN``) form the chord's deep run with α_p = 1, and
     the other (shell) nodes with α_p > 0 take their profile value and the particle's next shell
-    slot: (α_p, β_0, β_1, β_2) in ``shell``, the neighbour code in ``code``. An entry within reach of one of the particle's
-    ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
-    ``row_shared``.
+    slot: (α_p, R/|r|, β_0, β_1, β_2) in ``shell``, the neighbour code in ``code``. An entry
+    within reach of one of the particle's ``overlap_images`` (plus ``OVERLAP_MARGIN``) is
+    marked CANDIDATE, and its chord in ``row_shared``. ``chunks``: the particle range of each
+    thread (``nodes.balanced_chunks``).
     """
     half_t = 0.5 * thickness
     pi_t = math.pi / thickness
@@ -430,7 +441,8 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
                             row_shared[row] = 0
                             row += 1
                         if not in_deep:
-                            shell[sh, 0], shell[sh, 1] = a_p, _surface_scale(rx, ry, (k + o2) * h - cz, radius)
+                            rz = (k + o2) * h - cz
+                            shell[sh, 0], shell[sh, 1] = a_p, _surface_scale(rx, ry, rz, radius)
                             shell[sh, 2], shell[sh, 3], shell[sh, 4] = b0[t], b1[t], b2[t]
                             code[sh] = keep[t]
                             sh += 1
@@ -485,8 +497,8 @@ def resolve_shared(centres, radii, h, offset, n, periodic, ghost, shape, rows, r
     Counts the entries and sums α_p of each candidate node in ``count``/``raw`` (flat, zero on
     entry and left zero). Returns the shared list in entry order: particle, flat node, r, the
     interpolation factors (R/|r|, β_0, β_1, β_2) and neighbour offsets (zero where α_p = 1),
-    ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q). ``row_shared`` ends up 1 exactly for the chords holding
-    SHARED entries.
+    ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q). ``row_shared`` ends up 1
+    exactly for the chords holding SHARED entries.
     """
     P = row_range.shape[0]
     candidates = 0
@@ -626,7 +638,8 @@ def _interpolated_velocity(field, node, o0, o1, o2, rx, ry, rz, scale, b0, b1, b
 def _shell_force(field, q, rx, ry, rz, radius, shell, code, s, wk, off0, off1, n2, periodic2,
                  velocity, omega, p, c, inv_dt):
     """f of eq. (3) at the shell entry of shell slot ``s`` (α = α_p, wrapped z index ``wk``,
-    the chord's neighbour offsets ``off0``/``off1``): α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k."""
+    the chord's neighbour offsets ``off0``/``off1``):
+    α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k."""
     a = shell[s, 0]
     o0, o1, o2 = _shell_neighbours(code[s], wk, off0, off1, n2, periodic2)
     target = _rigid_velocity(velocity, omega, p, c, rx, ry, rz)
@@ -699,8 +712,9 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                     if check and kind[e0 + t] == SHARED:
                         continue
                     rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t, wk + t,
-                                     off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
+                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t,
+                                     wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
+                                     component, inv_dt)
                     total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                    total, m0, m1, m2)
                 for t in range(d0, d1):
@@ -716,8 +730,9 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                     if check and kind[e0 + t] == SHARED:
                         continue
                     rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t, wk + t,
-                                     off0, off1, n[2], periodic[2], velocity, omega, p, component, inv_dt)
+                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t,
+                                     wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
+                                     component, inv_dt)
                     total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                    total, m0, m1, m2)
             _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)

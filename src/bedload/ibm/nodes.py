@@ -214,8 +214,9 @@ class MarkerBuilder:
         row_range = np.empty((centres.shape[0], 2), np.int64)
         threads = numba.get_num_threads()
         _kernels.fill_markers(centres, radii, t, h, offset, n, periodic, shape, *images, slot,
-                              balanced_chunks(np.diff(slot), threads), self._rows, self._row_entry, self._row_shell, row_range,
-                              self._row_shared, self._weight, self._shell, self._code, self._kind)
+                              balanced_chunks(np.diff(slot), threads), self._rows,
+                              self._row_entry, self._row_shell, row_range, self._row_shared,
+                              self._weight, self._shell, self._code, self._kind)
         shared = _kernels.resolve_shared(
             centres, radii, h, offset, n, periodic, ghost, shape, self._rows, self._row_entry,
             self._row_shell, row_range, self._row_shared, self._weight, self._shell, self._code,
