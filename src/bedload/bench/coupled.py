@@ -35,6 +35,7 @@ from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
 from bedload.fluid.stepper import choose_scheme
 from bedload.grid import Grid
+from bedload.ibm import ForcingSums
 
 BOX = (4.0, 20.0, 4.0)
 CELLS_PER_D = 10
@@ -122,6 +123,41 @@ def run(quick: bool) -> list[dict[str, Any]]:
     return [measure(quick, params) for params in (
         CouplingParameters(), CouplingParameters(markers_every_substep=False),
         CouplingParameters(forcing_subloops=3, subloop_projection=True))]
+
+
+def ibm_kernel_times(repeats: int = 20, cold: bool = False,
+                     clock: Callable[[], float] = time.process_time) -> dict[str, float]:
+    """Milliseconds per call of the IBM pieces of a step on the reference box after two steps,
+    each alone: ``forcing`` (eq. 3 on the three components), ``markers`` (the three velocity
+    sets) and ``moments`` (``field_moments``). ``cold`` streams 256 MB through the caches
+    before every call, as the fluid's passes do between them inside a step (the IBM kernels
+    are bound by the memory they read there); warm, they run back to back. Not part of
+    ``bedload bench``: a tool for comparing kernel versions (docs/coupling.md "Performance")."""
+    model = reference_model()
+    for _ in range(2):
+        model.time_step(model.stable_dt())
+    ibm, p = model.ibm, model.dem.particles
+    fields = [np.array(a) for a in model.fluid.velocity]
+    force = [np.zeros_like(a) for a in fields]
+    flush = np.ones(32_000_000) if cold else None
+    calls = {
+        "forcing": lambda: ibm.add_forcing(fields, p.velocity, p.omega, 1e-3, force,
+                                           ForcingSums.zeros(p.n)),
+        "markers": model.place_markers,
+        "moments": lambda: ibm.field_moments(fields),
+    }
+    out = {}
+    for name, call in calls.items():
+        call()
+        total = 0.0
+        for _ in range(repeats):
+            if flush is not None:
+                flush.sum()
+            start = clock()
+            call()
+            total += clock() - start
+        out[name] = 1e3 * total / repeats
+    return out
 
 
 def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
