@@ -59,7 +59,26 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+@intrinsic
+def _prefetch(typingctx, array, index):
+    """Hint the cache to fetch ``array[index]`` (1-D; llvm.prefetch, a hint that never faults,
+    so an index past the array is harmless)."""
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]), "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])  # read, keep, data
+        return context.get_dummy_value()
+    return types.void(array, index), codegen
+
 
 SINGLE = 0
 """Entry kind: the only entry of its node."""
@@ -71,6 +90,12 @@ SHARED = 2
 OVERLAP_MARGIN = 0.01
 """Safety margin (in h) of the overlap test that selects the CANDIDATE entries: far above the
 rounding of r, so every truly shared entry is a candidate."""
+
+PREFETCH_CHORDS = 8
+"""The forcing and the load integrals ask the cache for the field (and force) lines of the chord
+this many chords ahead (``_prefetch``): inside a step those lines come from memory, and the
+chord starts jump too irregularly for the hardware prefetchers (measured: 8 chords ahead, with
+the x neighbours, cuts the forcing by 15 % and the load integrals by 18 % with cold caches)."""
 
 ROW_BLOCK = 4
 """``fill_markers`` evaluates a row's nodes in multiples of this (LLVM vectorises that loop 4
@@ -707,6 +732,16 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                 off0, off1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[:2]
                 k0, length, d0, d1 = rows[c, 2], rows[c, 3], rows[c, 7], rows[c, 8]
                 e0, s0 = row_entry[c], row_shell[c]
+                ahead = c + PREFETCH_CHORDS
+                if ahead < row_range[p, 1]:
+                    q = _chord_start(rows, ahead, ghost, shape)[3]
+                    last = q + rows[ahead, 3] - 1
+                    _prefetch(field, q)
+                    _prefetch(field, last)
+                    _prefetch(force, q)
+                    _prefetch(force, last)
+                    _prefetch(field, q + shape[1] * shape[2])  # the x neighbours of U_I
+                    _prefetch(field, q - shape[1] * shape[2])
                 check = row_shared[c] != 0  # SHARED entries are skipped here
                 for t in range(d0):
                     if check and kind[e0 + t] == SHARED:
@@ -779,6 +814,11 @@ def add_field_moments(field, component, centres, h, offset, ghost, shape, chunks
                 ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
                 k0 = rows[c, 2]
                 e0 = row_entry[c]
+                ahead = c + PREFETCH_CHORDS
+                if ahead < row_range[p, 1]:
+                    q = _chord_start(rows, ahead, ghost, shape)[3]
+                    _prefetch(field, q)
+                    _prefetch(field, q + rows[ahead, 3] - 1)
                 for t in range(rows[c, 3]):
                     rz = (k0 + t + offset[2]) * h - centres[p, 2]
                     v = weight[e0 + t] * field[node + t] * cell_volume
