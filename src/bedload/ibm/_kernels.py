@@ -15,24 +15,32 @@ Marker entries. A particle touches the nodes within R + Δ_α/2 of its centre; e
 with α_p > 0 is one *entry* (node, particle, α_p), O(cells touched) per particle. Entries are
 stored particle-major as *chords*, runs of consecutive nodes along z at one (i, j)::
 
-        z →   k0   k0+1  ...  k0+len−1          rows[c]      = (i, j, k0, len, i', j', k0'):
-    (i, j)    ●─────●─────────●                                 unwrapped, length, wrapped
-                                                row_entry[c] = index of the chord's first entry
+        z →   k0   k0+1  ...  k0+len−1          rows[c] = (i, j, k0, len, i', j', k0', d0, d1):
+    (i, j)    ○─────○────●────●───○───○          unwrapped, length, wrapped, deep run [d0, d1)
+              shell       deep      shell        row_entry[c] = index of the chord's first entry
+              t < d0   d0 <= t < d1  t >= d1     row_shell[c] = its first shell slot
                                                 weight[e]    = α_p of entry e
-                                                interp[e]    = (R/|r|, β_0, β_1, β_2) if α_p < 1
+                                                shell[s]     = (α_p, R/|r|, β_0, β_1, β_2)
+                                                code[s]      = axes kept (bits 0-2), r_z > 0 (bit 3)
 
     particle p owns chords row_range[p, 0] .. row_range[p, 1] − 1, in the order i, j, k ascending.
 
 r is recomputed from the unwrapped indices ((i + o0) h − x_p0, ...), never stored; a chord is
-split at the periodic seam of z, so its nodes are consecutive in memory (node0 + t). ``interp``
-holds the geometric factors of the interpolation U_I of the shell entries
-(``_interpolation_weights``), computed once per build: the forcing uses them in every subloop.
+split at the periodic seam of z, so its nodes are consecutive in memory (node0 + t). The nodes
+deeper than R − Δ_α/2 form the chord's *deep run* (α_p = 1, U_d = u_p + ω_p × r: nothing stored
+per node); the others are *shell* entries, whose slots (consecutive per particle: entry t of
+chord c in slot row_shell[c] + t, less d1 − d0 after the deep run) hold α_p and the geometric
+factors of the interpolation U_I (``_interpolation_weights``), computed once per build for
+both forcing subloops, and a 1-byte code from which the forcing finds the fluid-side
+neighbours (``_shell_neighbours``). The forcing thus runs each chord in three loops without a
+per-entry branch.
+
 Where the diffuse shells of several grains overlap a node carries several entries (kind SHARED,
 listed once more in a small *shared list*); the node's solid fraction is α = min(1, Σ_p α_p) and the
 forcing there is shared among the grains in proportion to α_p (docs/ibm.md). Every other entry
 (kind SINGLE) is its node's only one, so a loop over particles writes each of those nodes from
-one thread: the parallel kernels run over particles (prange) and never race; the shared list is
-handled serially after them.
+one thread: the parallel kernels run over particles (prange over one particle range per
+thread, ``chunks``) and never race; the shared list is handled serially after them.
 
 Solid-fraction profile (sinusoidal transition of thickness Δ_α around the sphere of radius R):
 
@@ -41,7 +49,9 @@ Solid-fraction profile (sinusoidal transition of thickness Δ_α around the sphe
                    α_p = 0                         s >=  Δ_α/2
 
 No fastmath; every per-particle sum is taken by one thread in entry order, so results do not
-depend on the thread count (bit-for-bit restarts).
+depend on the thread count (bit-for-bit restarts). The kernels whose loops must vectorise or
+lose no time on numba's division-by-zero test use ``error_model="numpy"`` (IEEE results, the
+same bits; their divisors are never zero, or the result is discarded by a select).
 """
 
 from __future__ import annotations
@@ -49,7 +59,26 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+@intrinsic
+def _prefetch(typingctx, array, index):
+    """Hint the cache to fetch ``array[index]`` (1-D; llvm.prefetch, a hint that never faults,
+    so an index past the array is harmless)."""
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        i8p, i32 = ir.IntType(8).as_pointer(), ir.IntType(32)
+        fn = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]), "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])  # read, keep, data
+        return context.get_dummy_value()
+    return types.void(array, index), codegen
+
 
 SINGLE = 0
 """Entry kind: the only entry of its node."""
@@ -61,6 +90,16 @@ SHARED = 2
 OVERLAP_MARGIN = 0.01
 """Safety margin (in h) of the overlap test that selects the CANDIDATE entries: far above the
 rounding of r, so every truly shared entry is a candidate."""
+
+PREFETCH_CHORDS = 8
+"""The forcing and the load integrals ask the cache for the field (and force) lines of the chord
+this many chords ahead (``_prefetch``): inside a step those lines come from memory, and the
+chord starts jump too irregularly for the hardware prefetchers (measured: 8 chords ahead, with
+the x neighbours, cuts the forcing by 15 % and the load integrals by 18 % with cold caches)."""
+
+ROW_BLOCK = 4
+"""``fill_markers`` evaluates a row's nodes in multiples of this (LLVM vectorises that loop 4
+wide here): the few nodes past the row's end cost less than a scalar remainder loop."""
 
 DEEP_MARGIN = 1e-6
 """Margin (in h) inside R − Δ_α/2 of the chord of nodes given α_p = 1 without evaluating the
@@ -218,10 +257,11 @@ def overlap_images(centres, cut, box, periodic):
     return start, shift, reach
 
 
-@njit(cache=True, inline="always")
-def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic):
-    """Geometric factors of U_I at one shell node (wrapped index (wi, wj, wk), r, |r| = dist):
-    (R/|r|, β_0, β_1, β_2), β_a = 0 for an axis left out.
+@njit(cache=True, inline="always", error_model="numpy")
+def _interpolation_weights(rx, ry, rz, dist, radius, h, exists0, exists1, exists2):
+    """Geometric factors of U_I at one shell node (r, |r| = dist; ``exists_a``: the node has a
+    neighbour on the fluid side of axis a): (β_0, β_1, β_2) and whether each axis is kept;
+    β_a = 0 for an axis left out (R/|r| is ``_surface_scale``).
 
     U_I, the multidirectional linear interpolation of Ikeno & Kajishima (2007), is
     U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s), u_s the rigid velocity at the surface point
@@ -235,147 +275,224 @@ def _interpolation_weights(rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
     c_a = s/(s + h|n_a|). Exact for a field linear in the normal distance that equals u_s on a
     plane surface. Axes whose fluid node lies less than h|n_a|/2 outside the surface (deep
     nodes, where 1 − α ≈ 0) or does not exist (a wall) are left out; with none, U_I = u_s.
+    Selects, no branches (the row loop of ``fill_markers`` vectorises); ``error_model="numpy"``
+    drops numba's division-by-zero test, the one obstacle (|r| = 0 gives zeros by a select).
     """
-    if dist == 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    # two divisions per node (this kernel is bound by them): 1/|r|, and one reciprocal for the
-    # three c_a and the normalisation, β_a = n_a² s Π_{b≠a}(s + h|n_b|) / (Π_b (s + h|n_b|) Σ n_b²)
+    # two divisions per node: 1/|r|, and one reciprocal for the three c_a and the
+    # normalisation, β_a = n_a² s Π_{b≠a}(s + h|n_b|) / (Π_b (s + h|n_b|) Σ n_b²)
     inv_dist = 1.0 / dist
     s = dist - radius
     h_dist = h * inv_dist
-    w0, d0 = _axis_weight(rx, h_dist, s, wi, n[0], periodic[0])
-    w1, d1 = _axis_weight(ry, h_dist, s, wj, n[1], periodic[1])
-    w2, d2 = _axis_weight(rz, h_dist, s, wk, n[2], periodic[2])
+    w0, d0, keep0 = _axis_weight(rx, h_dist, s, exists0)
+    w1, d1, keep1 = _axis_weight(ry, h_dist, s, exists1)
+    w2, d2, keep2 = _axis_weight(rz, h_dist, s, exists2)
     weight = w0 + w1 + w2
-    b0 = b1 = b2 = 0.0
-    if weight > 0.0:
-        common = s / (d0 * d1 * d2 * weight)
-        b0 = w0 * (d1 * d2 * common)
-        b1 = w1 * (d0 * d2 * common)
-        b2 = w2 * (d0 * d1 * common)
-    return radius * inv_dist, b0, b1, b2
+    common = s / (d0 * d1 * d2 * (weight if weight > 0.0 else 1.0))  # all w_a = 0 if not
+    off = dist != 0.0
+    return ((w0 * (d1 * d2 * common) if off else 0.0), (w1 * (d0 * d2 * common) if off else 0.0),
+            (w2 * (d0 * d1 * common) if off else 0.0), keep0 & off, keep1 & off, keep2 & off)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _surface_scale(rx, ry, rz, radius):
+    """R/|r| (0 at the centre), so that x_p + (R/|r|) r is the surface point of U_I."""
+    dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+    return radius * (1.0 / dist) if dist != 0.0 else 0.0
 
 
 @njit(cache=True, inline="always")
-def _axis_weight(ra, h_dist, s, w, n, periodic):
-    """(h² n_a², s + h|n_a|) of one axis of ``_interpolation_weights``: its weight and the
-    denominator of its c_a; (0, 1) if the axis is left out (``h_dist`` = h/|r|)."""
+def _axis_weight(ra, h_dist, s, exists):
+    """(h² n_a², s + h|n_a|, kept) of one axis of ``_interpolation_weights`` (``h_dist`` =
+    h/|r|); (0, 1, False) if the axis is left out."""
     reach = abs(ra) * h_dist
-    if reach == 0.0 or s + reach < 0.5 * reach:
-        return 0.0, 1.0
-    q = w + (1 if ra > 0.0 else -1)
-    if not periodic and (q < 0 or q >= n):
-        return 0.0, 1.0
-    return reach * reach, s + reach
+    keep = (reach != 0.0) & (s + reach >= 0.5 * reach) & exists
+    return (reach * reach if keep else 0.0), (s + reach if keep else 1.0), keep
 
 
-@njit(cache=True, parallel=True)
-def fill_markers(centres, radii, thickness, h, offset, n, periodic, image_start, image_shift,
-                 image_reach, slot, rows, row_entry, row_range, row_shared, weight, interp, kind):
+@njit(cache=True, inline="always")
+def _neighbour_offset(w, step, n, periodic, stride):
+    """Flat offset of the node ``step`` (±1) away along one axis from wrapped index ``w``
+    (wrapped on a periodic axis) and whether it exists."""
+    q = w + step
+    if periodic:
+        q += n * ((q < 0) - (q >= n))
+        return (q - w) * stride, True
+    return step * stride, 0 <= q < n
+
+
+@njit(cache=True, inline="always")
+def _shell_neighbours(code, wk, off0, off1, n2, periodic2):
+    """Flat offsets (o_0, o_1, o_2) of a shell node's fluid-side neighbours from its ``code``
+    (bit a: axis a kept; bit 3: r_z > 0), its wrapped z index ``wk`` and the chord's offsets
+    ``off0``/``off1`` of the x and y neighbours; 0 (the node itself) for an axis left out."""
+    o2 = _neighbour_offset(wk, 1 if code & 8 else -1, n2, periodic2, 1)[0]
+    return (off0 if code & 1 else 0), (off1 if code & 2 else 0), (o2 if code & 4 else 0)
+
+
+@njit(cache=True, inline="always")
+def _chord_offsets(wi, wj, rx, ry, n, periodic, shape):
+    """Flat offsets of the x and y fluid-side neighbours of a chord's nodes (r_x, r_y are the
+    chord's) and whether they exist."""
+    off0, exists0 = _neighbour_offset(wi, 1 if rx > 0.0 else -1, n[0], periodic[0], shape[1] * shape[2])
+    off1, exists1 = _neighbour_offset(wj, 1 if ry > 0.0 else -1, n[1], periodic[1], shape[2])
+    return off0, off1, exists0, exists1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1, n2,
+               periodic2, alpha, b0, b1, b2, keep):
+    """α_p and the ``_interpolation_weights`` of the ``count`` nodes k_lo, k_lo + 1, ... of one
+    row (x_i, y_j) into the row buffers; ``keep`` = kept axes (bits 0–2) and r_z > 0 (bit 3),
+    the neighbour code of ``_shell_neighbours``.
+    No branch in the loop, so it vectorises (the profile is a select too: the values of
+    ``_profile``)."""
+    for t in range(count):
+        k = k_lo + t
+        rz = (k + o2) * h - cz
+        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
+        sd = dist - radius
+        inside = 0.5 * (1.0 - _sine(sd * pi_t))
+        alpha[t] = 1.0 if sd <= -half_t else (0.0 if sd >= half_t else inside)
+        up = rz > 0.0
+        q = k + (1 if up else -1)
+        exists2 = periodic2 | ((q >= 0) & (q < n2))
+        b0[t], b1[t], b2[t], keep0, keep1, keep2 = _interpolation_weights(
+            rx, ry, rz, dist, radius, h, exists0, exists1, exists2)
+        keep[t] = np.int64(keep0) | (np.int64(keep1) << 1) | (np.int64(keep2) << 2) | (np.int64(up) << 3)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image_start, image_shift,
+                 image_reach, slot, chunks, rows, row_entry, row_shell, row_range, row_shared, weight,
+                 shell, code, kind):
     """Chords and entries of every particle into its slot (``marker_capacity``), in parallel.
 
     Per particle the nodes are visited row by row (i, then j) and, along z, only the k of the
-    row inside the ball of radius R + Δ_α/2; nodes deeper than R − Δ_α/2 (less ``DEEP_MARGIN``)
-    get α_p = 1 without evaluating the profile; shell nodes (α_p < 1) get their
-    ``_interpolation_weights``. An entry within reach of one of the particle's
-    ``overlap_images`` (plus ``OVERLAP_MARGIN``) is marked CANDIDATE, and its chord in
-    ``row_shared``.
+    row inside the ball of radius R + Δ_α/2. ``_row_shell`` evaluates the profile and the
+    ``_interpolation_weights`` of the whole row at once (a vectorised loop); then the nodes
+    deeper than R − Δ_α/2 (less ``DEEP_MARGIN``) form the chord's deep run with α_p = 1, and
+    the other (shell) nodes with α_p > 0 take their profile value and the particle's next shell
+    slot: (α_p, R/|r|, β_0, β_1, β_2) in ``shell``, the neighbour code in ``code``. An entry
+    within reach of one of the particle's ``overlap_images`` (plus ``OVERLAP_MARGIN``) is
+    marked CANDIDATE, and its chord in ``row_shared``. ``chunks``: the particle range of each
+    thread (``nodes.balanced_chunks``).
     """
-    P = centres.shape[0]
     half_t = 0.5 * thickness
     pi_t = math.pi / thickness
     inv_h = 1.0 / h  # chord ends: a node just outside the ball (α_p = 0) or deep chord is harmless
     n2, periodic2, o2 = n[2], periodic[2], offset[2]
-    for p in prange(P):
-        radius = radii[p]
-        reach = radius + half_t
-        cx, cy, cz = centres[p, 0], centres[p, 1], centres[p, 2]
-        lo0, hi0 = _index_range(cx, reach, h, offset[0], n[0], periodic[0])
-        lo1, hi1 = _index_range(cy, reach, h, offset[1], n[1], periodic[1])
-        lo2, hi2 = _index_range(cz, reach, h, o2, n2, periodic2)
-        reach2 = reach * reach
-        deep = radius - half_t - DEEP_MARGIN * h  # nodes this close to the centre have α_p = 1
-        i_first, i_stop = image_start[p], image_start[p + 1]
-        near_x = np.empty(i_stop - i_first, np.int64)
-        near_z = np.empty(i_stop - i_first)
-        near_left = np.empty(i_stop - i_first)
-        e = slot[p]
-        row = slot[p]
-        row_range[p, 0] = row
-        for i in range(lo0, hi0 + 1):
-            rx = (i + offset[0]) * h - cx
-            wi = i % n[0] if periodic[0] else i
-            near_i = 0  # the images the plane x_i crosses
-            for q in range(i_first, i_stop):
-                if abs(rx - image_shift[q, 0]) < image_reach[q]:
-                    near_x[near_i] = q
-                    near_i += 1
-            for j in range(lo1, hi1 + 1):
-                ry = (j + offset[1]) * h - cy
-                left = reach2 - rx * rx - ry * ry
-                if left < 0.0:
-                    continue
-                wj = j % n[1] if periodic[1] else j
-                half = math.sqrt(left)
-                k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
-                k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
-                deep_lo, deep_hi = k_hi + 1, k_hi
-                inner = deep * deep - rx * rx - ry * ry
-                if deep > 0.0 and inner > 0.0:
-                    chord = math.sqrt(inner)
-                    deep_lo = int(math.ceil((cz - chord) * inv_h - o2))
-                    deep_hi = int(math.floor((cz + chord) * inv_h - o2))
-                near = 0  # the images the row (x_i, y_j) crosses
-                for t in range(near_i):
-                    q = near_x[t]
-                    ex = rx - image_shift[q, 0]
-                    ey = ry - image_shift[q, 1]
-                    cut = image_reach[q]
-                    lq = cut * cut - ex * ex - ey * ey
-                    if lq > 0.0:
-                        near_z[near] = image_shift[q, 2]
-                        near_left[near] = lq
-                        near += 1
-                wk = k_lo % n2 if periodic2 else k_lo
-                length = 0  # of the open chord (row − 1); 0: none open
-                for k in range(k_lo, k_hi + 1):
-                    if k > k_lo:
-                        wk += 1
-                        if wk == n2:  # the periodic seam: wrapped k restarts at 0
-                            wk = 0
-                            length = 0
-                    rz = (k + o2) * h - cz
-                    dist = 0.0
-                    if deep_lo <= k <= deep_hi:
-                        a_p = 1.0
-                    else:
-                        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
-                        a_p = _profile(dist - radius, half_t, pi_t)
-                    if a_p <= 0.0:
-                        length = 0
+    for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
+        for p in range(chunks[chunk], chunks[chunk + 1]):
+            radius = radii[p]
+            reach = radius + half_t
+            cx, cy, cz = centres[p, 0], centres[p, 1], centres[p, 2]
+            lo0, hi0 = _index_range(cx, reach, h, offset[0], n[0], periodic[0])
+            lo1, hi1 = _index_range(cy, reach, h, offset[1], n[1], periodic[1])
+            lo2, hi2 = _index_range(cz, reach, h, o2, n2, periodic2)
+            reach2 = reach * reach
+            deep = radius - half_t - DEEP_MARGIN * h  # nodes this close to the centre have α_p = 1
+            i_first, i_stop = image_start[p], image_start[p + 1]
+            near_x = np.empty(i_stop - i_first, np.int64)
+            near_z = np.empty(i_stop - i_first)
+            near_left = np.empty(i_stop - i_first)
+            span = max(hi2 - lo2 + 1, 0) + ROW_BLOCK  # the row buffers of _row_shell
+            alpha = np.empty(span)
+            b0, b1, b2 = np.empty(span), np.empty(span), np.empty(span)
+            keep = np.empty(span, np.int64)
+            e = slot[p]
+            sh = slot[p]  # next shell slot
+            row = slot[p]
+            row_range[p, 0] = row
+            for i in range(lo0, hi0 + 1):
+                rx = (i + offset[0]) * h - cx
+                wi = i % n[0] if periodic[0] else i
+                near_i = 0  # the images the plane x_i crosses
+                for q in range(i_first, i_stop):
+                    if abs(rx - image_shift[q, 0]) < image_reach[q]:
+                        near_x[near_i] = q
+                        near_i += 1
+                for j in range(lo1, hi1 + 1):
+                    ry = (j + offset[1]) * h - cy
+                    left = reach2 - rx * rx - ry * ry
+                    if left < 0.0:
                         continue
-                    if length == 0:
-                        rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
-                        rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
-                        row_entry[row] = e
-                        row_shared[row] = 0
-                        row += 1
-                    length += 1
-                    rows[row - 1, 3] = length
-                    weight[e] = a_p
-                    if a_p < 1.0:
-                        interp[e, 0], interp[e, 1], interp[e, 2], interp[e, 3] = _interpolation_weights(
-                            rx, ry, rz, dist, radius, h, wi, wj, wk, n, periodic)
-                    flag = SINGLE
-                    for t in range(near):
-                        ez = rz - near_z[t]
-                        if ez * ez < near_left[t]:
-                            flag = CANDIDATE
-                            row_shared[row - 1] = 1
-                            break
-                    kind[e] = flag
-                    e += 1
-        row_range[p, 1] = row
+                    wj = j % n[1] if periodic[1] else j
+                    exists0, exists1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[2:]
+                    half = math.sqrt(left)
+                    k_lo = max(lo2, int(math.ceil((cz - half) * inv_h - o2)))
+                    k_hi = min(hi2, int(math.floor((cz + half) * inv_h - o2)))
+                    deep_lo, deep_hi = k_hi + 1, k_hi
+                    inner = deep * deep - rx * rx - ry * ry
+                    if deep > 0.0 and inner > 0.0:
+                        chord = math.sqrt(inner)
+                        deep_lo = int(math.ceil((cz - chord) * inv_h - o2))
+                        deep_hi = int(math.floor((cz + chord) * inv_h - o2))
+                    near = 0  # the images the row (x_i, y_j) crosses
+                    for t in range(near_i):
+                        q = near_x[t]
+                        ex = rx - image_shift[q, 0]
+                        ey = ry - image_shift[q, 1]
+                        cut = image_reach[q]
+                        lq = cut * cut - ex * ex - ey * ey
+                        if lq > 0.0:
+                            near_z[near] = image_shift[q, 2]
+                            near_left[near] = lq
+                            near += 1
+                    count = (k_hi - k_lo + ROW_BLOCK) // ROW_BLOCK * ROW_BLOCK  # no scalar remainder
+                    _row_shell(rx, ry, k_lo, count, o2, h, cz, radius, half_t, pi_t, exists0, exists1,
+                               n2, periodic2, alpha, b0, b1, b2, keep)
+                    wk = k_lo % n2 if periodic2 else k_lo
+                    row_first = row
+                    length = 0  # of the open chord (row − 1); 0: none open
+                    for k in range(k_lo, k_hi + 1):
+                        if k > k_lo:
+                            wk += 1
+                            if wk == n2:  # the periodic seam: wrapped k restarts at 0
+                                wk = 0
+                                length = 0
+                        t = k - k_lo
+                        in_deep = deep_lo <= k <= deep_hi
+                        a_p = 1.0 if in_deep else alpha[t]
+                        if a_p <= 0.0:
+                            length = 0
+                            continue
+                        if length == 0:
+                            rows[row, 0], rows[row, 1], rows[row, 2] = i, j, k
+                            rows[row, 4], rows[row, 5], rows[row, 6] = wi, wj, wk
+                            # the deep k range relative to k0, clipped to the chord after the row
+                            rows[row, 7], rows[row, 8] = deep_lo - k, deep_hi + 1 - k
+                            row_entry[row] = e
+                            row_shell[row] = sh
+                            row_shared[row] = 0
+                            row += 1
+                        if not in_deep:
+                            rz = (k + o2) * h - cz
+                            shell[sh, 0], shell[sh, 1] = a_p, _surface_scale(rx, ry, rz, radius)
+                            shell[sh, 2], shell[sh, 3], shell[sh, 4] = b0[t], b1[t], b2[t]
+                            code[sh] = keep[t]
+                            sh += 1
+                        length += 1
+                        weight[e] = a_p
+                        rz = (k + o2) * h - cz
+                        flag = SINGLE
+                        for u in range(near):
+                            ez = rz - near_z[u]
+                            if ez * ez < near_left[u]:
+                                flag = CANDIDATE
+                                row_shared[row - 1] = 1
+                                break
+                        kind[e] = flag
+                        e += 1
+                    # lengths, and the deep runs [d0, d1) clipped to the chords (the deep k range is
+                    # an interval, so a chord's deep entries are consecutive)
+                    for c in range(row_first, row):
+                        end = row_entry[c + 1] if c + 1 < row else e
+                        length = end - row_entry[c]
+                        rows[c, 3] = length
+                        d0 = min(max(rows[c, 7], 0), length)
+                        rows[c, 7] = d0
+                        rows[c, 8] = min(max(rows[c, 8], d0), length)
+            row_range[p, 1] = row
 
 
 @njit(cache=True, inline="always")
@@ -386,15 +503,27 @@ def _chord_start(rows, c, ghost, shape):
     return wi, wj, wk, node
 
 
+@njit(cache=True, inline="always")
+def _shell_slot(rows, row_shell, c, t):
+    """Shell slot of entry ``t`` of chord ``c``, or −1 for an entry of its deep run."""
+    d0, d1 = rows[c, 7], rows[c, 8]
+    if t < d0:
+        return row_shell[c] + t
+    if t >= d1:
+        return row_shell[c] + t - (d1 - d0)
+    return -1
+
+
 @njit(cache=True)
-def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range, row_shared,
-                   weight, interp, kind, count, raw):
+def resolve_shared(centres, radii, h, offset, n, periodic, ghost, shape, rows, row_entry,
+                   row_shell, row_range, row_shared, weight, shell, code, kind, count, raw):
     """Turn the CANDIDATE entries into SINGLE or SHARED (serial; candidates are few).
 
     Counts the entries and sums α_p of each candidate node in ``count``/``raw`` (flat, zero on
-    entry and left zero). Returns the shared list in entry order: particle, flat node,
-    wrapped (i, j, k), r, ``interp``, ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q).
-    ``row_shared`` ends up 1 exactly for the chords holding SHARED entries.
+    entry and left zero). Returns the shared list in entry order: particle, flat node, r, the
+    interpolation factors (R/|r|, β_0, β_1, β_2) and neighbour offsets (zero where α_p = 1),
+    ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q). ``row_shared`` ends up 1
+    exactly for the chords holding SHARED entries.
     """
     P = row_range.shape[0]
     candidates = 0
@@ -411,9 +540,9 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
                     candidates += 1
     part = np.empty(candidates, np.int64)
     node_of = np.empty(candidates, np.int64)
-    idx = np.empty((candidates, 3), np.int64)
     r = np.empty((candidates, 3))
     geometry = np.zeros((candidates, 4))
+    offsets = np.zeros((candidates, 3), np.int32)
     share = np.empty(candidates)
     total = np.empty(candidates)
     s = 0
@@ -422,6 +551,9 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
             if row_shared[c] == 0:
                 continue
             wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+            off0, off1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[:2]
             has_shared = 0
             for t in range(rows[c, 3]):
                 e = row_entry[c] + t
@@ -436,13 +568,14 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
                 kind[e] = SHARED
                 has_shared = 1
                 part[s], node_of[s] = p, q
-                idx[s, 0], idx[s, 1], idx[s, 2] = wi, wj, wk + t
-                r[s, 0] = (rows[c, 0] + offset[0]) * h - centres[p, 0]
-                r[s, 1] = (rows[c, 1] + offset[1]) * h - centres[p, 1]
-                r[s, 2] = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
-                if weight[e] < 1.0:
+                rz = (rows[c, 2] + t + offset[2]) * h - centres[p, 2]
+                r[s, 0], r[s, 1], r[s, 2] = rx, ry, rz
+                slot = _shell_slot(rows, row_shell, c, t)
+                if weight[e] < 1.0:  # then a shell entry
                     for b in range(4):
-                        geometry[s, b] = interp[e, b]
+                        geometry[s, b] = shell[slot, b + 1]
+                    offsets[s, 0], offsets[s, 1], offsets[s, 2] = _shell_neighbours(
+                        code[slot], wk + t, off0, off1, n[2], periodic[2])
                 share[s] = weight[e] / raw[q]
                 total[s] = min(1.0, raw[q])
                 s += 1
@@ -450,7 +583,19 @@ def resolve_shared(centres, h, offset, ghost, shape, rows, row_entry, row_range,
     for m in range(s):
         count[node_of[m]] = 0
         raw[node_of[m]] = 0.0
-    return part[:s], node_of[:s], idx[:s], r[:s], geometry[:s], share[:s], total[:s]
+    return part[:s], node_of[:s], r[:s], geometry[:s], offsets[:s], share[:s], total[:s]
+
+
+@njit(cache=True)
+def particle_entries(rows, row_entry, row_range):
+    """Number of entries of each particle."""
+    P = row_range.shape[0]
+    out = np.zeros(P, np.int64)
+    for p in range(P):
+        first, stop = row_range[p, 0], row_range[p, 1]
+        if stop > first:
+            out[p] = row_entry[stop - 1] + rows[stop - 1, 3] - row_entry[first]
+    return out
 
 
 @njit(cache=True)
@@ -500,38 +645,42 @@ def _rigid_velocity(velocity, omega, p, c, rx, ry, rz):
     return velocity[p, 2] + omega[p, 0] * ry - omega[p, 1] * rx
 
 
-@njit(cache=True)
-def _neighbour_node(node, w, step, n, periodic, stride):
-    """Flat index of the node ``step`` (±1) away along one axis from ``node`` (wrapped index
-    ``w`` on that axis, ``stride`` its flat stride), wrapped on a periodic axis. The node must
-    exist: β_a ≠ 0 only where it does (``_axis_weight``)."""
-    q = w + step
-    if periodic:
-        if q == n:
-            q = 0
-        elif q < 0:
-            q = n - 1
-    return node + (q - w) * stride
+@njit(cache=True, inline="always")
+def _interpolated_velocity(field, node, o0, o1, o2, rx, ry, rz, scale, b0, b1, b2,
+                           velocity, omega, p, c):
+    """U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s) at one shell node (flat ``node``) from its
+    factors (R/|r|, β_0, β_1, β_2) and neighbour offsets (o_0, o_1, o_2)
+    (``_interpolation_weights``); u_s = u_p + ω_p × (R/|r|) r. No branch: a left-out axis has
+    β_a = 0 and o_a = 0 and adds 0 · (ũ(x) − u_s), a zero that leaves the sum's value as is."""
+    us = _rigid_velocity(velocity, omega, p, c, scale * rx, scale * ry, scale * rz)
+    value = us + b0 * (field[node + o0] - us)
+    value += b1 * (field[node + o1] - us)
+    value += b2 * (field[node + o2] - us)
+    return value
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _shell_force(field, q, rx, ry, rz, radius, shell, code, s, wk, off0, off1, n2, periodic2,
+                 velocity, omega, p, c, inv_dt):
+    """f of eq. (3) at the shell entry of shell slot ``s`` (α = α_p, wrapped z index ``wk``,
+    the chord's neighbour offsets ``off0``/``off1``):
+    α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k."""
+    a = shell[s, 0]
+    o0, o1, o2 = _shell_neighbours(code[s], wk, off0, off1, n2, periodic2)
+    target = _rigid_velocity(velocity, omega, p, c, rx, ry, rz)
+    interpolated = _interpolated_velocity(field, q, o0, o1, o2, rx, ry, rz, shell[s, 1],
+                                          shell[s, 2], shell[s, 3], shell[s, 4], velocity, omega,
+                                          p, c)
+    target = a * target + (1.0 - a) * interpolated
+    return a * (target - field[q]) * inv_dt
 
 
 @njit(cache=True, inline="always")
-def _interpolated_velocity(field, node, wi, wj, wk, rx, ry, rz, scale, b0, b1, b2, n, periodic,
-                           shape, velocity, omega, p, c):
-    """U_I = u_s + Σ_a β_a (ũ(x + σ_a h e_a) − u_s) at one shell node (flat ``node``, wrapped
-    index (wi, wj, wk)) from its factors (R/|r|, β_0, β_1, β_2) (``_interpolation_weights``);
-    u_s = u_p + ω_p × (R/|r|) r."""
-    us = _rigid_velocity(velocity, omega, p, c, scale * rx, scale * ry, scale * rz)
-    value = us
-    if b0 != 0.0:
-        nb = _neighbour_node(node, wi, 1 if rx > 0.0 else -1, n[0], periodic[0], shape[1] * shape[2])
-        value += b0 * (field[nb] - us)
-    if b1 != 0.0:
-        nb = _neighbour_node(node, wj, 1 if ry > 0.0 else -1, n[1], periodic[1], shape[2])
-        value += b1 * (field[nb] - us)
-    if b2 != 0.0:
-        nb = _neighbour_node(node, wk, 1 if rz > 0.0 else -1, n[2], periodic[2], 1)
-        value += b2 * (field[nb] - us)
-    return value
+def _add_force(force, q, f, cell_volume, rx, ry, rz, total, m0, m1, m2):
+    """force[q] += f; the particle's running sums ∫f and ∫f ⊗ r of the three chords' kernels."""
+    force[q] += f
+    fv = f * cell_volume
+    return total + fv, m0 + fv * rx, m1 + fv * ry, m2 + fv * rz
 
 
 @njit(cache=True)
@@ -552,55 +701,76 @@ def _add_particle_sums(p, c, total, m0, m1, m2, integral, angular, moment):
         angular[p, 1] -= m0
 
 
-@njit(cache=True, parallel=True)
-def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
-                rows, row_entry, row_range, row_shared, weight, interp, kind,
-                sh_part, sh_node, sh_idx, sh_r, sh_interp, sh_share, sh_total,
+@njit(cache=True, parallel=True, error_model="numpy")
+def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost, shape, chunks,
+                rows, row_entry, row_shell, row_range, row_shared, shell, code, kind,
+                sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total,
                 velocity, omega, dt, cell_volume, scratch, force, sum_force, sum_torque, sum_moment):
     """IBM body force of eq. (3) on one velocity component (flat arrays), added into ``force``.
 
     f = α (U_d − ũ) / Δt_k,  U_d = α (u_p + ω_p × r) + (1 − α) U_I,  α = min(1, Σ_p α_p),
     ũ = ``field`` (the predictor), Δt_k = ``dt`` the RK substep length, U_I from
-    ``_interpolated_velocity`` with the ``interp`` factors of the build. Each grain's share of f
+    ``_interpolated_velocity`` with the shell factors of the build. Each grain's share of f
     is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
 
-    SINGLE entries (α = α_p): in parallel over particles. SHARED entries (the ``sh_*`` list):
-    serially afterwards; U_d is the share-weighted (α_p/Σα) mean of the grains' targets, built in
-    ``scratch`` (a zeroed flat array of the field's size, left zeroed), and f is shared among
-    the grains in the same proportions.
+    SINGLE entries (α = α_p): in parallel over particles, each chord in three loops without
+    per-entry branches (shell, deep run with α = 1 and U_d = u_p + ω_p × r, shell), summed in
+    entry order. SHARED entries (the ``sh_*`` list): serially afterwards; U_d is the
+    share-weighted (α_p/Σα) mean of the grains' targets, built in ``scratch`` (a zeroed flat
+    array of the field's size, left zeroed), and f is shared among the grains in the same
+    proportions.
     """
-    P = row_range.shape[0]
     inv_dt = 1.0 / dt  # a product per entry instead of a division
-    for p in prange(P):
-        total_f = m0 = m1 = m2 = 0.0
-        for c in range(row_range[p, 0], row_range[p, 1]):
-            wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
-            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
-            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
-            k0 = rows[c, 2]
-            check = row_shared[c] != 0
-            for t in range(rows[c, 3]):
-                e = row_entry[c] + t
-                if check and kind[e] == SHARED:
-                    continue
-                rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                q = node + t
-                a = weight[e]
-                target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
-                if a < 1.0:
-                    interpolated = _interpolated_velocity(field, q, wi, wj, wk + t, rx, ry, rz,
-                                                          interp[e, 0], interp[e, 1], interp[e, 2],
-                                                          interp[e, 3], n, periodic, shape,
-                                                          velocity, omega, p, component)
-                    target = a * target + (1.0 - a) * interpolated
-                f = a * (target - field[q]) * inv_dt
-                force[q] += f
-                fv = f * cell_volume
-                total_f += fv
-                m0 += fv * rx
-                m1 += fv * ry
-                m2 += fv * rz
-        _add_particle_sums(p, component, total_f, m0, m1, m2, sum_force, sum_torque, sum_moment)
+    for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
+        for p in range(chunks[chunk], chunks[chunk + 1]):
+            total = m0 = m1 = m2 = 0.0
+            radius = radii[p]
+            for c in range(row_range[p, 0], row_range[p, 1]):
+                wi, wj, wk, node = _chord_start(rows, c, ghost, shape)
+                rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+                ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+                off0, off1 = _chord_offsets(wi, wj, rx, ry, n, periodic, shape)[:2]
+                k0, length, d0, d1 = rows[c, 2], rows[c, 3], rows[c, 7], rows[c, 8]
+                e0, s0 = row_entry[c], row_shell[c]
+                ahead = c + PREFETCH_CHORDS
+                if ahead < row_range[p, 1]:
+                    q = _chord_start(rows, ahead, ghost, shape)[3]
+                    last = q + rows[ahead, 3] - 1
+                    _prefetch(field, q)
+                    _prefetch(field, last)
+                    _prefetch(force, q)
+                    _prefetch(force, last)
+                    _prefetch(field, q + shape[1] * shape[2])  # the x neighbours of U_I
+                    _prefetch(field, q - shape[1] * shape[2])
+                check = row_shared[c] != 0  # SHARED entries are skipped here
+                for t in range(d0):
+                    if check and kind[e0 + t] == SHARED:
+                        continue
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t,
+                                     wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
+                                     component, inv_dt)
+                    total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                                   total, m0, m1, m2)
+                for t in range(d0, d1):
+                    if check and kind[e0 + t] == SHARED:
+                        continue
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
+                    f = (target - field[node + t]) * inv_dt
+                    total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                                   total, m0, m1, m2)
+                s1 = s0 - (d1 - d0)
+                for t in range(d1, length):
+                    if check and kind[e0 + t] == SHARED:
+                        continue
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t,
+                                     wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
+                                     component, inv_dt)
+                    total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
+                                                   total, m0, m1, m2)
+            _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)
     S = sh_part.shape[0]
     for s in range(S):
         p = sh_part[s]
@@ -608,10 +778,10 @@ def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
         target = _rigid_velocity(velocity, omega, p, component, rx, ry, rz)
         a_tot = sh_total[s]
         if a_tot < 1.0:
-            interpolated = _interpolated_velocity(field, sh_node[s], sh_idx[s, 0], sh_idx[s, 1],
-                                                  sh_idx[s, 2], rx, ry, rz, sh_interp[s, 0],
-                                                  sh_interp[s, 1], sh_interp[s, 2], sh_interp[s, 3],
-                                                  n, periodic, shape, velocity, omega, p, component)
+            interpolated = _interpolated_velocity(
+                field, sh_node[s], sh_neighbour[s, 0], sh_neighbour[s, 1], sh_neighbour[s, 2],
+                rx, ry, rz, sh_interp[s, 0], sh_interp[s, 1], sh_interp[s, 2], sh_interp[s, 3],
+                velocity, omega, p, component)
             target = a_tot * target + (1.0 - a_tot) * interpolated
         scratch[sh_node[s]] += sh_share[s] * target
     for s in range(S):
@@ -626,32 +796,37 @@ def ibm_forcing(field, component, centres, h, offset, n, periodic, ghost, shape,
 
 
 @njit(cache=True, parallel=True)
-def add_field_moments(field, component, centres, h, offset, ghost, shape,
+def add_field_moments(field, component, centres, h, offset, ghost, shape, chunks,
                       rows, row_entry, row_range, weight, cell_volume, integral, angular, moment):
     """α_p-weighted integrals of one velocity component (flat ``field``) over each particle.
 
     integral[p, c] += Σ α_p u_c h³,  angular[p] += Σ α_p r × (u_c e_c) h³,
     moment[p, c, j] += Σ α_p u_c r_j h³ — applied to (u^k − u^{k−1})/Δt_k they give the rate of
     change of the fluid momentum inside the particle (eqs. 6–7, Kempe & Fröhlich 2012).
-    In parallel over particles (each sums its own entries, SINGLE and SHARED).
+    In parallel over particles (each sums its own entries, SINGLE and SHARED, in entry order).
     """
-    P = row_range.shape[0]
-    for p in prange(P):
-        total = m0 = m1 = m2 = 0.0
-        for c in range(row_range[p, 0], row_range[p, 1]):
-            node = _chord_start(rows, c, ghost, shape)[3]
-            rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
-            ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
-            k0 = rows[c, 2]
-            e0 = row_entry[c]
-            for t in range(rows[c, 3]):
-                rz = (k0 + t + offset[2]) * h - centres[p, 2]
-                v = weight[e0 + t] * field[node + t] * cell_volume
-                total += v
-                m0 += v * rx
-                m1 += v * ry
-                m2 += v * rz
-        _add_particle_sums(p, component, total, m0, m1, m2, integral, angular, moment)
+    for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
+        for p in range(chunks[chunk], chunks[chunk + 1]):
+            total = m0 = m1 = m2 = 0.0
+            for c in range(row_range[p, 0], row_range[p, 1]):
+                node = _chord_start(rows, c, ghost, shape)[3]
+                rx = (rows[c, 0] + offset[0]) * h - centres[p, 0]
+                ry = (rows[c, 1] + offset[1]) * h - centres[p, 1]
+                k0 = rows[c, 2]
+                e0 = row_entry[c]
+                ahead = c + PREFETCH_CHORDS
+                if ahead < row_range[p, 1]:
+                    q = _chord_start(rows, ahead, ghost, shape)[3]
+                    _prefetch(field, q)
+                    _prefetch(field, q + rows[ahead, 3] - 1)
+                for t in range(rows[c, 3]):
+                    rz = (k0 + t + offset[2]) * h - centres[p, 2]
+                    v = weight[e0 + t] * field[node + t] * cell_volume
+                    total += v
+                    m0 += v * rx
+                    m1 += v * ry
+                    m2 += v * rz
+            _add_particle_sums(p, component, total, m0, m1, m2, integral, angular, moment)
 
 
 @njit(cache=True)
