@@ -32,6 +32,20 @@ def fill_velocity_ghosts(grid: Grid, velocity: list[np.ndarray], staggered: bool
             K.fill_ghost_layers(f.transpose(_AXIS_FIRST[a]), n, mode, float(lower[c]), float(upper[c]))
 
 
+def fill_normal_ghosts(grid: Grid, velocity: list[np.ndarray]) -> None:
+    """Fill only the ghost layers of each staggered component along its own axis (u along x,
+    v along y, w along z): the periodic copies, or the wall faces set to 0 (and the odd
+    reflection beyond), as ``fill_velocity_ghosts`` does them. These are the only values past
+    the unknowns that the divergence (upper face of each cell) and the IBM kernels (a
+    neighbour on a wall face; periodic indices they wrap themselves) read, so a field that
+    only feeds those needs 3 of the 9 layer passes, and one strided z pass instead of three.
+    The other ghost layers are left as they are (stale): ``fill_velocity_ghosts`` must follow
+    before anything else reads the field."""
+    for a in range(3):
+        mode = 0 if grid.periodic[a] else 1
+        K.fill_ghost_layers(velocity[a].transpose(_AXIS_FIRST[a]), grid.cells[a], mode, 0.0, 0.0)
+
+
 def fill_scalar_ghosts(grid: Grid, p: np.ndarray) -> None:
     """Ghosts of a cell-centred scalar: periodic copies, zero normal gradient at walls."""
     for a in range(3):
