@@ -119,14 +119,30 @@ def _subtract_gradient_at(u, v, w, phi, i, j, k, coef):  # pragma: no cover - nu
 
 
 @njit(cache=True, parallel=True)
-def project_velocity(u, v, w, p, phi, cells, coef):  # pragma: no cover - numba
+def project_velocity(u, v, w, p, phi, cells, coef, modes, lower, upper):  # pragma: no cover - numba
     """u_c −= coef · [φ(P) − φ(P − e_c)] for the three components and p += φ, over every cell
-    index 1..n (``coef = α_kΔt/Δx``). At a wall face φ's zero-gradient ghost makes the
-    correction vanish, so the wall stays impermeable; ``phi`` must have its ghosts filled."""
+    index 1..n (``coef = α_kΔt/Δx``), then the ghost layers of the four fields as
+    ``fill_ghost_layers`` fills them axis after axis (``modes``, ``lower``, ``upper``: (4, 3)
+    arrays, row u, v, w, p, column the axis; ``operators.ghost_rules``). At a wall face φ's
+    zero-gradient ghost makes the correction vanish, so the wall stays impermeable; ``phi``
+    must have its ghosts filled.
+
+    The ghosts of x-slab i are filled right after its cells (``_fill_slab``), while the slab is
+    in cache (separate passes read the strided z layers from memory); the x layers, which need
+    other slabs, after the loop (``_fill_x_layers``). Each ghost gets the same expression of
+    the same values as with the separate passes (x, then y, then z): the same bits."""
     for i in prange(1, cells[0] + 1):
         for j in range(1, cells[1] + 1):
             for k in range(1, cells[2] + 1):
                 p[i, j, k] += _subtract_gradient_at(u, v, w, phi, i, j, k, coef)
+        _fill_slab(u, i, cells, modes[0], lower[0], upper[0])
+        _fill_slab(v, i, cells, modes[1], lower[1], upper[1])
+        _fill_slab(w, i, cells, modes[2], lower[2], upper[2])
+        _fill_slab(p, i, cells, modes[3], lower[3], upper[3])
+    _fill_x_layers(u, cells, modes[0], lower[0], upper[0])
+    _fill_x_layers(v, cells, modes[1], lower[1], upper[1])
+    _fill_x_layers(w, cells, modes[2], lower[2], upper[2])
+    _fill_x_layers(p, cells, modes[3], lower[3], upper[3])
 
 
 @njit(cache=True, parallel=True)
@@ -288,6 +304,25 @@ def max_abs(f, lo, hi):  # pragma: no cover - numba
     return m
 
 
+@njit(cache=True, inline="always")
+def _fill_ends(f, j, k, n, mode, lower, upper):  # pragma: no cover - numba
+    """Ghosts f[0, j, k] and f[n+1, j, k] along the first axis of ``f`` (the rule of
+    ``fill_ghost_layers``; a transposed view for the other axes)."""
+    if mode == 0:
+        f[0, j, k] = f[n, j, k]
+        f[n + 1, j, k] = f[1, j, k]
+    elif mode == 1:
+        f[1, j, k] = 0.0
+        f[n + 1, j, k] = 0.0
+        f[0, j, k] = -f[2, j, k]
+    elif mode == 2:
+        f[0, j, k] = 2.0 * lower - f[1, j, k]
+        f[n + 1, j, k] = 2.0 * upper - f[n, j, k]
+    else:
+        f[0, j, k] = f[1, j, k]
+        f[n + 1, j, k] = f[n, j, k]
+
+
 @njit(cache=True)
 def fill_ghost_layers(f, n, mode, lower, upper):  # pragma: no cover - numba
     """Ghost layers 0 and n+1 along the *first* axis of ``f`` (pass a transposed view for
@@ -296,16 +331,33 @@ def fill_ghost_layers(f, n, mode, lower, upper):  # pragma: no cover - numba
     ``2 U_wall − f_interior`` with U_wall = ``lower`` / ``upper``; 3: zero normal gradient."""
     for j in range(f.shape[1]):
         for k in range(f.shape[2]):
-            if mode == 0:
-                f[0, j, k] = f[n, j, k]
-                f[n + 1, j, k] = f[1, j, k]
-            elif mode == 1:
-                f[1, j, k] = 0.0
-                f[n + 1, j, k] = 0.0
-                f[0, j, k] = -f[2, j, k]
-            elif mode == 2:
-                f[0, j, k] = 2.0 * lower - f[1, j, k]
-                f[n + 1, j, k] = 2.0 * upper - f[n, j, k]
-            else:
-                f[0, j, k] = f[1, j, k]
-                f[n + 1, j, k] = f[n, j, k]
+            _fill_ends(f, j, k, n, mode, lower, upper)
+
+
+@njit(cache=True, inline="always")
+def _fill_slab(f, i, cells, mode, lower, upper):  # pragma: no cover - numba
+    """Ghosts of x-slab i of ``f`` (``mode``, ``lower``, ``upper`` per axis): the y layers over
+    the interior z, then the z layers over every y — the order of the separate passes, whose
+    y pass also covers the z ghosts that the z pass then overwrites."""
+    ny, nz = cells[1], cells[2]
+    along_y = f.transpose(1, 0, 2)
+    for k in range(1, nz + 1):
+        _fill_ends(along_y, i, k, ny, mode[1], lower[1], upper[1])
+    along_z = f.transpose(2, 0, 1)
+    for j in range(ny + 2):
+        _fill_ends(along_z, i, j, nz, mode[2], lower[2], upper[2])
+
+
+@njit(cache=True, inline="always")
+def _fill_x_layers(f, cells, mode, lower, upper):  # pragma: no cover - numba
+    """The x ghost layers of a field whose slabs 1..n have their y and z ghosts (``_fill_slab``):
+    x over the interior (y, z), then the y and z ghosts of the slabs it set (0, n+1, and the
+    wall face 1 of a normal component)."""
+    nx, ny, nz = cells[0], cells[1], cells[2]
+    for j in range(1, ny + 1):
+        for k in range(1, nz + 1):
+            _fill_ends(f, j, k, nx, mode[0], lower[0], upper[0])
+    _fill_slab(f, 0, cells, mode, lower, upper)
+    _fill_slab(f, nx + 1, cells, mode, lower, upper)
+    if mode[0] == 1:
+        _fill_slab(f, 1, cells, mode, lower, upper)

@@ -202,9 +202,7 @@ class FluidModel:
     def correct(self, u_star: Field3, phi: np.ndarray, k: int, dt: float) -> None:
         """u^k = u* − α_kΔt G φ, p^k = p^{k−1} + φ; ``u_star`` becomes ``model.velocity``."""
         sub_dt = ALPHA[k] * dt
-        self._projection.correct(u_star, self.pressure, phi, sub_dt)
-        ops.fill_scalar_ghosts(self.grid, self.pressure)
-        ops.fill_velocity_ghosts(self.grid, u_star)
+        self._projection.correct(u_star, self.pressure, phi, sub_dt)  # ghosts filled too
         # Recycle buffers: the old velocity takes the place of the array u* came from.
         for c in range(3):
             for pool in (self._spare, self._rhs, self._predictor):
@@ -221,10 +219,8 @@ class FluidModel:
         φ (p^k = p^{k−1} + Σ φ). ``u_star`` stays the caller's array (ghosts filled)."""
         sub_dt = ALPHA[k] * dt
         phi = self.solve_pressure(u_star, k, dt)
-        self._projection.correct(u_star, self.pressure, phi, sub_dt)
+        self._projection.correct(u_star, self.pressure, phi, sub_dt)  # ghosts filled too
         K.subtract_gradient(rhs[0], rhs[1], rhs[2], phi, self._cells, sub_dt / self.grid.dx)
-        ops.fill_scalar_ghosts(self.grid, self.pressure)
-        ops.fill_velocity_ghosts(self.grid, u_star)
 
     def project(self, u_star: Field3, k: int, dt: float) -> None:
         """Make ``u_star`` divergence-free, update the pressure; it becomes ``model.velocity``."""

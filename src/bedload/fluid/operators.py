@@ -15,6 +15,22 @@ from bedload.grid import Grid
 _AXIS_FIRST = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
 
 
+def ghost_rules(grid: Grid, staggered: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ``fill_ghost_layers`` mode and the wall values of each field and axis: (4, 3) arrays
+    ``mode``, ``lower``, ``upper``, rows u, v, w and the pressure, columns the axes. Velocity:
+    periodic copy (0), normal component of a staggered field at a wall (1), tangential
+    component or cell-centred field (``staggered=False``) mirrored about the wall velocity (2);
+    pressure: periodic copy or zero normal gradient (3)."""
+    mode = np.zeros((4, 3), np.int64)
+    lower, upper = np.zeros((4, 3)), np.zeros((4, 3))
+    for a in range(3):
+        for c in range(3):
+            mode[c, a] = 0 if grid.periodic[a] else 1 if (staggered and a == c) else 2
+            lower[c, a], upper[c, a] = grid.wall_velocity[a][0][c], grid.wall_velocity[a][1][c]
+        mode[3, a] = 0 if grid.periodic[a] else 3
+    return mode, lower, upper
+
+
 def fill_velocity_ghosts(grid: Grid, velocity: list[np.ndarray], staggered: bool = True) -> None:
     """Fill the ghost layers of ``u, v, w`` in place (periodic copies, wall mirrors).
 
@@ -22,14 +38,13 @@ def fill_velocity_ghosts(grid: Grid, velocity: list[np.ndarray], staggered: bool
     ghosts are consistent. At a wall: the normal component of a staggered field is 0 on the wall
     faces (``I = 1`` and ``n + 1``) and odd-reflected beyond (``I = 0``); a tangential component
     (every component of a cell-centred field, ``staggered=False``) gets the mirror
-    ``2 U_wall − u_interior``.
+    ``2 U_wall − u_interior`` (``ghost_rules``). ``Projection.correct`` fills them inside its
+    kernel, with the same values.
     """
+    mode, lower, upper = ghost_rules(grid, staggered)
     for a in range(3):
-        n = grid.cells[a]
-        lower, upper = grid.wall_velocity[a]
         for c, f in enumerate(velocity):
-            mode = 0 if grid.periodic[a] else 1 if (staggered and a == c) else 2
-            K.fill_ghost_layers(f.transpose(_AXIS_FIRST[a]), n, mode, float(lower[c]), float(upper[c]))
+            K.fill_ghost_layers(f.transpose(_AXIS_FIRST[a]), grid.cells[a], mode[c, a], lower[c, a], upper[c, a])
 
 
 def fill_normal_ghosts(grid: Grid, velocity: list[np.ndarray]) -> None:
@@ -48,9 +63,9 @@ def fill_normal_ghosts(grid: Grid, velocity: list[np.ndarray]) -> None:
 
 def fill_scalar_ghosts(grid: Grid, p: np.ndarray) -> None:
     """Ghosts of a cell-centred scalar: periodic copies, zero normal gradient at walls."""
+    mode = ghost_rules(grid)[0][3]
     for a in range(3):
-        mode = 0 if grid.periodic[a] else 3
-        K.fill_ghost_layers(p.transpose(_AXIS_FIRST[a]), grid.cells[a], mode, 0.0, 0.0)
+        K.fill_ghost_layers(p.transpose(_AXIS_FIRST[a]), grid.cells[a], mode[a], 0.0, 0.0)
 
 
 def divergence(grid: Grid, velocity: list[np.ndarray], scale: float = 1.0) -> np.ndarray:

@@ -37,6 +37,7 @@ import numpy as np
 
 from bedload.errors import ConfigError
 from bedload.fluid import _kernels as K
+from bedload.fluid import operators as ops
 from bedload.fluid.direct import END_CODE, TransformSolver, TridiagonalY
 from bedload.grid import Grid
 
@@ -185,6 +186,7 @@ class Projection:
         self.phi = grid.zeros()
         self._div = np.empty(grid.cells)
         self._cells = np.array(grid.cells, np.int64)
+        self._ghosts = ops.ghost_rules(grid)
 
     def solve_pressure(self, velocity: list[np.ndarray], sub_dt: float) -> np.ndarray:
         """φ (full array, ghosts not filled) from the divergence of ``velocity`` (ghosts filled)."""
@@ -195,5 +197,8 @@ class Projection:
         return self.phi
 
     def correct(self, velocity: list[np.ndarray], pressure: np.ndarray, phi: np.ndarray, sub_dt: float) -> None:
-        """u −= α_kΔt G φ and p += φ (``phi`` with ghosts filled)."""
-        K.project_velocity(velocity[0], velocity[1], velocity[2], pressure, phi, self._cells, sub_dt / self.grid.dx)
+        """u −= α_kΔt G φ and p += φ (``phi`` with ghosts filled); fills the ghosts of u and p
+        (inside the kernel: the values of ``operators.fill_velocity_ghosts`` and
+        ``fill_scalar_ghosts``)."""
+        K.project_velocity(velocity[0], velocity[1], velocity[2], pressure, phi, self._cells, sub_dt / self.grid.dx,
+                           *self._ghosts)
