@@ -45,8 +45,9 @@ def _random_fields(grid: Grid, seed: int) -> tuple[list[np.ndarray], np.ndarray]
 @pytest.mark.parametrize("grid", GRIDS, ids=lambda g: "".join("p" if p else "w" for p in g.periodic))
 def test_projection_fills_the_ghosts_of_the_separate_passes_bit_for_bit(grid):
     velocity, pressure = _random_fields(grid, 1)
-    phi = np.random.default_rng(2).standard_normal(grid.shape)
-    ops.fill_scalar_ghosts(grid, phi)
+    phi = np.random.default_rng(2).standard_normal(grid.shape)  # ghosts not filled: the kernel does it
+    reference_phi = phi.copy()
+    ops.fill_scalar_ghosts(grid, reference_phi)
     coef = 0.37
     Projection(grid, 1).correct(velocity, pressure, phi, coef * grid.dx)
 
@@ -57,21 +58,33 @@ def test_projection_fills_the_ghosts_of_the_separate_passes_bit_for_bit(grid):
         want[inner] = got[inner]
     ops.fill_velocity_ghosts(grid, reference_u)
     ops.fill_scalar_ghosts(grid, reference_p)
-    for got, want in zip([*velocity, pressure], [*reference_u, reference_p], strict=True):
+    for got, want in zip([*velocity, pressure, phi], [*reference_u, reference_p, reference_phi], strict=True):
         np.testing.assert_array_equal(_bits(got), _bits(want))
 
 
 @pytest.mark.parametrize("grid", GRIDS, ids=lambda g: "".join("p" if p else "w" for p in g.periodic))
-def test_normal_ghosts_give_the_divergence_of_fully_filled_ghosts(grid):
+def test_wall_faces_give_the_divergence_of_fully_filled_ghosts(grid):
     velocity = _random_fields(grid, 3)[0]
     full = [f.copy() for f in velocity]
     ops.fill_velocity_ghosts(grid, full)
-    ops.fill_normal_ghosts(grid, velocity)
+    ops.fill_wall_faces(grid, velocity)
     np.testing.assert_array_equal(_bits(ops.divergence(grid, velocity)), _bits(ops.divergence(grid, full)))
-    for c in range(3):  # the layers of the component along its own axis are those of the full fill
+    for a in range(3):  # the normal component's layers at a wall are those of the full fill
         layers = [slice(1, n + 1) for n in grid.cells]
-        layers[c] = slice(None)
-        np.testing.assert_array_equal(_bits(velocity[c][tuple(layers)]), _bits(full[c][tuple(layers)]))
+        layers[a] = slice(None)
+        same = np.array_equal(_bits(velocity[a][tuple(layers)]), _bits(full[a][tuple(layers)]))
+        assert same != grid.periodic[a]  # a periodic axis's ghosts are left stale (random here)
+
+
+def test_divergence_reads_periodic_upper_faces_without_their_ghosts():
+    grid = GRIDS[3]
+    velocity = _random_fields(grid, 5)[0]
+    full = [f.copy() for f in velocity]
+    ops.fill_velocity_ghosts(grid, full)
+    got = ops.divergence(grid, velocity)
+    inner = tuple(slice(1, n + 1) for n in grid.cells)
+    want = sum((np.roll(full[c], -1, axis=c) - full[c])[inner] for c in range(3)) / grid.dx
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 / grid.dx)
 
 
 def test_fill_ghost_layers_keeps_its_rule_per_mode():

@@ -214,12 +214,12 @@ class CoupledModel:
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
                 last = loop + 1 == self.params.forcing_subloops
                 # the last solve leaves the force zero for the next substep; the projection
-                # fills the last predictor's ghosts, the forcing reads only the normal ones
+                # fills the last predictor's ghosts, the forcing reads only the wall faces
                 u_tilde = fluid.viscous_solve(rhs, k, dt, self._force, clear_force=last)
                 if self.params.subloop_projection and not last:
                     fluid.project_subloop(u_tilde, rhs, k, dt)
                 elif not last:
-                    fluid_ops.fill_normal_ghosts(fluid.grid, u_tilde)
+                    fluid_ops.fill_wall_faces(fluid.grid, u_tilde)
             fluid.project(u_tilde, k, dt)                                # 4. projection
             after = self.ibm.field_moments(fluid.velocity)
             loads = self._substep_loads(before, after, sums, sub_dt)     # 5. eqs. (6)-(7)

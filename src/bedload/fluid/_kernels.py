@@ -121,17 +121,22 @@ def _subtract_gradient_at(u, v, w, phi, i, j, k, coef):  # pragma: no cover - nu
 @njit(cache=True, parallel=True)
 def project_velocity(u, v, w, p, phi, cells, coef, modes, lower, upper):  # pragma: no cover - numba
     """u_c −= coef · [φ(P) − φ(P − e_c)] for the three components and p += φ, over every cell
-    index 1..n (``coef = α_kΔt/Δx``), then the ghost layers of the four fields as
-    ``fill_ghost_layers`` fills them axis after axis (``modes``, ``lower``, ``upper``: (4, 3)
-    arrays, row u, v, w, p, column the axis; ``operators.ghost_rules``). At a wall face φ's
-    zero-gradient ghost makes the correction vanish, so the wall stays impermeable; ``phi``
-    must have its ghosts filled.
+    index 1..n (``coef = α_kΔt/Δx``), with the ghost layers of φ filled first and those of the
+    four results after, as ``fill_ghost_layers`` fills them axis after axis (``modes``,
+    ``lower``, ``upper``: (4, 3) arrays, row u, v, w, p (φ takes p's), column the axis;
+    ``operators.ghost_rules``). At a wall face φ's zero-gradient ghost makes the correction
+    vanish, so the wall stays impermeable.
 
-    The ghosts of x-slab i are filled right after its cells (``_fill_slab``), while the slab is
-    in cache (separate passes read the strided z layers from memory); the x layers, which need
-    other slabs, after the loop (``_fill_x_layers``). Each ghost gets the same expression of
-    the same values as with the separate passes (x, then y, then z): the same bits."""
+    The ghosts of x-slab i are filled inside its iteration (``_fill_slab``: φ's before its
+    cells, which read them, the results' after), while the slab is in cache (separate passes
+    read the strided z layers from memory); an iteration reads only the interior of the slab
+    below, never its ghosts, so the slabs do not race. The x layers need other slabs: φ's
+    before the loop, the results' after it (``_fill_x_layers``). Each ghost gets the same
+    expression of the same values as with the separate passes (x, then y, then z): the same
+    bits."""
+    _fill_x_layers(phi, cells, modes[3], lower[3], upper[3])
     for i in prange(1, cells[0] + 1):
+        _fill_slab(phi, i, cells, modes[3], lower[3], upper[3])
         for j in range(1, cells[1] + 1):
             for k in range(1, cells[2] + 1):
                 p[i, j, k] += _subtract_gradient_at(u, v, w, phi, i, j, k, coef)
@@ -147,7 +152,8 @@ def project_velocity(u, v, w, p, phi, cells, coef, modes, lower, upper):  # prag
 
 @njit(cache=True, parallel=True)
 def subtract_gradient(u, v, w, phi, cells, coef):  # pragma: no cover - numba
-    """``project_velocity`` without the pressure update (a right-hand side's pressure term)."""
+    """``project_velocity``'s correction without the pressure update and the ghosts (a
+    right-hand side's pressure term; ``phi`` with ghosts filled)."""
     for i in prange(1, cells[0] + 1):
         for j in range(1, cells[1] + 1):
             for k in range(1, cells[2] + 1):
@@ -170,18 +176,28 @@ def add_laplacian(r, uc, lo, hi, coef, out):  # pragma: no cover - numba
                 )
 
 
+@njit(cache=True, inline="always")
+def _divergence_at(u, v, w, i, j, k, i_up, j_up, k_up):  # pragma: no cover - numba
+    """D(i, j, k) · Δx with the upper faces read at i_up, j_up, k_up."""
+    return u[i_up, j, k] - u[i, j, k] + v[i, j_up, k] - v[i, j, k] + w[i, j, k_up] - w[i, j, k]
+
+
 @njit(cache=True, parallel=True)
-def divergence(u, v, w, scale, out):  # pragma: no cover - numba
-    """``out[I-1, J-1, K-1] = scale · D(I, J, K)`` for every cell (``out`` has the cell shape)."""
+def divergence(u, v, w, scale, out, top):  # pragma: no cover - numba
+    """``out[I-1, J-1, K-1] = scale · D(I, J, K)`` for every cell (``out`` has the cell shape).
+
+    The upper face of the last cell along axis a is read at index ``top[a]``: 1 on a periodic
+    axis (the value its ghost copy would hold, so that ghost need not be filled), n + 1 (the
+    wall face, which must be 0) on a walled one. No other ghost is read; the last z cell is
+    its own statement so that the k loop stays branch-free."""
     nx, ny, nz = out.shape
     for i in prange(1, nx + 1):
+        i_up = i + 1 if i < nx else top[0]
         for j in range(1, ny + 1):
-            for k in range(1, nz + 1):
-                out[i - 1, j - 1, k - 1] = scale * (
-                    u[i + 1, j, k] - u[i, j, k]
-                    + v[i, j + 1, k] - v[i, j, k]
-                    + w[i, j, k + 1] - w[i, j, k]
-                )
+            j_up = j + 1 if j < ny else top[1]
+            for k in range(1, nz):
+                out[i - 1, j - 1, k - 1] = scale * _divergence_at(u, v, w, i, j, k, i_up, j_up, k + 1)
+            out[i - 1, j - 1, nz - 1] = scale * _divergence_at(u, v, w, i, j, nz, i_up, j_up, top[2])
 
 
 @njit(cache=True, parallel=True)

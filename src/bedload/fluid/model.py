@@ -139,13 +139,13 @@ class FluidModel:
     def explicit_rhs_and_predictor(self, k: int, dt: float) -> tuple[Field3, Field3]:
         """``explicit_rhs`` and its ``predict`` computed in the same pass over the cells (what the
         coupling's substep needs; the same values as the two calls). Of the predictor's ghosts
-        only those of ``ops.fill_normal_ghosts`` are filled: the IBM forcing reads nothing else
+        only those of ``ops.fill_wall_faces`` are filled: the IBM forcing reads nothing else
         past the unknowns (the full fill of ``predict`` comes with the two calls)."""
         if self.body_force_hook is not None:  # its term is added after the pass: two calls
             rhs = self.explicit_rhs(k, dt)
             return rhs, self.predict(rhs, k, dt)
         rhs = self._explicit_pass(k, dt, True)
-        ops.fill_normal_ghosts(self.grid, self._predictor)
+        ops.fill_wall_faces(self.grid, self._predictor)
         return rhs, list(self._predictor)
 
     def _explicit_pass(self, k: int, dt: float, with_predictor: bool) -> Field3:
@@ -190,14 +190,12 @@ class FluidModel:
                 for c in range(3)]
 
     def solve_pressure(self, u_star: Field3, k: int, dt: float) -> np.ndarray:
-        """φ of ``D G φ = D u*/(α_kΔt)`` (first half of ``project``; φ's ghosts filled). Fills
-        only the ghosts of ``u_star`` the divergence reads (``ops.fill_normal_ghosts``); ``correct``
-        fills them all."""
+        """φ of ``D G φ = D u*/(α_kΔt)`` (first half of ``project``). Fills only the ghosts of
+        ``u_star`` the divergence reads (``ops.fill_wall_faces``); ``correct`` fills those of
+        φ and all of ``u_star``'s."""
         sub_dt = ALPHA[k] * dt
-        ops.fill_normal_ghosts(self.grid, u_star)
-        phi = self._projection.solve_pressure(u_star, sub_dt)
-        ops.fill_scalar_ghosts(self.grid, phi)
-        return phi
+        ops.fill_wall_faces(self.grid, u_star)
+        return self._projection.solve_pressure(u_star, sub_dt)
 
     def correct(self, u_star: Field3, phi: np.ndarray, k: int, dt: float) -> None:
         """u^k = u* − α_kΔt G φ, p^k = p^{k−1} + φ; ``u_star`` becomes ``model.velocity``."""

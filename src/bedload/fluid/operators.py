@@ -47,18 +47,23 @@ def fill_velocity_ghosts(grid: Grid, velocity: list[np.ndarray], staggered: bool
             K.fill_ghost_layers(f.transpose(_AXIS_FIRST[a]), grid.cells[a], mode[c, a], lower[c, a], upper[c, a])
 
 
-def fill_normal_ghosts(grid: Grid, velocity: list[np.ndarray]) -> None:
-    """Fill only the ghost layers of each staggered component along its own axis (u along x,
-    v along y, w along z): the periodic copies, or the wall faces set to 0 (and the odd
-    reflection beyond), as ``fill_velocity_ghosts`` does them. These are the only values past
-    the unknowns that the divergence (upper face of each cell) and the IBM kernels (a
-    neighbour on a wall face; periodic indices they wrap themselves) read, so a field that
-    only feeds those needs 3 of the 9 layer passes, and one strided z pass instead of three.
-    The other ghost layers are left as they are (stale): ``fill_velocity_ghosts`` must follow
-    before anything else reads the field."""
+def fill_wall_faces(grid: Grid, velocity: list[np.ndarray]) -> None:
+    """Fill only the ghost layers of the normal component at each wall (v at y walls, ...):
+    its wall faces set to 0, and the odd reflection beyond, as ``fill_velocity_ghosts`` does.
+    The divergence (``divergence_top``) and the IBM kernels (a neighbour on a wall face;
+    periodic indices they wrap themselves) read nothing else past the unknowns, so a field
+    that only feeds them needs one layer pass per walled axis instead of nine. The other ghost
+    layers are left as they are (stale): ``fill_velocity_ghosts`` (or ``Projection.correct``)
+    must follow before anything else reads the field."""
     for a in range(3):
-        mode = 0 if grid.periodic[a] else 1
-        K.fill_ghost_layers(velocity[a].transpose(_AXIS_FIRST[a]), grid.cells[a], mode, 0.0, 0.0)
+        if not grid.periodic[a]:
+            K.fill_ghost_layers(velocity[a].transpose(_AXIS_FIRST[a]), grid.cells[a], 1, 0.0, 0.0)
+
+
+def divergence_top(grid: Grid) -> np.ndarray:
+    """Index of the upper face of the last cell per axis for ``_kernels.divergence``: 1 on a
+    periodic axis (the value its ghost copy holds), the wall face n + 1 on a walled one."""
+    return np.array([1 if grid.periodic[a] else grid.cells[a] + 1 for a in range(3)], np.int64)
 
 
 def fill_scalar_ghosts(grid: Grid, p: np.ndarray) -> None:
@@ -69,10 +74,10 @@ def fill_scalar_ghosts(grid: Grid, p: np.ndarray) -> None:
 
 
 def divergence(grid: Grid, velocity: list[np.ndarray], scale: float = 1.0) -> np.ndarray:
-    """``scale · ∇_h·u`` at every cell centre, as a compact ``cells``-shaped array (ghosts of
-    ``velocity`` must be filled)."""
+    """``scale · ∇_h·u`` at every cell centre, as a compact ``cells``-shaped array (the wall
+    faces of ``velocity`` must be filled: ``fill_wall_faces``)."""
     out = np.empty(grid.cells)
-    K.divergence(velocity[0], velocity[1], velocity[2], scale / grid.dx, out)
+    K.divergence(velocity[0], velocity[1], velocity[2], scale / grid.dx, out, divergence_top(grid))
     return out
 
 

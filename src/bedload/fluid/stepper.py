@@ -187,18 +187,19 @@ class Projection:
         self._div = np.empty(grid.cells)
         self._cells = np.array(grid.cells, np.int64)
         self._ghosts = ops.ghost_rules(grid)
+        self._top = ops.divergence_top(grid)
 
     def solve_pressure(self, velocity: list[np.ndarray], sub_dt: float) -> np.ndarray:
-        """φ (full array, ghosts not filled) from the divergence of ``velocity`` (ghosts filled)."""
+        """φ (full array, ghosts not filled) from the divergence of ``velocity`` (its wall faces
+        filled, ``operators.fill_wall_faces``)."""
         g = self.grid
         # −δ²φ = −Δx² D u*/(α_kΔt): the solver's (s − c δ²) form with s = 0, c = 1.
-        K.divergence(velocity[0], velocity[1], velocity[2], -g.dx / sub_dt, self._div)
+        K.divergence(velocity[0], velocity[1], velocity[2], -g.dx / sub_dt, self._div, self._top)
         self.poisson.solve(self._div, 0.0, 1.0, out=self.phi[g.interior_slices(None)])
         return self.phi
 
     def correct(self, velocity: list[np.ndarray], pressure: np.ndarray, phi: np.ndarray, sub_dt: float) -> None:
-        """u −= α_kΔt G φ and p += φ (``phi`` with ghosts filled); fills the ghosts of u and p
-        (inside the kernel: the values of ``operators.fill_velocity_ghosts`` and
-        ``fill_scalar_ghosts``)."""
+        """u −= α_kΔt G φ and p += φ; fills the ghosts of φ (first), u and p inside the kernel
+        (the values of ``operators.fill_velocity_ghosts`` and ``fill_scalar_ghosts``)."""
         K.project_velocity(velocity[0], velocity[1], velocity[2], pressure, phi, self._cells, sub_dt / self.grid.dx,
                            *self._ghosts)
