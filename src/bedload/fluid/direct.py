@@ -153,11 +153,15 @@ class TransformSolver:
 
     def backward(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Inverse of ``forward`` into ``out`` (default: a solver-owned buffer when an axis is
-        periodic, else a new array)."""
+        periodic, else a new array). With several periodic axes ``x`` is overwritten."""
         if self.periodic_axes:
             sizes = [self.unknown_shape[a] for a in self.periodic_axes]
             physical = out if out is not None and not self.real_axes else self._physical
-            x = np.fft.irfftn(x, s=sizes, axes=self.periodic_axes, out=physical)
+            # numpy's irfftn step by step (the same calls, so the same bits) with its complex
+            # stages in place: irfftn writes them into a new array, measured twice as slow
+            for a, n in zip(self.periodic_axes[:-1], sizes[:-1], strict=True):
+                x = np.fft.ifft(x, n, a, out=x)
+            x = np.fft.irfft(x, sizes[-1], self.periodic_axes[-1], out=physical)
         for a in reversed(self.real_axes):
             _, bwd, typ = _REAL_TRANSFORM[self.kinds[a]]
             x = bwd(x, type=typ, axis=a, workers=self.workers)
