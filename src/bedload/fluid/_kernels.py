@@ -321,22 +321,22 @@ def max_abs(f, lo, hi):  # pragma: no cover - numba
 
 
 @njit(cache=True, inline="always")
-def _fill_ends(f, j, k, n, mode, lower, upper):  # pragma: no cover - numba
-    """Ghosts f[0, j, k] and f[n+1, j, k] along the first axis of ``f`` (the rule of
-    ``fill_ghost_layers``; a transposed view for the other axes)."""
+def _fill_ends(f, k, n, mode, lower, upper):  # pragma: no cover - numba
+    """Ghosts f[0, k] and f[n+1, k] along the first axis of the 2-D ``f`` (a plane of a field
+    through that axis; the rule of ``fill_ghost_layers``)."""
     if mode == 0:
-        f[0, j, k] = f[n, j, k]
-        f[n + 1, j, k] = f[1, j, k]
+        f[0, k] = f[n, k]
+        f[n + 1, k] = f[1, k]
     elif mode == 1:
-        f[1, j, k] = 0.0
-        f[n + 1, j, k] = 0.0
-        f[0, j, k] = -f[2, j, k]
+        f[1, k] = 0.0
+        f[n + 1, k] = 0.0
+        f[0, k] = -f[2, k]
     elif mode == 2:
-        f[0, j, k] = 2.0 * lower - f[1, j, k]
-        f[n + 1, j, k] = 2.0 * upper - f[n, j, k]
+        f[0, k] = 2.0 * lower - f[1, k]
+        f[n + 1, k] = 2.0 * upper - f[n, k]
     else:
-        f[0, j, k] = f[1, j, k]
-        f[n + 1, j, k] = f[n, j, k]
+        f[0, k] = f[1, k]
+        f[n + 1, k] = f[n, k]
 
 
 @njit(cache=True)
@@ -346,33 +346,36 @@ def fill_ghost_layers(f, n, mode, lower, upper):  # pragma: no cover - numba
     n+1 set to 0, odd reflection beyond); 2: mirror of a tangential/cell-centred value
     ``2 U_wall − f_interior`` with U_wall = ``lower`` / ``upper``; 3: zero normal gradient."""
     for j in range(f.shape[1]):
+        plane = f[:, j]
         for k in range(f.shape[2]):
-            _fill_ends(f, j, k, n, mode, lower, upper)
+            _fill_ends(plane, k, n, mode, lower, upper)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fill_slab(f, i, cells, mode, lower, upper):  # pragma: no cover - numba
     """Ghosts of x-slab i of ``f`` (``mode``, ``lower``, ``upper`` per axis): the y layers over
     the interior z, then the z layers over every y — the order of the separate passes, whose
-    y pass also covers the z ghosts that the z pass then overwrites."""
+    y pass also covers the z ghosts that the z pass then overwrites. (Slices and ``.T``, not
+    ``transpose(axes)``: that one costs seconds of compile time.)"""
     ny, nz = cells[1], cells[2]
-    along_y = f.transpose(1, 0, 2)
+    slab = f[i]
     for k in range(1, nz + 1):
-        _fill_ends(along_y, i, k, ny, mode[1], lower[1], upper[1])
-    along_z = f.transpose(2, 0, 1)
+        _fill_ends(slab, k, ny, mode[1], lower[1], upper[1])
+    along_z = slab.T
     for j in range(ny + 2):
-        _fill_ends(along_z, i, j, nz, mode[2], lower[2], upper[2])
+        _fill_ends(along_z, j, nz, mode[2], lower[2], upper[2])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fill_x_layers(f, cells, mode, lower, upper):  # pragma: no cover - numba
     """The x ghost layers of a field whose slabs 1..n have their y and z ghosts (``_fill_slab``):
     x over the interior (y, z), then the y and z ghosts of the slabs it set (0, n+1, and the
     wall face 1 of a normal component)."""
     nx, ny, nz = cells[0], cells[1], cells[2]
     for j in range(1, ny + 1):
+        plane = f[:, j]
         for k in range(1, nz + 1):
-            _fill_ends(f, j, k, nx, mode[0], lower[0], upper[0])
+            _fill_ends(plane, k, nx, mode[0], lower[0], upper[0])
     _fill_slab(f, 0, cells, mode, lower, upper)
     _fill_slab(f, nx + 1, cells, mode, lower, upper)
     if mode[0] == 1:
