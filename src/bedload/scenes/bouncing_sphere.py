@@ -9,7 +9,8 @@ experiments), t_col = ``t_col``; the normal lubrication of Appendix D is on, in 
 Δx (``bedload.ibm.lubrication``).
 Measured: e_wet = u_r/u_a, u_a the largest approach velocity once the sphere has travelled 1 d
 (the launch transient left out) and before the first contact, u_r the largest rebound velocity
-after it; St_a = St · u_a/u_in the Stokes number of that impact.
+after it; St_a = St · u_a/u_in the Stokes number of that impact; the closest approach is the
+smallest surface gap to the wall over the run (negative: the contact's overlap).
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ class Bounce:
     e_wet: float
     approach: float
     stokes_impact: float
+    closest_gap: float
     wall_s: float
     problem: str | None
 
@@ -90,7 +92,8 @@ def bounce(stokes: float, reynolds: float, box=(5.0, 8.0, 5.0), start_gap: float
     approach = float(np.max(down[travelled])) if travelled.size else math.nan
     rebound = float(np.max(-down[first:])) if first < len(down) else math.nan
     e_wet = rebound / approach if approach > 0 else math.nan
-    return Bounce(e_wet, approach, stokes * approach, run.wall_s, run.problem)
+    closest = float(np.min(run.height)) - 0.5  # d = 1, the wall at y = 0
+    return Bounce(e_wet, approach, stokes * approach, closest, run.wall_s, run.problem)
 
 
 def build(config: Config):

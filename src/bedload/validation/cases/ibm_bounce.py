@@ -12,7 +12,8 @@ paper's scheme and its lubrication (eq. D1):
   remedy of Kempe & Fröhlich (2012), J. Fluid Mech. 709, 445, for a contact shorter than a
   fluid step.
 
-Every record compares with the fit of ``ibm_bouncing_sphere``, within its tolerance (±0.1).
+Every record compares with the fit of ``ibm_bouncing_sphere``, within its tolerance (±0.1),
+and keeps the closest approach to the wall (``closest_gap`` in d; negative: the sphere touched).
 Wherever the records of one resolution change with Δt by more than that tolerance, the case's
 d/Δx = 10 result is not converged in time. The quick form is the two contact durations at
 d/Δx = 5 and Δt = 0.02.
@@ -65,7 +66,8 @@ def bounce_time_step(quick: bool) -> list[Record]:
                     result.e_wet / 0.97, math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE,
                     BOUNCE_SOURCE, resolution=cells, wall_s=result.wall_s,
                     parameters={"dt": dt, "t_col": t_col, "stokes_impact": result.stokes_impact,
-                                "approach_velocity": result.approach, "reynolds": reynolds,
+                                "approach_velocity": result.approach,
+                                "closest_gap": result.closest_gap, "reynolds": reynolds,
                                 "problem": result.problem or ""},
                 ))
     return records
