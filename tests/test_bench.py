@@ -15,3 +15,15 @@ def test_quick_bench_scene_runs(scene, tmp_path):
     assert not list(tmp_path.iterdir())  # quick runs write no result file
     if scene == "coupled":
         assert all(set(e["breakdown"]) >= {"fluid", "ibm_forcing", "dem"} for e in entries)
+
+
+def test_ibm_kernel_times_covers_the_three_pieces():
+    """The kernel-comparison tool of docs/coupling.md runs and times each IBM piece (no value
+    of the times is asserted)."""
+    import math
+
+    from bedload.bench.coupled import ibm_kernel_times
+
+    times = ibm_kernel_times(repeats=1)
+    assert set(times) == {"forcing", "markers", "moments"}
+    assert all(math.isfinite(t) and t >= 0.0 for t in times.values())
