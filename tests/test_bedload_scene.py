@@ -60,8 +60,13 @@ def run_file_datasets(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
-def test_resumed_run_equals_the_uninterrupted_one_and_skips_the_initialisation(tmp_path, monkeypatch):
+def test_resumed_run_equals_the_uninterrupted_one_and_skips_the_initialisation(tmp_path, monkeypatch,
+                                                                                capsys):
     assert main(["run", str(tiny_config(tmp_path, "whole"))]) == 0
+    # not a terminal: each phase reports as log lines, the run ends with its closing line
+    log = capsys.readouterr().err
+    assert "dry settling:" in log and "fixed-bed Couette phase:" in log
+    assert "run: t = 0.6/0.6, step " in log and "s per 1/Γ̇, ETA 0 s" in log
 
     config = load_config(tiny_config(tmp_path, "cut"))
     simulation = build_simulation(config)

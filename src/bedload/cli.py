@@ -1,4 +1,4 @@
-"""The ``bedload`` command: run | upscale | fit | plot | validate | bench | info.
+"""The ``bedload`` command: run | upscale | fit | plot | reproduce | validate | bench | info.
 
 Every user error is one line on stderr and exit code 2 (``BedloadError``); a run that goes
 unstable exits with 3 after keeping its last good checkpoint. Stages that live in their own
@@ -16,12 +16,15 @@ from collections.abc import Sequence
 from typing import Any
 
 from bedload.errors import BedloadError
+from bedload.progress import configure_cli_logging
 
 # command -> (module providing add_arguments/main, one-line help)
 STAGE_COMMANDS = {
     "upscale": ("bedload.upscale.command", "coarse-grain a run file into mesoscale profiles"),
     "fit": ("bedload.rheology.command", "fit rheological laws to profiles files"),
     "plot": ("bedload.plots.command", "draw the figures of run, profiles and fits files"),
+    "reproduce": ("bedload.reproduction.command",
+                  "run a reproduction of the paper end to end (run, upscale, fit, records)"),
 }
 
 
@@ -123,6 +126,7 @@ COMMANDS = {
     "upscale": cmd_stage,
     "fit": cmd_stage,
     "plot": cmd_stage,
+    "reproduce": cmd_stage,
     "validate": cmd_validate,
     "bench": cmd_bench,
     "info": cmd_info,
@@ -131,12 +135,17 @@ COMMANDS = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    log = configure_cli_logging(sys.stderr)
     try:
         args = build_parser(argv).parse_args(argv)
         return COMMANDS[args.command](args)
     except BedloadError as exc:
+        log.end_line()
         print(f"bedload: error: {exc}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
+        log.end_line()
         print("bedload: interrupted", file=sys.stderr)
         return 130
+    finally:
+        log.detach()

@@ -27,7 +27,9 @@ velocity and rotation) — the DEM's particle kinds.
 
 from __future__ import annotations
 
+import logging
 import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -43,6 +45,9 @@ from bedload.ibm import ForcingSums, HydroLoads, ImmersedBoundary, Lubrication, 
 from bedload.ibm.boundary import FieldMoments
 from bedload.ibm.planes import fluid_plane_means
 from bedload.io.fields import cell_fields, field_layout
+from bedload.progress import Progress, format_duration
+
+LOGGER = logging.getLogger(__name__)
 
 
 CALIBRATED_RADIUS_SHIFT = 0.124
@@ -191,6 +196,9 @@ class CoupledModel:
         self._forcing_moment = np.zeros((count, 3, 3))
         self._rate_moment = np.zeros((count, 3, 3))
         self._force = [grid.zeros() for _ in range(3)]
+        self.grains_held = False
+        """True while every grain is held fixed (the initialisation's fixed-bed phase): the DEM
+        subcycles then only advance the DEM clock, since no contact can move a fixed grain."""
         self.time = fluid.time
         self.iteration = fluid.iteration
         self.place_markers()
@@ -251,7 +259,9 @@ class CoupledModel:
         dem = self.dem
         force, torque = drive
         self._virtual.begin_substep()
-        if self.lubrication is None:
+        if self.grains_held:
+            dem.time = dem.time + duration
+        elif self.lubrication is None:
             dem.advance(duration, force, torque)
         else:
             p = dem.particles
@@ -298,6 +308,19 @@ class CoupledModel:
             grain = reach / speed if speed > 0.0 else math.inf
         return min(fluid.stable_dt(), grain)
 
+    def progress_fields(self) -> dict[str, float]:
+        """What a progress line shows: advective CFL, largest overlap (d), grain flux q."""
+        fluid = self.fluid
+        return {"CFL": fluid.last_dt * sum(fluid.speeds()) / fluid.grid.dx,
+                "overlap": self.dem.max_overlap(), "q": self.grain_flux()}
+
+    def grain_flux(self) -> float:
+        """q = Σ V_p u_px / (L_x L_z) over the mobile grains (the paper's Fig. 2)."""
+        p, box = self.dem.particles, self.fluid.grid.box
+        mobile = p.mobile.astype(bool)
+        volume = math.pi / 6.0 * p.diameter[mobile] ** 3
+        return float(np.sum(volume * p.velocity[mobile, 0]) / (box[0] * box[2]))
+
     def health(self) -> str | None:
         problem = self.fluid.health()
         if problem is not None:
@@ -333,15 +356,10 @@ class CoupledModel:
               "dt", "cfl", "max_overlap", "max_divergence")
 
     def diagnostics(self) -> dict[str, float]:
-        """Time-series values; q = Σ V_p u_px / (L_x L_z) over the mobile grains."""
-        fluid, p = self.fluid, self.dem.particles
-        out = {k: v for k, v in fluid.diagnostics().items() if k in self.SERIES}
+        """Time-series values (q from ``grain_flux``)."""
+        out = {k: v for k, v in self.fluid.diagnostics().items() if k in self.SERIES}
         kt, kr = self.dem.kinetic_energy()
-        box = fluid.grid.box
-        mobile = p.mobile.astype(bool)
-        volume = math.pi / 6.0 * p.diameter[mobile] ** 3
-        out.update(q=float(np.sum(volume * p.velocity[mobile, 0]) / (box[0] * box[2])),
-                   particle_kinetic_energy=kt, particle_rotational_energy=kr,
+        out.update(q=self.grain_flux(), particle_kinetic_energy=kt, particle_rotational_energy=kr,
                    max_overlap=self.dem.max_overlap())
         return out
 
@@ -535,6 +553,7 @@ def build_bedload_simulation(config: Any) -> Any:
     model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
     sim = Simulation(model, run["t_end"], run["dt_max"], **checkpointing(config),
                      prepare=lambda: initialise_bedload(model, config))
+    sim.time_unit = "1/Γ̇"
     attach_run_file(sim, model, config)
     return sim
 
@@ -549,7 +568,11 @@ def initialise_bedload(model: CoupledModel, config: Any) -> None:
     reduced, virtual = dem.gravity.copy(), dem.virtual_mass.copy()
     dem.gravity[:] = (0.0, -g, 0.0)
     dem.set_virtual_mass(np.zeros_like(virtual))  # dry settling: no fluid, no added inertia
-    packing.settle(dem, g, init["settle_tolerance"], max_time=init["settle_max_time"] / math.sqrt(g))
+    clock = time.monotonic()
+    settled = packing.settle(dem, g, init["settle_tolerance"],
+                             max_time=init["settle_max_time"] / math.sqrt(g))
+    LOGGER.info(f"dry settling: {settled * math.sqrt(g):.4g} sqrt(d/g) in "
+                f"{format_duration(time.monotonic() - clock)}")
     dem.set_virtual_mass(virtual)
     dem.gravity[:] = reduced
     model.place_markers()
@@ -562,7 +585,9 @@ def initialise_bedload(model: CoupledModel, config: Any) -> None:
         lambda x, y, z: 0.0 * y, lambda x, y, z: 0.0 * y,
     ))
     p.kind[free] = FIXED
+    model.grains_held = not np.any(p.kind != FIXED)
     steady_couette(model, init["couette_tolerance"], derived["couette_max_time"])
+    model.grains_held = False
     p.kind[free] = FREE
     dem.initialise_accelerations()
     fluid.time, fluid.iteration = 0.0, 0
@@ -576,6 +601,8 @@ def steady_couette(model: CoupledModel, tolerance: float, max_time: float) -> fl
     start = fluid.time
     previous = fluid.velocity[0].copy()
     mark = fluid.time
+    change = math.inf
+    progress = Progress("fixed-bed Couette", 0.0, max_time)
     while fluid.time - start < max_time:
         model.time_step(min(fluid.stable_dt(), max_time - (fluid.time - start)))
         if fluid.time - mark >= 1.0:
@@ -584,6 +611,10 @@ def steady_couette(model: CoupledModel, tolerance: float, max_time: float) -> fl
                 break
             previous[...] = fluid.velocity[0]
             mark = fluid.time
+        progress.update(fluid.time - start, {"max |Δu|/Δt": change, "tolerance": tolerance})
+    LOGGER.info(f"fixed-bed Couette phase: {fluid.time - start:.4g}/Γ̇ "
+                f"(velocity change {change:.3g} per 1/Γ̇, tolerance {tolerance:g}) in "
+                f"{format_duration(progress.elapsed())}")
     return fluid.time - start
 
 

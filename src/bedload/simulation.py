@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from bedload.errors import BedloadError, SimulationBlowup
+from bedload.progress import Progress
 
 
 class Model(Protocol):
@@ -111,6 +112,11 @@ class Simulation:
         self.checkpoint_path = Path(checkpoint_path) if checkpoint_path else None
         self.last_good_checkpoint: Path | None = None
         self.dt = math.nan
+        self.show_progress = True
+        """Report progress (``bedload.progress``) while running; the model may add its own
+        fields through an optional ``progress_fields() -> dict``."""
+        self.time_unit = "time unit"
+        """Name of the scene's time unit in progress lines (e.g. ``1/Γ̇``)."""
         if self.checkpoint_path is not None and checkpoint_interval:
             self.add_callback(
                 "checkpoint", Schedule(interval=checkpoint_interval), Simulation.write_checkpoint
@@ -150,6 +156,7 @@ class Simulation:
         else:
             self.prepare()
             self._fire_callbacks()
+        progress = Progress("run", self.model.time, self.stop_time, unit=self.time_unit)
         while self.model.time < self.stop_time * (1 - 1e-12) - 1e-300:
             if self.max_iterations is not None and self.model.iteration >= self.max_iterations:
                 break
@@ -162,6 +169,17 @@ class Simulation:
                     f"{problem}{self._keep_note()}"
                 )
             self._fire_callbacks()
+            if self.show_progress:
+                progress.update(self.model.time, self._progress_fields)
+        if self.show_progress:
+            progress.update(self.model.time, self._progress_fields, force=True)
+
+    def _progress_fields(self) -> dict[str, float]:
+        fields = {"step": float(self.model.iteration), "Δt": self.dt}
+        extra = getattr(self.model, "progress_fields", None)
+        if extra is not None:
+            fields.update(extra())
+        return fields
 
     def _fire_callbacks(self) -> None:
         """Run the callbacks due now, the checkpoint last and every schedule advanced first, so

@@ -77,7 +77,14 @@ class ImmersedBoundary:
         self._scratch = [np.zeros(int(np.prod(s))) for s in self.shapes[:3]]
 
     def place(self, positions: np.ndarray, radii: np.ndarray) -> None:
-        """Markers of the velocity node sets for spheres at ``positions`` (copied)."""
+        """Markers of the velocity node sets for spheres at ``positions`` (copied).
+
+        Spheres exactly where the last call put them (a fixed bed, a fixed array) keep their
+        markers: the build is deterministic, so skipping it changes no bit.
+        """
+        if (self.markers and positions.shape == self.positions.shape
+                and np.array_equal(positions, self.positions) and np.array_equal(radii, self.radii)):
+            return
         self.count = int(positions.shape[0])
         self.positions = np.array(positions, dtype=np.float64)
         self.radii = np.array(radii, dtype=np.float64)

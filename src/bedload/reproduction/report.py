@@ -1,0 +1,122 @@
+"""``bedload reproduce --report``: docs/reproduction.md from the reproduction records and summaries.
+
+Sources, nothing else: the records ``docs/validation/records/reproduction_<case>.json`` (paper
+value, band, pass/fail) and the summaries ``docs/reproduction/<case>.json`` (every measured
+number, the run's sittings and their wall times). Figures are the files of
+``docs/reproduction/<case>/`` drawn by the same chain.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from bedload.reporting import GENERATED, markdown_table
+from bedload.reproduction.cases import CASES, repository_root
+from bedload.validation import read_records
+
+INTRO = (
+    "The paper's reference case (Re_p = 1, θ = 0.67, r = 2.5; Fry et al. 2024, Sec. II C) run "
+    "end to end by `bedload reproduce CASE`: dry settling, fixed-bed Couette flow, release, the "
+    "run, upscaling at h_g = d, d/2, d/4, d/10, the fits, and each value the paper reports next "
+    "to the measured one. A value outside its band is a result: the text under each table says "
+    "what is known about why. Bands were fixed before the runs (docs/decisions.md)."
+)
+
+
+def _summary(docs: Path, name: str) -> dict[str, Any] | None:
+    path = docs / "reproduction" / f"{name}.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _fmt(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return "n/a"
+    return value
+
+
+def _sittings_table(sittings: list[dict[str, Any]]) -> str:
+    rows = []
+    for s in sittings:
+        span = s["t_to"] - s["t_from"]
+        rate = s["wall_s"] / span if span > 0 else math.nan
+        rows.append((s["started"], "yes" if s["initialisation_included"] else "no", s["t_from"],
+                     s["t_to"], s["wall_s"] / 60.0, _fmt(rate)))
+    return markdown_table(["sitting started", "initialisation", "t from (1/Γ̇)", "t to (1/Γ̇)",
+                           "wall (min)", "wall s per 1/Γ̇ (initialisation included)"], rows)
+
+
+def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
+                  docs: Path) -> list[str]:
+    case = CASES[name]
+    lines = ["", f"## {case.validation_name}: {case.title}", ""]
+    if summary is None:
+        return lines + ["Not run yet (`bedload reproduce " + name + "`)."]
+    m = summary["measured"]
+    w = summary["window"]
+    reached = summary["t_reached"]
+    lines += [
+        f"Config `{summary['config']}`; run reached t = {reached:.4g}/Γ̇ of {summary['t_end']:.4g}; "
+        f"averaged over [{w[0]:.4g}, {w[1]:.4g}]/Γ̇ with {m['samples']} snapshots "
+        f"(the protocol's window: [{summary['protocol_window'][0]:g}, "
+        f"{summary['protocol_window'][1]:g}]).",
+        "",
+    ]
+    if summary.get("sittings"):
+        lines += ["Cost of the run, per sitting:", "", _sittings_table(summary["sittings"]), ""]
+    lines += [
+        "### Compared with the paper",
+        "",
+        markdown_table(
+            ["quantity", "measured", "95 % interval", "paper", "band", "result", "source"],
+            [(r.quantity, _fmt(r.value), m.get(f"{r.quantity} ci"), r.reference,
+              f"{r.kind} {r.tolerance:g}", "pass" if r.passed else "**outside**",
+              r.reference_source) for r in records]),
+        "",
+        "### Shown beside the paper (no band)",
+        "",
+    ]
+    banded = {r.quantity for r in records}
+    rows = [(pv["quantity"], _fmt(m.get(pv["quantity"], math.nan)), m.get(f"{pv['quantity']} ci"),
+             pv["value"], pv["source"]) for pv in summary["paper_values"]
+            if pv["quantity"] not in banded]
+    lines += [markdown_table(["quantity", "measured", "95 % interval", "paper", "source"], rows), ""]
+    q = [("q/(V_s d) over the window", m["q_mean/(V_s d)"]),
+         ("q/(Γ̇ d²), mean", m["q_mean"]), ("95 % interval (block means)",
+                                              [m["q_ci_low"], m["q_ci_high"]]),
+         ("q_conv plateau (eq. 8) from t =", m["plateau_start"]),
+         ("lag-1 autocorrelation of the sampled q", m["q_lag1_autocorrelation"]),
+         ("bed height h_bed (d)", m["h_bed"]),
+         ("drag / Richardson–Zaki (median, moving layer)",
+          _fmt(m["drag / Richardson-Zaki (median over the moving layer)"]))]
+    q += [(key, _fmt(value)) for key, value in m.items() if key.startswith("max |zeta")]
+    q += [(f"max granular velocity at h_g = {hg} d", _fmt(v))
+          for hg, v in m["max granular velocity by h_g"].items()]
+    lines += ["### Other measurements", "", markdown_table(["quantity", "value"], q), ""]
+    errors = [f"- {k}: {v}" for k, v in m.items() if k.endswith(" error")]
+    if errors:
+        lines += ["Fits that failed:", "", *errors, ""]
+    figures = sorted((docs / "reproduction" / name).glob("*.png"))
+    if figures:
+        lines += ["### Figures (the paper's layout; `bedload plot`)", ""]
+        lines += [f"![{f.stem}](reproduction/{name}/{f.name})" for f in figures]
+    return lines
+
+
+def write_report(docs: Path | None = None) -> Path:
+    """Rebuild docs/reproduction.md; returns its path."""
+    docs = docs or repository_root() / "docs"
+    records_dir = docs / "validation" / "records"
+    records = read_records(records_dir) if records_dir.exists() else []
+    lines = ["# Reproduction of the paper", "",
+             GENERATED.format(command="bedload reproduce --report")
+             + " Sources: `docs/validation/records/reproduction_<case>.json` and "
+             "`docs/reproduction/<case>.json`.", "", INTRO]
+    for name, case in CASES.items():
+        mine = [r for r in records if r.case == case.validation_name and r.form == "full"]
+        lines += _case_section(name, _summary(docs, name), mine, docs)
+    path = docs / "reproduction.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
