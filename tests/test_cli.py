@@ -144,3 +144,21 @@ def test_validate_list_and_bench_unknown(capsys):
     assert capsys.readouterr().out.split() == list(all_cases())
     assert "unknown" in one_line_error(["bench", "no_such_scene"], capsys)
     assert "unknown" in one_line_error(["validate", "no_such_case"], capsys)
+
+
+def test_openmp_threads_wait_passively_unless_the_user_chose(tmp_path):
+    """Importing bedload makes numba's OpenMP threads wait passively (a busy machine then
+    costs about what one thread costs, docs/decisions.md); a user's own choice is kept."""
+    import os
+    import subprocess
+    import sys
+
+    code = "import os, bedload; print(os.environ['OMP_WAIT_POLICY'])"
+    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "PASSIVE"
+    env["OMP_WAIT_POLICY"] = "ACTIVE"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "ACTIVE"

@@ -14,9 +14,17 @@ Python API (the CLI uses the same calls)::
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING, Any
 
-from bedload.config import Config, load_config
+# OpenMP threads that spin between parallel regions lose most of their time when another
+# process holds a core (the coupled step measured 2-3x slower than one thread on a busy 2-core
+# machine; docs/decisions.md). Passive waiting costs nothing measurable on a quiet machine. It
+# must be set before numba starts its OpenMP runtime, i.e. before the first parallel kernel;
+# a value the user set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+from bedload.config import Config, load_config  # noqa: E402
 
 if TYPE_CHECKING:
     from bedload.simulation import Simulation

@@ -15,7 +15,7 @@ def main(args: argparse.Namespace) -> int:
         return 0
     result = run_bench(args.scenes or None, json_path=args.json, quick=args.quick)
     for entry in result["scenes"]:
-        keys = ("ms_per_step", "us_per_step", "ns_per_cell_step", "ns_per_particle_step",
+        keys = ("ms_per_step", "ms_per_step_median", "ratio_to_best", "us_per_step", "ns_per_cell_step", "ns_per_particle_step",
                 "wall_s_per_time_unit", "forward_ms", "inverse_ms")
         numbers = ", ".join(f"{k} = {entry[k]:.4g}" for k in keys if k in entry)
         label = entry.get("label", "")

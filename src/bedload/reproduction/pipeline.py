@@ -98,8 +98,11 @@ def simulated_end(run_path: Path) -> float:
 
 
 def run_case(config: Any, paths: Paths) -> dict[str, Any]:
-    """Run (or resume, or skip) the simulation; returns this sitting's entry of the sittings file."""
+    """Run (or resume, or skip) the simulation; returns this sitting's entry of the sittings
+    file, which is rewritten at every checkpoint (a killed sitting keeps its entry up to its
+    last checkpoint) and at the end."""
     from bedload import build_simulation
+    from bedload.io.checkpoint import load_checkpoint
 
     t_end = float(config["run"]["t_end"])
     reached = simulated_end(paths.run) if paths.run.exists() else -math.inf
@@ -113,35 +116,37 @@ def run_case(config: Any, paths: Paths) -> dict[str, Any]:
     paths.runs.mkdir(parents=True, exist_ok=True)
     simulation = build_simulation(config)
     start_wall = time.perf_counter()
-    start_time = None
+    t_from = float(load_checkpoint(resume)["simulation"]["time"]) if resume is not None else 0.0
+    entries = json.loads(paths.sittings.read_text()) if paths.sittings.exists() else []
+    entry = {"started": time.strftime("%Y-%m-%d %H:%M:%S"), "resumed": resume is not None,
+             "t_from": t_from, "t_to": t_from, "wall_s": 0.0,
+             "initialisation_included": resume is None, "threads": _threads()}
+    entries.append(entry)
+
+    def record(sim: Any = None) -> None:
+        entry["t_to"] = float(simulation.model.time)
+        entry["wall_s"] = time.perf_counter() - start_wall
+        _write_json(paths.sittings, entries)
+
+    simulation.before_checkpoint.append(record)
     if resume is not None:
-        LOGGER.info(f"resuming {paths.run} from {resume}")
+        LOGGER.info(f"resuming {paths.run} from {resume} at t = {t_from:g}")
     try:
         simulation.run(resume=resume)
     finally:
-        start_time = 0.0 if resume is None else float(_checkpoint_time(resume, simulation))
-        entry = {"started": time.strftime("%Y-%m-%d %H:%M:%S"), "resumed": resume is not None,
-                 "t_from": start_time, "t_to": float(simulation.model.time),
-                 "wall_s": time.perf_counter() - start_wall,
-                 "initialisation_included": resume is None}
-        _append_sitting(paths.sittings, entry)
+        record()
     return entry
 
 
-def _checkpoint_time(path: Path, simulation: Any) -> float:
-    from bedload.io.checkpoint import load_checkpoint
+def _threads() -> int:
+    import numba
 
-    try:
-        return float(load_checkpoint(path)["simulation"]["time"])
-    except BedloadError:
-        return float(simulation.model.time)
+    return int(numba.get_num_threads())
 
 
-def _append_sitting(path: Path, entry: dict[str, Any]) -> None:
-    entries = json.loads(path.read_text()) if path.exists() else []
-    entries.append(entry)
+def _write_json(path: Path, value: Any) -> None:
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(entries, indent=1) + "\n")
+    tmp.write_text(json.dumps(value, indent=1) + "\n")
     tmp.replace(path)
 
 
@@ -189,9 +194,11 @@ def _value_at_phi(phi: np.ndarray, values: np.ndarray, probe: float, keep: np.nd
 
 
 def flux_plateau(t: np.ndarray, q: np.ndarray, window: tuple[float, float]) -> dict[str, float]:
-    """Mean q over the window with its 95 % interval (the series binned into blocks longer than
-    its correlation time, Student's t over the block means), and where the plateau of q_conv
-    (eq. 8) starts: the earliest time from which q_conv stays inside that interval."""
+    """Mean q over the window with its 95 % interval (the series cut into at most 30 blocks,
+    taken as longer than its correlation time; Student's t over the block means), and where the
+    plateau of q_conv (eq. 8) starts: going back in time from the window's start, the earliest
+    time down to which q_conv stays inside that interval (the paper reads its plateau the same
+    way, from t_max towards t = 0)."""
     from scipy import stats
 
     from bedload.upscale.timestats import f_conv
@@ -205,8 +212,12 @@ def flux_plateau(t: np.ndarray, q: np.ndarray, window: tuple[float, float]) -> d
     mean = float(qs.mean())
     half = float(stats.t.ppf(0.975, blocks - 1) * means.std(ddof=1) / math.sqrt(blocks))
     conv = f_conv(t, q)
-    outside = np.nonzero(~((conv >= mean - half) & (conv <= mean + half)) & np.isfinite(conv))[0]
-    start = float(t[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(t) else float(t[0])
+    inside_band = (conv >= mean - half) & (conv <= mean + half)
+    first = int(np.searchsorted(t, window[0]))
+    start_index = first
+    while start_index > 0 and inside_band[start_index - 1]:
+        start_index -= 1
+    start = float(t[start_index]) if inside_band[first] else math.nan
     return {"q_mean": mean, "q_ci_low": mean - half, "q_ci_high": mean + half,
             "q_blocks": float(blocks), "plateau_start": start, "window_t0": float(ts[0]),
             "window_t1": float(ts[-1])}

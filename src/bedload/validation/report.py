@@ -32,6 +32,8 @@ def write_report(
     records = read_records(records_directory) if records_directory.exists() else []
     figures = docs / "validation"
     figures.mkdir(parents=True, exist_ok=True)
+    # the reproduction's records have their own page (bedload.reproduction.report)
+    records = [r for r in records if not _is_reproduction(r, cases)]
     stability = [r for r in records if _is_stability(r, cases)]
     written = [
         _write_validation_md(docs / "validation.md", records, cases),
@@ -40,6 +42,11 @@ def write_report(
         _stability_map(figures / "stability_map.png", stability),
     ]
     return written
+
+
+def _is_reproduction(record: Record, cases: dict[str, ValidationCase]) -> bool:
+    case = cases.get(record.case)
+    return bool(case and case.topic == "reproduction")
 
 
 def _is_stability(record: Record, cases: dict[str, ValidationCase]) -> bool:
@@ -82,6 +89,9 @@ def _write_validation_md(path: Path, records: list[Record], cases: dict[str, Val
         "`order`, the value itself for `bound`; `range` records pass inside [low, high].",
         "",
         "![speed-accuracy](validation/speed_accuracy.png)",
+        "",
+        "The reproduction of the paper's reference case has its own page, built the same way "
+        "from its records: docs/reproduction.md.",
     ]
     for name, rs in grouped.items():
         case = cases.get(name)
