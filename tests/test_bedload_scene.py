@@ -138,3 +138,47 @@ def test_fields_interval_is_refused_where_a_scene_has_no_fields(tmp_path, capsys
     assert main(["run", str(path)]) == 2
     assert "no 3-D fields" in capsys.readouterr().err
     assert not (tmp_path / "dem.h5").exists()
+
+
+def test_kept_checkpoint_starts_a_finer_run_with_the_same_grains(tmp_path, capsys):
+    """``[run] keep_checkpoints`` keeps the state at t = 0.3; ``--start-from`` carries it to
+    d/Δx = 6: the grains are the checkpoint's, the clock goes on from its time, the fluid is
+    the coarse one interpolated (the lid's velocity exact on the finer wall faces), and no
+    initialisation runs."""
+    from bedload.io.checkpoint import load_checkpoint
+    from bedload.io.runfile import open_run
+
+    coarse = tmp_path / "coarse.toml"
+    coarse.write_text(TINY.format(output=tmp_path / "coarse.h5")
+                      .replace("threads = 1", "threads = 1\nkeep_checkpoints = [0.3]"))
+    assert main(["run", str(coarse)]) == 0
+    kept = tmp_path / "coarse.t0.3.chk.h5"
+    state = load_checkpoint(kept)
+    t_kept = float(state["simulation"]["time"])
+    assert 0.3 <= t_kept < 0.4
+    capsys.readouterr()
+    fine = tmp_path / "fine.toml"
+    fine.write_text(TINY.format(output=tmp_path / "fine.h5")
+                    .replace("cells_per_d = 4", "cells_per_d = 6").replace("t_end = 0.6", "t_end = 0.5"))
+    assert main(["run", str(fine), "--start-from", str(kept)]) == 0
+    assert "dry settling" not in capsys.readouterr().err
+    with open_run(tmp_path / "fine.h5") as run:
+        times = run.snapshot_times
+        first = run.snapshot(0)
+        assert run.geometry["dx"] == pytest.approx(1 / 6)
+    assert times[0] == pytest.approx(t_kept) and times[-1] == pytest.approx(0.5)
+    np.testing.assert_array_equal(first["particles/position"],
+                                  state["model"]["dem"]["particles"]["position"])
+
+
+def test_start_from_a_checkpoint_of_another_box_is_one_line(tmp_path, capsys):
+    coarse = tmp_path / "coarse.toml"
+    coarse.write_text(TINY.format(output=tmp_path / "coarse.h5")
+                      .replace("t_end = 0.6", "t_end = 0.1"))
+    assert main(["run", str(coarse)]) == 0
+    other = tmp_path / "other.toml"
+    other.write_text(TINY.format(output=tmp_path / "other.h5").replace("[3.0, 4.0, 3.0]", "[3.0, 5.0, 3.0]"))
+    capsys.readouterr()
+    assert main(["run", str(other), "--start-from", str(tmp_path / "coarse.chk.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "box" in err[0]

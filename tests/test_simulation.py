@@ -109,3 +109,23 @@ def test_restart_is_bit_for_bit(tmp_path):
     assert second.model.x.tobytes() == whole.model.x.tobytes()
     for name, times in fired_whole.items():
         assert fired_second[name] == [t for t in times if t > ck["simulation"]["time"]], name
+
+
+def test_kept_checkpoints_are_written_once_each_and_not_again_after_a_resume(tmp_path):
+    def kept(t):
+        return tmp_path / f"kept{t:g}.h5"
+
+    sim = Simulation(Toy(), stop_time=0.6, dt_max=0.1, checkpoint_path=tmp_path / "roll.h5",
+                     checkpoint_interval=0.25)
+    sim.keep_checkpoints([0.0, 0.35, 0.5], kept)
+    sim.run()
+    written = {t: float(load_checkpoint(kept(t))["simulation"]["time"]) for t in (0.0, 0.35, 0.5)}
+    assert written[0.0] == 0.0
+    assert written[0.35] == pytest.approx(0.4) and written[0.5] == pytest.approx(0.5)
+    stamps = {t: kept(t).stat().st_mtime_ns for t in (0.0, 0.35)}
+    resumed = Simulation(Toy(), stop_time=0.9, dt_max=0.1)
+    resumed.keep_checkpoints([0.0, 0.35, 0.5, 0.75], kept)
+    resumed.run(resume=kept(0.35))  # from t = 0.4: the times before are not written again
+    assert {t: kept(t).stat().st_mtime_ns for t in stamps} == stamps
+    assert float(load_checkpoint(kept(0.5))["simulation"]["time"]) == pytest.approx(0.5)
+    assert float(load_checkpoint(kept(0.75))["simulation"]["time"]) == pytest.approx(0.8)

@@ -53,6 +53,9 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     p.add_argument("config", metavar="CONFIG", help="TOML config file")
     p.add_argument("--resume", metavar="CHECKPOINT", help="continue from this checkpoint")
     p.add_argument("-o", "--output", metavar="RUN.h5", help="run file (default: from config)")
+    p.add_argument("--start-from", metavar="CHECKPOINT",
+                   help="start from another run's checkpoint (e.g. a coarser grid's): its grains "
+                   "and interpolated fluid, its time; no initialisation")
 
     wanted = argv[0] if argv else None
     for name, (_, help_text) in STAGE_COMMANDS.items():
@@ -91,8 +94,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     config = load_config(args.config)
     if args.output:
         config = config.replace(run={"output": args.output})
+    if args.resume and args.start_from:
+        raise BedloadError("--resume and --start-from exclude each other")
     simulation = build_simulation(config)
-    simulation.run(resume=args.resume)
+    if args.start_from:
+        from bedload.scenes import get_kind
+
+        get_kind(config.kind).start_from(simulation, args.start_from)
+    else:
+        simulation.run(resume=args.resume)
     return 0
 
 

@@ -14,6 +14,7 @@ checkpoint, restart, N/2 steps, bit for bit.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ from typing import Any, Protocol
 
 from bedload.errors import BedloadError, SimulationBlowup
 from bedload.progress import Progress
+from bedload.thread_tuning import ThreadTuner
 
 
 class Model(Protocol):
@@ -115,6 +117,9 @@ class Simulation:
         self.show_progress = True
         """Report progress (``bedload.progress``) while running; the model may add its own
         fields through an optional ``progress_fields() -> dict``."""
+        self.thread_tuner: ThreadTuner | None = None
+        """Chooses the thread count from the step times while running (``[run] threads = 0``;
+        ``bedload.thread_tuning``); None keeps the count fixed."""
         self.time_unit = "time unit"
         """Name of the scene's time unit in progress lines (e.g. ``1/Γ̇``)."""
         if self.checkpoint_path is not None and checkpoint_interval:
@@ -148,11 +153,26 @@ class Simulation:
             prepare, self._prepare = self._prepare, None
             prepare()
 
-    def run(self, resume: str | Path | None = None) -> None:
-        """Advance to ``stop_time`` (continuing from the checkpoint ``resume`` if given)."""
+    def run(self, resume: str | Path | None = None,
+            start_from: Callable[[Simulation], None] | None = None) -> None:
+        """Advance to ``stop_time``: continuing from the checkpoint ``resume`` if given, or from
+        a state that ``start_from(simulation)`` loads into the model (another run's state, e.g.
+        on a finer grid): then the initialisation is skipped, the clock goes on from that
+        state's time, and the outputs are written for that state and then at the multiples of
+        their intervals."""
         if resume is not None:
             self._prepare = None
             self.restore(resume)
+        elif start_from is not None:
+            self._prepare = None
+            start_from(self)
+            for cb in self.callbacks:  # outputs of the starting state ...
+                cb.schedule.next_time = self.model.time
+            self._fire_callbacks()
+            for cb in self.callbacks:  # ... then on the run's own grid of output times
+                if cb.schedule.interval is not None:
+                    cb.schedule.next_time = cb.schedule.start
+                    cb.schedule.advance(self.model.time)
         else:
             self.prepare()
             self._fire_callbacks()
@@ -161,7 +181,10 @@ class Simulation:
             if self.max_iterations is not None and self.model.iteration >= self.max_iterations:
                 break
             self.dt = self.next_dt()
+            started = time.perf_counter()
             self.model.time_step(self.dt)
+            if self.thread_tuner is not None:
+                self.thread_tuner.step_done(time.perf_counter() - started)
             problem = self.model.health()
             if problem is not None:
                 raise SimulationBlowup(
@@ -189,8 +212,31 @@ class Simulation:
         due = [cb for cb in self.callbacks if cb.schedule.due(t, it)]
         for cb in due:
             cb.schedule.advance(t)
-        for cb in sorted(due, key=lambda c: c.name == "checkpoint"):
+        for cb in sorted(due, key=lambda c: c.name in ("checkpoint", "kept_checkpoint")):
             cb.func(self)
+
+    def keep_checkpoints(self, times: list[float], path_for: Callable[[float], Path]) -> None:
+        """Also write a checkpoint that is never overwritten at the first step at or after each
+        of ``times``, to ``path_for(time)`` (the state another run starts from, e.g. the
+        d/Δx = 10 reproduction from t = 550/Γ̇ of the d/Δx = 5 one). Times already passed when a
+        run resumes are not written again."""
+        pending = sorted(float(t) for t in times)
+
+        def keep(sim: Simulation) -> None:
+            now = sim.model.time
+            eps = 1e-12 * max(1.0, abs(now))
+            step = sim.dt if math.isfinite(sim.dt) else 0.0
+            due = [t for t in pending if t <= now + eps]
+            del pending[:len(due)]
+            # reached during the last step (or now, at the start); earlier ones were passed
+            # before this run resumed
+            if due and (due[-1] > now - step + eps or step == 0.0):
+                target = path_for(due[-1])
+                sim.write_checkpoint(target)
+                self._kept.append(target)
+
+        self._kept: list[Path] = []
+        self.add_callback("kept_checkpoint", Schedule(every=1), keep)
 
     def _keep_note(self) -> str:
         if self.last_good_checkpoint is None:

@@ -56,14 +56,22 @@ reproduction issue, fixed before the runs (docs/decisions.md)."""
 
 QUICK_OVERRIDES: dict[str, dict[str, Any]] = {
     "run": {"t_end": 6.0, "snapshot_interval": 0.5, "series_interval": 0.1,
-            "checkpoint_interval": 2.0},
+            "checkpoint_interval": 2.0, "keep_checkpoints": [3.0]},
     "geometry": {"box": [3.0, 6.0, 3.0], "fluid_thickness": 3.0},
     "particles": {"count": 20},
     "grid": {"cells_per_d": 4},
     "init": {"couette_max_time": 2.0},
 }
 """The quick form's scene: the case's physics on a 3 × 6 × 3 d box with 20 grains at d/Δx = 4,
-released for 6/Γ̇ after at most 2/Γ̇ of fixed-bed flow (about a minute on 2 cores)."""
+released for 6/Γ̇ after at most 2/Γ̇ of fixed-bed flow, its state at t = 3 kept (about a
+minute on 2 cores)."""
+
+QUICK_REFINED_OVERRIDES: dict[str, dict[str, Any]] = {
+    **QUICK_OVERRIDES,
+    "run": {**QUICK_OVERRIDES["run"], "keep_checkpoints": []},
+    "grid": {"cells_per_d": 6},
+}
+"""The quick form of a refined segment: the quick scene at d/Δx = 6 from its source's t = 3."""
 
 
 @dataclass(frozen=True)
@@ -83,6 +91,11 @@ class ReproductionCase:
     quick_samples: int = 9
     quick_hg: tuple[float, ...] = (1.0, 0.5)
     quick_overrides: dict[str, dict[str, Any]] = field(default_factory=lambda: QUICK_OVERRIDES)
+    start_from: tuple[str, float] | None = None
+    """(source case, time): start from the source case's checkpoint kept at that time (the
+    source's config keeps it, ``[run] keep_checkpoints``) instead of initialising."""
+    quick_start: float = 3.0
+    """The source's kept time in the quick form."""
 
     @property
     def validation_name(self) -> str:
@@ -104,6 +117,12 @@ CASES = {
         ReproductionCase(
             "rep1_theta067_dx5", "configs/reproduction/rep1_theta067_dx5.toml", 5,
             "Reference case Re_p = 1, θ = 0.67 at d/Δx = 5 (full protocol)",
+        ),
+        ReproductionCase(
+            "rep1_theta067_dx10_from_dx5", "configs/reproduction/rep1_theta067_dx10_from_dx5.toml",
+            10, "Reference case at d/Δx = 10 from the d/Δx = 5 state at t = 550/Γ̇",
+            window=(600.0, 750.0), samples=31, quick_window=(4.0, 6.0), quick_samples=5,
+            quick_overrides=QUICK_REFINED_OVERRIDES, start_from=("rep1_theta067_dx5", 550.0),
         ),
     )
 }

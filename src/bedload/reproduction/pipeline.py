@@ -97,12 +97,14 @@ def simulated_end(run_path: Path) -> float:
     return float(t[-1]) if len(t) else -math.inf
 
 
-def run_case(config: Any, paths: Paths) -> dict[str, Any]:
+def run_case(config: Any, paths: Paths, start_from: Path | None = None) -> dict[str, Any]:
     """Run (or resume, or skip) the simulation; returns this sitting's entry of the sittings
     file, which is rewritten at every checkpoint (a killed sitting keeps its entry up to its
-    last checkpoint) and at the end."""
+    last checkpoint) and at the end. ``start_from``: a first sitting starts from this other
+    run's checkpoint instead of initialising."""
     from bedload import build_simulation
     from bedload.io.checkpoint import load_checkpoint
+    from bedload.scenes import get_kind
 
     t_end = float(config["run"]["t_end"])
     reached = simulated_end(paths.run) if paths.run.exists() else -math.inf
@@ -116,11 +118,12 @@ def run_case(config: Any, paths: Paths) -> dict[str, Any]:
     paths.runs.mkdir(parents=True, exist_ok=True)
     simulation = build_simulation(config)
     start_wall = time.perf_counter()
-    t_from = float(load_checkpoint(resume)["simulation"]["time"]) if resume is not None else 0.0
+    origin = resume if resume is not None else start_from
+    t_from = float(load_checkpoint(origin)["simulation"]["time"]) if origin is not None else 0.0
     entries = json.loads(paths.sittings.read_text()) if paths.sittings.exists() else []
     entry = {"started": time.strftime("%Y-%m-%d %H:%M:%S"), "resumed": resume is not None,
              "t_from": t_from, "t_to": t_from, "wall_s": 0.0,
-             "initialisation_included": resume is None, "threads": _threads()}
+             "initialisation_included": origin is None, "threads": _threads()}
     entries.append(entry)
 
     def record(sim: Any = None) -> None:
@@ -131,11 +134,37 @@ def run_case(config: Any, paths: Paths) -> dict[str, Any]:
     simulation.before_checkpoint.append(record)
     if resume is not None:
         LOGGER.info(f"resuming {paths.run} from {resume} at t = {t_from:g}")
+    elif start_from is not None:
+        LOGGER.info(f"starting {paths.run} from {start_from} at t = {t_from:g}")
     try:
-        simulation.run(resume=resume)
+        if resume is None and start_from is not None:
+            get_kind(config.kind).start_from(simulation, start_from)
+        else:
+            simulation.run(resume=resume)
     finally:
         record()
     return entry
+
+
+def source_checkpoint(case: ReproductionCase, quick: bool, runs: Path) -> Path | None:
+    """The kept checkpoint a segment starts from (running the source's quick form first in a
+    quick chain); None for a case that initialises itself."""
+    from bedload.reproduction.cases import CASES
+    from bedload.scenes._common import kept_checkpoint_path
+
+    if case.start_from is None:
+        return None
+    source_name, time_full = case.start_from
+    source = CASES[source_name]
+    source_paths = Paths(runs, None, source.name + ("_quick" if quick else ""))
+    source_config = case_config(source, quick, source_paths)
+    kept = kept_checkpoint_path(source_config, case.quick_start if quick else time_full)
+    if not kept.exists() and quick:
+        run_case(source_config, source_paths)
+    if not kept.exists():
+        raise BedloadError(f"{kept}: no kept checkpoint of {source_name} to start from; run "
+                           f"`bedload reproduce {source_name}` past t = {time_full:g} first")
+    return kept
 
 
 def _threads() -> int:
@@ -354,7 +383,8 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     paths = Paths(runs, docs, case.name + ("_quick" if quick else ""))
     config = case_config(case, quick, paths)
     if run:
-        run_case(config, paths)
+        start = source_checkpoint(case, quick, runs) if not paths.checkpoint.exists() else None
+        run_case(config, paths, start)
     elif not paths.run.exists():
         raise BedloadError(f"{paths.run}: no run file to upscale")
     window = case.quick_window if quick else case.window
@@ -369,7 +399,8 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     measured = measure(datasets, fits_result, window)
     if quick:
         spacing = float(config["run"]["snapshot_interval"])
-        expected = int(round((window[1] - window[0]) / spacing)) + 1
+        expected = (math.floor(window[1] / spacing + 1e-9) - math.ceil(window[0] / spacing - 1e-9)
+                    + 1)
         records = plumbing_records(case, datasets[min(datasets, key=lambda h: abs(h - 1.0))],
                                    min(expected, case.quick_samples))
     else:

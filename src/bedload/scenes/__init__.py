@@ -22,6 +22,7 @@ import importlib
 import pkgutil
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from bedload.errors import ConfigError, NotAvailableError
@@ -51,13 +52,38 @@ class SceneKind:
     derive: Callable[[Config], Mapping[str, float]] = _no_derived
     derived_doc: Mapping[str, str] = field(default_factory=dict)
     estimate_wall_s: Callable[[Config, Mapping[str, Any]], tuple[float, str] | None] | None = None
+    carry_state: Callable[[Any, dict[str, Any]], None] | None = None
+    """Loads another run's checkpointed model state into a model of this kind built on another
+    grid (``bedload run --start-from``); None where the kind cannot."""
 
     def build_simulation(self, config: Config) -> Simulation:
         if self.build is None:
             raise NotAvailableError(
                 f"scene kind {self.name!r} has no solver yet; `bedload info` works on it"
             )
-        return self.build(config)
+        simulation = self.build(config)
+        run = config["run"] if "run" in config.sections else {}
+        if "threads" in run:
+            from bedload.thread_tuning import default_tuner
+
+            simulation.thread_tuner = default_tuner(int(run["threads"]))
+        if run.get("keep_checkpoints"):
+            from bedload.scenes._common import kept_checkpoint_path
+
+            simulation.keep_checkpoints(list(run["keep_checkpoints"]),
+                                        lambda t: kept_checkpoint_path(config, t))
+        return simulation
+
+    def start_from(self, simulation: Simulation, checkpoint: str | Path) -> None:
+        """Run ``simulation`` from another run's ``checkpoint`` (``carry_state``)."""
+        from bedload.io.checkpoint import load_checkpoint
+
+        if self.carry_state is None:
+            raise ConfigError(f"scene kind {self.name!r} cannot start from another run's "
+                              "checkpoint (--start-from)")
+        state = load_checkpoint(checkpoint)["model"]
+        carry = self.carry_state
+        simulation.run(start_from=lambda sim: carry(sim.model, state))
 
 
 _KINDS: dict[str, SceneKind] = {}

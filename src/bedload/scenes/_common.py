@@ -1,6 +1,7 @@
 """Config sections and helpers shared by several scene kinds."""
 
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from bedload.config import Config, Key, Section
@@ -18,6 +19,7 @@ RUN_SECTION = Section(
         Key("series_interval", float, 0.0, "scene time unit", "time-series spacing; 0 = every step", low=0),
         Key("fields_interval", float, 0.0, "scene time unit", "3-D field output spacing (cell-centred velocity, pressure, α; an XDMF file for ParaView beside the run file; docs/hdf5.md); 0 = none", low=0),
         Key("checkpoint_interval", float, 0.0, "scene time unit", "checkpoint spacing; 0 = none", low=0),
+        Key("keep_checkpoints", float, (), "scene time unit", "times at which a checkpoint is also kept as `<output>.t<T>.chk.h5`, never overwritten (the state another run starts from with `bedload run --start-from`)", low=0, length=-1),
     ),
     doc="How long to run and what to write.",
     required=True,
@@ -42,6 +44,16 @@ def checkpointing(config: Config) -> dict[str, Any]:
     run = config["run"]
     if run["checkpoint_interval"] <= 0:
         return {}
-    output = str(run["output"])
-    stem = output[:-3] if output.endswith(".h5") else output
-    return {"checkpoint_path": stem + ".chk.h5", "checkpoint_interval": run["checkpoint_interval"]}
+    return {"checkpoint_path": output_stem(config) + ".chk.h5",
+            "checkpoint_interval": run["checkpoint_interval"]}
+
+
+def output_stem(config: Config) -> str:
+    """``[run] output`` without ``.h5``: checkpoints and kept checkpoints are named from it."""
+    output = str(config["run"]["output"])
+    return output[:-3] if output.endswith(".h5") else output
+
+
+def kept_checkpoint_path(config: Config, time: float) -> Path:
+    """Where ``[run] keep_checkpoints`` keeps the checkpoint of ``time``: ``<output>.t<T>.chk.h5``."""
+    return Path(f"{output_stem(config)}.t{time:g}.chk.h5")

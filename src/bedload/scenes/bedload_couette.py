@@ -404,6 +404,13 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
     )
 
 
+def carry_state(model: Any, state: dict[str, Any]) -> None:
+    """Another run's coupled state on this config's grid (``bedload.scenes.refine``)."""
+    from bedload.scenes.refine import carry_coupled_state
+
+    carry_coupled_state(model, state)
+
+
 def build(config: Config) -> Any:
     """The coupled IBM-DEM simulation (``bedload.coupling.build_bedload_simulation``)."""
     from bedload.coupling import build_bedload_simulation
@@ -422,5 +429,6 @@ KIND = register_kind(
         derive=derive,
         derived_doc=DERIVED_DOC,
         estimate_wall_s=estimate_wall_s,
+        carry_state=carry_state,
     )
 )

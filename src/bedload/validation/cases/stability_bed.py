@@ -135,43 +135,23 @@ REFINED_SOURCE = ("criterion: the demo bed carried to d/Δx = 10 stays healthy f
                   "(``refined_bed_run``)")
 
 
-def _node_coordinates(dx: float, shape: tuple[int, ...], component: int, axis: int) -> np.ndarray:
-    """Coordinates along ``axis`` of the ghosted array of velocity ``component`` (``bedload.grid``:
-    face I at (I − 1)Δx, centre at (I − ½)Δx)."""
-    index = np.arange(shape[axis])
-    return (index - 1.0) * dx if axis == component else (index - 0.5) * dx
-
-
 def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0) -> tuple[str | None, int]:
     """(problem, steps run) of the demo bed at t = 54.5 carried to d/Δx = 10: the grains of the
     checkpoint, the fluid velocity interpolated trilinearly from its d/Δx = 5 field, the
     pressure zero, stepped for ``duration`` (1/Γ̇) with the fixed Δt ``dt`` and the ``[ibm]``
     settings ``ibm``. The finer fluid adapts to the grains in the first steps: the transient
     that the paper's subloop does not survive (docs/coupling.md "Stability")."""
-    from scipy.interpolate import RegularGridInterpolator
-
     from bedload import build_simulation, load_config
-    from bedload.fluid import operators as ops
     from bedload.io.checkpoint import load_checkpoint
+    from bedload.scenes.refine import carry_coupled_state
 
     state = load_checkpoint(CHECKPOINT)["model"]
     demo = load_config(ROOT / "configs" / "demo.toml")
-    coarse_dx = 1.0 / demo["grid"]["cells_per_d"]
     with tempfile.TemporaryDirectory() as scratch:
         config = demo.replace(run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0},
                               grid={"cells_per_d": REFINED_CELLS_PER_D}, ibm=ibm)
         model = build_simulation(config).model  # not prepared: the checkpoint's bed replaces it
-        model.dem.load_state(state["dem"])
-        fluid = model.fluid
-        for c, name in enumerate("uvw"):
-            coarse = np.asarray(state["fluid"][name])
-            axes = [_node_coordinates(coarse_dx, coarse.shape, c, a) for a in range(3)]
-            interpolate = RegularGridInterpolator(axes, coarse, bounds_error=False, fill_value=None)
-            fine = np.meshgrid(*[_node_coordinates(fluid.grid.dx, fluid.velocity[c].shape, c, a)
-                                 for a in range(3)], indexing="ij")
-            fluid.velocity[c][...] = interpolate(np.stack(fine, axis=-1))
-        ops.fill_velocity_ghosts(fluid.grid, fluid.velocity)
-        model.place_markers()
+        carry_coupled_state(model, state)
         steps = int(round(duration / dt))
         for n in range(steps):
             model.time_step(dt)
