@@ -1,4 +1,4 @@
-"""``bedload bench coupled``: the reference bedload box, fluid + IBM + DEM (issue 5 target).
+"""``bedload bench coupled``: the reference bedload box, fluid + IBM + DEM.
 
 40 × 200 × 40 cells (box 4 × 20 × 4 d, Δx = d/10), 170 grains (5 % dispersion) on a jittered
 body-centred lattice (solid fraction 0.44, ``body_centred_bed``) above a rough wall of fixed half-grains, Re_p = 1, θ = 0.67,
@@ -10,7 +10,10 @@ the breakdown wraps the phases of ``CoupledModel.time_step``: ``fluid`` (explici
 predictor, implicit solves, projections), ``ibm_forcing`` (markers + eq. 3), ``loads``
 (the fluid-momentum integrals of eqs. 6–7), ``dem`` (the subcycles), ``other`` (the rest:
 load assembly, bookkeeping) and ``output_per_snapshot`` (one snapshot: particles, stresslets,
-contact moments, planes; not part of a step). ``wall_s_per_time_unit`` = time per step / Δt.
+contact moments, planes; not part of a step). ``wall_s_per_time_unit`` = time per step / Δt,
+the cost of a simulated 1/Γ̇ at the Δt the model chooses. A last entry times the bedload
+scene's scheme on the reduced box of the d/Δx = 5 reproduction (``REDUCED_CELLS_PER_D``);
+``default`` marks the entries of the bedload scene's own scheme.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import numba
 import numpy as np
 
 from bedload.bench import bench_scene
-from bedload.coupling import CoupledModel, CouplingParameters, reduced_gravity
+from bedload.coupling import BEDLOAD_SCHEME, CoupledModel, CouplingParameters, reduced_gravity
 from bedload.dem import packing
 from bedload.dem.contacts import ContactLaw
 from bedload.dem.particles import FIXED, FREE, Particles
@@ -44,6 +47,9 @@ DENSITY_RATIO = 2.5
 SHIELDS = 0.67
 REYNOLDS = 1.0
 WALL_SPEED = 10.0
+REDUCED_CELLS_PER_D = 5
+"""The reduced box of the d/Δx = 5 reproduction (configs/reproduction/rep1_theta067_dx5.toml):
+per cell it costs more than the reference box, so it is an entry of its own."""
 
 
 def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
@@ -120,9 +126,14 @@ def run(quick: bool) -> list[dict[str, Any]]:
     """The paper's scheme with markers rebuilt every substep (the default) and once per step,
     and the bedload scene's default (3 forcing subloops, each but the last ended by a
     projection; docs/coupling.md "Stability")."""
-    return [measure(quick, params) for params in (
-        CouplingParameters(), CouplingParameters(markers_every_substep=False),
-        CouplingParameters(forcing_subloops=3, subloop_projection=True))]
+    entries = [measure(quick, params) for params in (
+        CouplingParameters(), CouplingParameters(markers_every_substep=False), BEDLOAD_SCHEME)]
+    entries.append(measure(quick, BEDLOAD_SCHEME, cells_per_d=REDUCED_CELLS_PER_D))
+    for e in entries:
+        e["default"] = (e["forcing_subloops"] == BEDLOAD_SCHEME.forcing_subloops
+                        and e["subloop_projection"] == BEDLOAD_SCHEME.subloop_projection
+                        and e["markers_every_substep"])
+    return entries
 
 
 def ibm_kernel_times(repeats: int = 20, cold: bool = False,
@@ -161,12 +172,13 @@ def ibm_kernel_times(repeats: int = 20, cold: bool = False,
 
 
 def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
-            clock: Callable[[], float] = time.perf_counter) -> dict[str, Any]:
+            clock: Callable[[], float] = time.perf_counter,
+            cells_per_d: int = CELLS_PER_D) -> dict[str, Any]:
     """One entry of the benchmark (module docstring). ``clock`` times it: wall time by default;
     ``time.process_time`` (the CPU time of the process) compares code versions on a shared
     machine with one thread (``NUMBA_NUM_THREADS=1``), where wall times mostly measure the load."""
     steps = 2 if quick else 10
-    model = reference_model(5 if quick else CELLS_PER_D, params=params)
+    model = reference_model(REDUCED_CELLS_PER_D if quick else cells_per_d, params=params)
     model.time_step(model.stable_dt())  # warm-up: compilation, first list build
     phases: dict[str, float] = defaultdict(float)
     _instrument(model, phases, clock)

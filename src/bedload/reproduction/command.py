@@ -28,6 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-run", action="store_true",
                         help="do not run: upscale and fit the run file as it is (a run still "
                         "going on is averaged over the part of the window it has reached)")
+    parser.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"), default=None,
+                        help="average over [T0, T1] instead of the case's window (an interim "
+                        "look at a run that has not reached the window yet; the page says so)")
     parser.add_argument("--report", action="store_true",
                         help="only rebuild docs/reproduction.md from the records and summaries")
 
@@ -46,7 +49,8 @@ def main(args: argparse.Namespace) -> int:
     runs = Path(args.runs)
     if runs.exists() and not runs.is_dir():
         raise BedloadError(f"--runs {runs}: not a folder")
-    records, summary = reproduce(case, args.quick, runs, docs, run=not args.no_run)
+    records, summary = reproduce(case, args.quick, runs, docs, run=not args.no_run,
+                                 window=tuple(args.window) if args.window else None)
     for r in records:
         mark = "ok " if r.passed else "BAD"
         print(f"  {mark} {r.quantity}: {r.value:.4g} vs {r.reference} (tol {r.tolerance})")

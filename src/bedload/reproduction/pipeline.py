@@ -86,15 +86,15 @@ def case_config(case: ReproductionCase, quick: bool, paths: Paths) -> Any:
 
 
 def simulated_end(run_path: Path) -> float:
-    """The last time in a run file's series (−inf if it has none or cannot be read)."""
+    """The last time a run file holds in its series or snapshots (−inf if none or unreadable)."""
     from bedload.io.runfile import open_run
 
     try:
         with open_run(run_path) as run:
-            t = run.series["t"]
+            times = np.concatenate([run.series["t"], run.snapshot_times])
     except BedloadError:
         return -math.inf
-    return float(t[-1]) if len(t) else -math.inf
+    return float(times.max()) if len(times) else -math.inf
 
 
 def run_case(config: Any, paths: Paths, start_from: Path | None = None) -> dict[str, Any]:
@@ -373,11 +373,13 @@ def draw_figures(paths_by_hg: dict[float, Path], fits_path: Path, run_path: Path
 
 
 def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None,
-              run: bool = True) -> tuple[list[Record], dict[str, Any]]:
+              run: bool = True, window: tuple[float, float] | None = None
+              ) -> tuple[list[Record], dict[str, Any]]:
     """The whole chain (module docstring); returns the records and the summary.
 
     ``docs`` (None: nothing written there) receives ``<case>.json`` and the figures folder;
-    ``run`` False only upscales and fits an existing run file (e.g. a run still going on)."""
+    ``run`` False only upscales and fits an existing run file (e.g. a run still going on);
+    ``window`` replaces the case's averaging window (an interim analysis)."""
     from bedload.upscale.profiles_file import open_profiles
 
     paths = Paths(runs, docs, case.name + ("_quick" if quick else ""))
@@ -387,7 +389,8 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
         run_case(config, paths, start)
     elif not paths.run.exists():
         raise BedloadError(f"{paths.run}: no run file to upscale")
-    window = case.quick_window if quick else case.window
+    protocol = case.quick_window if quick else case.window
+    window = window or protocol
     end = simulated_end(paths.run)
     if end < window[1] * (1 - 1e-9):
         window = (window[0], end)
@@ -408,7 +411,7 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     summary = {
         "case": case.name, "title": case.title, "form": "quick" if quick else "full",
         "resolution": case.resolution, "config": case.config, "paper": PAPER,
-        "window": list(window), "protocol_window": list(case.quick_window if quick else case.window),
+        "window": list(window), "protocol_window": list(protocol),
         "t_end": float(config["run"]["t_end"]), "t_reached": end,
         "sittings": json.loads(paths.sittings.read_text()) if paths.sittings.exists() else [],
         "measured": measured,

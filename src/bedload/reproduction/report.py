@@ -21,8 +21,10 @@ INTRO = (
     "The paper's reference case (Re_p = 1, θ = 0.67, r = 2.5; Fry et al. 2024, Sec. II C) run "
     "end to end by `bedload reproduce CASE`: dry settling, fixed-bed Couette flow, release, the "
     "run, upscaling at h_g = d, d/2, d/4, d/10, the fits, and each value the paper reports next "
-    "to the measured one. A value outside its band is a result: the text under each table says "
-    "what is known about why. Bands were fixed before the runs (docs/decisions.md)."
+    "to the measured one. A value outside its band is shown as a result, not hidden; the bands "
+    "were fixed before the runs (docs/decisions.md, 23). A run that has not reached its "
+    "protocol's window yet is averaged over what it has (the first line of each section says "
+    "over which window)."
 )
 
 
