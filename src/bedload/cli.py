@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from bedload.errors import BedloadError
+from bedload.errors import BedloadError, ConfigError
 from bedload.progress import configure_cli_logging
 
 # command -> (module providing add_arguments/main, one-line help)
@@ -87,13 +87,23 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from bedload import build_simulation, load_config
+    from bedload.config import check_machine
 
     config = load_config(args.config)
     if args.output:
         config = config.replace(run={"output": args.output})
-    simulation = build_simulation(config)
+    check_machine(config)
+    try:
+        simulation = build_simulation(config)
+    except ConfigError as exc:
+        raise ConfigError(_in_file(args.config, str(exc))) from None
     simulation.run(resume=args.resume)
     return 0
+
+
+def _in_file(path: str, message: str) -> str:
+    """``message`` naming the file ``path`` it is about (once)."""
+    return message if message.startswith(f"{path}: ") else f"{path}: {message}"
 
 
 def cmd_stage(args: argparse.Namespace) -> int:

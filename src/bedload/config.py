@@ -30,6 +30,51 @@ REQUIRED: Any = _Required()
 """Sentinel default of a key that has to be given."""
 
 _TYPE_NAMES = {float: "a number", int: "an integer", str: "a string", bool: "true or false"}
+_PLURAL_NAMES = {float: "numbers", int: "integers", str: "strings", bool: "booleans"}
+
+CLOCK_STEPS = 2**52
+"""Most time steps a run may need: beyond 2**53 steps of Δt, t + Δt rounds back to t in float64
+and the run loop could never reach t_end."""
+
+MAX_CELLS = 2**60
+"""Most grid cells a config may ask for: one float64 field of more cells exceeds the 2**63
+bytes numpy can address."""
+
+BYTES_PER_CELL = 200
+"""Lower bound of the memory one grid cell takes in a run: the fluid model alone holds about
+300 bytes per cell on a 16³ grid (ghost layers included), before the IBM and the solvers."""
+
+
+def machine_memory() -> int | None:
+    """Physical memory of this machine in bytes (``None`` where the OS does not say)."""
+    import os
+
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def grid_size_problem(cells: float | int) -> str | None:
+    """Why a grid of ``cells`` cells cannot be run on this machine, or ``None`` if it can be."""
+    if not cells <= MAX_CELLS:
+        shown = f"{float(cells):.3g}" if cells < 1e300 else "more than 1e300"
+        return f"{shown} grid cells; allowed: at most 2**60 (what numpy can address)"
+    memory = machine_memory()
+    if memory is not None and cells * BYTES_PER_CELL > memory:
+        return (f"{cells:.3g} grid cells need at least {cells * BYTES_PER_CELL / 2**30:.3g} GiB "
+                f"({BYTES_PER_CELL} bytes per cell); this machine has {memory / 2**30:.3g} GiB")
+    return None
+
+
+def check_machine(config: Config) -> None:
+    """Refuse a config whose grid does not fit in this machine's memory (``bedload run`` asks
+    before it builds anything; ``bedload info`` does not, so a config for a larger machine can
+    be inspected anywhere)."""
+    cells = config.derived.get("cells")
+    problem = None if cells is None else grid_size_problem(cells)
+    if problem is not None:
+        raise ConfigError(f"{config.path or 'config'}: {problem}")
 
 
 @dataclass(frozen=True)
@@ -58,7 +103,7 @@ class Key:
         kind = _TYPE_NAMES[self.type]
         if self.length is not None:
             count = "" if self.length < 0 else f"{self.length} "
-            kind = f"a list of {count}{'numbers' if self.type is float else _TYPE_NAMES[self.type]}"
+            kind = f"a list of {count}{_PLURAL_NAMES[self.type]}"
         parts = [kind]
         if self.choices is not None:
             parts = ["one of " + ", ".join(repr(c) for c in self.choices)]
@@ -194,10 +239,22 @@ SCENE_SECTION = Section(
 
 
 def from_dict(raw: Mapping[str, Any], text: str = "", path: str | None = None) -> Config:
-    """Validate a parsed TOML document against the schema of its scene kind."""
+    """Validate a parsed TOML document against the schema of its scene kind; every
+    ``ConfigError`` names the file (``path``) and the key."""
+    where = path or "config"
+    try:
+        return _from_dict(raw, text, path, where, attribute=True)
+    except ConfigError as exc:
+        message = str(exc)
+        if message.startswith(f"{where}: "):
+            raise
+        raise ConfigError(f"{where}: {message}") from None
+
+
+def _from_dict(raw: Mapping[str, Any], text: str, path: str | None, where: str,
+               attribute: bool) -> Config:
     from bedload.scenes import get_kind
 
-    where = path or "config"
     scene = raw.get("scene")
     if not isinstance(scene, Mapping) or "kind" not in scene:
         raise ConfigError(f"{where}: missing [scene] kind = \"...\" (run `bedload info --kinds`)")
@@ -238,20 +295,99 @@ def from_dict(raw: Mapping[str, Any], text: str = "", path: str | None = None) -
                 values[k.name] = k.default
         sections[name] = ConfigSection(name, values)
     config = Config(kind=kind.name, sections=MappingProxyType(sections), text=text, path=path)
-    kind.check(config)
-    derived = MappingProxyType(dict(kind.derive(config)))
-    return Config(kind.name, config.sections, text, path, derived)
+    problem = _derive_problem(kind, config)
+    if isinstance(problem, str):
+        culprit = _culprit(kind, raw, problem) if attribute else ""
+        raise ConfigError(f"{where}: {culprit}{problem}")
+    return Config(kind.name, config.sections, text, path, MappingProxyType(problem))
+
+
+def _derive_problem(kind: Any, config: Config) -> dict[str, float] | str:
+    """The derived numbers of ``config``, or one line saying why they cannot be used: an
+    arithmetic failure in the kind's check/derive, a number float64 cannot hold, or a size no
+    machine can hold. Values allowed key by key can still combine into such numbers
+    (``dem.stiffness_ratio = 1.7e308`` makes k_t infinite), and nothing may start with them."""
+    try:
+        kind.check(config)
+        derived = {name: value for name, value in kind.derive(config).items()}
+    except (ArithmeticError, ValueError) as exc:
+        return f"the derived numbers cannot be computed ({type(exc).__name__}: {exc})"
+    for name, value in derived.items():
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                symbol = kind.derived_doc.get(name, name).partition(": ")[0]
+                return f"derived number {name} ({symbol}) = {value!r} is not finite"
+    cells = derived.get("cells")
+    if cells is not None and cells > MAX_CELLS:
+        return f"{cells:.3g} grid cells; allowed: at most 2**60 (what numpy can address)"
+    steps = derived.get("dem_steps")
+    if steps is not None and steps > CLOCK_STEPS:
+        return f"{steps:.3g} DEM steps to t_end; allowed: at most 2**52 (a float64 clock)"
+    run = config.sections.get("run")
+    if run is not None and "t_end" in run and "dt_max" in run:
+        steps = run["t_end"] / run["dt_max"]
+        if steps > CLOCK_STEPS:
+            return (f"run.t_end = {run['t_end']!r}: at least t_end/dt_max = {steps:.3g} time steps;"
+                    " allowed: at most 2**52 (a float64 clock)")
+    return derived
+
+
+def _culprit(kind: Any, raw: Mapping[str, Any], problem: str) -> str:
+    """``"section.key = value: "`` for the given key whose value causes ``problem``: the first,
+    most extreme value first, that when put back to its default (1 for a required number) gives a
+    config whose derived numbers are sound; ``""`` when no single key does."""
+    if problem.startswith("run.t_end = "):
+        return ""
+    candidates = []
+    for section in kind.sections:
+        table = raw.get(section.name, {})
+        for key in section.keys:
+            value = table.get(key.name)
+            numbers = value if isinstance(value, list) else [value]
+            numbers = [abs(float(v)) for v in numbers
+                       if isinstance(v, (int, float)) and not isinstance(v, bool)]
+            if numbers:
+                size = max(abs(math.log10(v)) if 0 < v < math.inf else math.inf for v in numbers)
+                candidates.append((size, section, key))
+    candidates.sort(key=lambda c: -c[0])
+    for _, section, key in candidates:
+        default = key.default
+        if default is REQUIRED:
+            if key.type not in (int, float) or key.length is not None:
+                continue
+            default = key.type(1)
+        changed = {name: dict(table) for name, table in raw.items()}
+        changed.setdefault(section.name, {})
+        changed[section.name].pop(key.name, None)
+        if key.default is REQUIRED:
+            changed[section.name][key.name] = default
+        try:
+            _from_dict(changed, "", None, "config", attribute=False)
+        except ConfigError:
+            continue
+        return f"{section.name}.{key.name} = {raw[section.name][key.name]!r}: "
+    return ""
 
 
 def load_config(path: str | Path) -> Config:
     """Read, parse and validate a TOML config file."""
     p = Path(path)
     try:
-        text = p.read_text()
+        data = p.read_bytes()
     except FileNotFoundError:
         raise ConfigError(f"{p}: no such config file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{p}: is a folder, not a config file") from None
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        # TOML is UTF-8 text; anything else is a binary or mis-encoded file
+        raise ConfigError(
+            f"{p}: not a TOML config file (not UTF-8 text: byte 0x{data[exc.start]:02x} at "
+            f"offset {exc.start})"
+        ) from None
     return loads_config(text, path=str(p))
 
 

@@ -39,6 +39,7 @@ the normal wall face is 0. With ghosts filled, every stencil loop is branch-free
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +67,13 @@ class Grid:
     def __post_init__(self) -> None:
         if len(self.cells) != 3 or any(int(n) < 1 for n in self.cells):
             raise ConfigError(f"grid cells = {self.cells!r}: expected three positive integers")
+        from bedload.config import grid_size_problem
+
+        # a scene that builds its grid from keys without a derived cell count meets it here,
+        # before any array is allocated
+        problem = grid_size_problem(math.prod(int(n) for n in self.cells))
+        if problem is not None:
+            raise ConfigError(f"grid cells = {self.cells!r}: {problem}")
         if not (self.dx > 0 and np.isfinite(self.dx)):
             raise ConfigError(f"grid spacing dx = {self.dx!r}: expected a positive number")
         for a in range(3):
