@@ -28,9 +28,16 @@ __all__ = ["Config", "__version__", "build_simulation", "load_config", "open_run
 
 def build_simulation(config: Config) -> Simulation:
     """The ``Simulation`` that ``bedload run`` would execute for ``config``."""
+    import json
+
+    from bedload.config import config_values
     from bedload.scenes import get_kind
 
-    return get_kind(config.kind).build_simulation(config)
+    simulation = get_kind(config.kind).build_simulation(config)
+    # what a resume checks against (`bedload run --resume`, docs/hdf5.md)
+    simulation.checkpoint_metadata.update(
+        scene_kind=config.kind, config_values=json.dumps(config_values(config)))
+    return simulation
 
 
 def open_run(path: Any) -> Any:

@@ -53,6 +53,12 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     p.add_argument("config", metavar="CONFIG", help="TOML config file")
     p.add_argument("--resume", metavar="CHECKPOINT", help="continue from this checkpoint")
     p.add_argument("-o", "--output", metavar="RUN.h5", help="run file (default: from config)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing run file and checkpoint (a resume appends to its "
+                   "own run file without this)")
+    p.add_argument("--allow-config-change", action="store_true",
+                   help="resume although keys that change the physics differ from the "
+                   "checkpoint's config (the changes are recorded in the run file)")
 
     wanted = argv[0] if argv else None
     for name, (_, help_text) in STAGE_COMMANDS.items():
@@ -94,11 +100,55 @@ def cmd_run(args: argparse.Namespace) -> int:
         config = config.replace(run={"output": args.output})
     check_machine(config)
     try:
-        simulation = build_simulation(config)
+        simulation = build_simulation(config)  # refuses configs measured unstable; writes nothing
     except ConfigError as exc:
         raise ConfigError(_in_file(args.config, str(exc))) from None
+    _check_outputs(config, args)
+    simulation.config_changes = _resume_changes(config, args) if args.resume else []
     simulation.run(resume=args.resume)
     return 0
+
+
+def _check_outputs(config: Any, args: argparse.Namespace) -> None:
+    """A fresh run neither writes into a folder nor replaces a run file or checkpoint without
+    ``--overwrite``; a resume appends to its own run file."""
+    from bedload.io.paths import output_path
+    from bedload.scenes._common import checkpointing
+
+    fresh = args.resume is None
+    output_path(config["run"]["output"], "run file", args.overwrite or not fresh)
+    checkpoint = checkpointing(config).get("checkpoint_path")
+    if checkpoint is not None:
+        output_path(checkpoint, "checkpoint", args.overwrite or not fresh)
+
+
+def _resume_changes(config: Any, args: argparse.Namespace) -> list[dict[str, Any]]:
+    """Refuse a checkpoint of another scene kind, and one whose config differs from ``config``
+    in a key that changes the physics unless ``--allow-config-change``; the changes allowed,
+    as ``{"key", "old", "new", "time"}`` records for the run file."""
+    import json
+
+    from bedload.config import config_values, physical_changes
+    from bedload.errors import RunFileError
+    from bedload.io.checkpoint import checkpoint_attributes
+
+    attrs = checkpoint_attributes(args.resume)
+    kind = attrs.get("scene_kind")
+    if kind is not None and kind != config.kind:
+        raise RunFileError(f"{args.resume}: checkpoint of a {kind!r} scene; {args.config} "
+                           f"describes a {config.kind!r} scene")
+    stored = attrs.get("config_values")
+    if stored is None:  # a checkpoint written without bedload.build_simulation
+        return []
+    changes = physical_changes(json.loads(stored), config_values(config))
+    if changes and not args.allow_config_change:
+        key, old, new = changes[0]
+        more = f" (and {len(changes) - 1} more)" if len(changes) > 1 else ""
+        raise ConfigError(
+            f"{args.config}: {key} = {new!r} differs from the checkpoint's {old!r}{more}; "
+            f"resuming {args.resume} would change the physics of the run (give "
+            "--allow-config-change to resume anyway; the change is recorded in the run file)")
+    return [{"key": k, "old": o, "new": n, "time": attrs["time"]} for k, o, n in changes]
 
 
 def _in_file(path: str, message: str) -> str:

@@ -238,6 +238,29 @@ SCENE_SECTION = Section(
 )
 
 
+RESUME_HARMLESS = frozenset({
+    "scene.description", "run.t_end", "run.threads", "run.output", "run.snapshot_interval",
+    "run.series_interval", "run.fields_interval", "run.checkpoint_interval",
+})
+"""Keys a resumed run may change without ``--allow-config-change``: where it stops, where and
+how often it writes, how many threads it uses. Every other key (cfl, dt_max and seed too) can
+change the computed state."""
+
+
+def config_values(config: Config) -> dict[str, Any]:
+    """Every key of ``config`` as ``"section.key" -> value`` (lists for list keys; JSON-able)."""
+    return {f"{name}.{key}": list(value) if isinstance(value, tuple) else value
+            for name, section in config.sections.items() for key, value in section.items()}
+
+
+def physical_changes(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[tuple[str, Any, Any]]:
+    """``(key, old, new)`` for every key outside ``RESUME_HARMLESS`` whose value differs between
+    two ``config_values`` (a key missing on one side counts as ``None``), in ``new``'s order."""
+    keys = [*new, *(k for k in old if k not in new)]
+    return [(k, old.get(k), new.get(k)) for k in keys
+            if k not in RESUME_HARMLESS and old.get(k) != new.get(k)]
+
+
 def from_dict(raw: Mapping[str, Any], text: str = "", path: str | None = None) -> Config:
     """Validate a parsed TOML document against the schema of its scene kind; every
     ``ConfigError`` names the file (``path``) and the key."""

@@ -26,11 +26,17 @@ def main(args: argparse.Namespace) -> int:
     path = Path(args.target)
     if not path.is_file():
         raise BedloadError(f"{path}: {'not a file' if path.exists() else 'no such file'}")
-    if _is_hdf5(path):
+    if path.stat().st_size == 0:
+        raise BedloadError(f"{path}: empty file, neither a config nor a run file")
+    if _is_hdf5(path) or path.suffix.lower() in HDF5_SUFFIXES:
         print(run_file_text(path))
     else:
         print(config_text(load_config(path)))
     return 0
+
+
+HDF5_SUFFIXES = (".h5", ".hdf5")
+"""Names read as HDF5 even without the signature (so a broken one is not parsed as TOML)."""
 
 
 def _is_hdf5(path: Path) -> bool:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from bedload.errors import BedloadError, SimulationBlowup
+from bedload.errors import BedloadError, RunFileError, SimulationBlowup
 from bedload.progress import Progress
 
 
@@ -115,6 +115,12 @@ class Simulation:
         self.show_progress = True
         """Report progress (``bedload.progress``) while running; the model may add its own
         fields through an optional ``progress_fields() -> dict``."""
+        self.checkpoint_metadata: dict[str, Any] = {}
+        """Root attributes every checkpoint gets (``bedload.build_simulation``: the scene kind
+        and the config's values, which a resume compares with its own)."""
+        self.config_changes: list[dict[str, Any]] = []
+        """Config changes a resume was allowed to make (``bedload run --allow-config-change``);
+        the run-file writer records them when it reopens the file."""
         self.time_unit = "time unit"
         """Name of the scene's time unit in progress lines (e.g. ``1/Γ̇``)."""
         if self.checkpoint_path is not None and checkpoint_interval:
@@ -216,7 +222,7 @@ class Simulation:
             raise BedloadError("no checkpoint path configured")
         for hook in self.before_checkpoint:
             hook(self)
-        save_checkpoint(target, self.state())
+        save_checkpoint(target, self.state(), self.checkpoint_metadata)
         self.last_good_checkpoint = target
         return target
 
@@ -224,9 +230,16 @@ class Simulation:
         from bedload.io.checkpoint import load_checkpoint
 
         state = load_checkpoint(path)
-        self.model.load_state(state["model"])
-        self.model.time = float(state["simulation"]["time"])
-        self.model.iteration = int(state["simulation"]["iteration"])
+        try:
+            self.model.load_state(state["model"])
+            self.model.time = float(state["simulation"]["time"])
+            self.model.iteration = int(state["simulation"]["iteration"])
+        except (KeyError, IndexError, TypeError, ValueError) as exc:
+            # a checkpoint of another scene (kind or size) lacks or misshapes this model's state
+            raise RunFileError(
+                f"{path}: checkpoint does not hold the state of this scene "
+                f"({type(exc).__name__}: {exc})"
+            ) from None
         for cb in self.callbacks:
             if cb.name in state["simulation"]["schedules"]:
                 cb.schedule.next_time = float(state["simulation"]["schedules"][cb.name])

@@ -26,7 +26,7 @@ import h5py
 import numpy as np
 
 from bedload.errors import RunFileError
-from bedload.io.hdf5 import open_hdf5
+from bedload.io.hdf5 import describe, open_hdf5
 
 FORMAT = "bedload-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -62,7 +62,7 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     with open_hdf5(path, "checkpoint") as f:
         if f.attrs.get("format") != FORMAT:
-            raise RunFileError(f"{path}: not a bedload checkpoint (no format = {FORMAT!r})")
+            raise RunFileError(f"{path}: {describe(f)}, not a bedload checkpoint")
         version = int(f.attrs.get("checkpoint_version", -1))
         if version != CHECKPOINT_VERSION:
             raise RunFileError(
@@ -77,6 +77,21 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
         if digest.hexdigest() != f.attrs.get("checksum"):
             raise RunFileError(f"{path}: corrupt checkpoint (checksum mismatch)")
     return state
+
+
+def checkpoint_attributes(path: str | Path) -> dict[str, Any]:
+    """Root attributes of a checkpoint (``scene_kind``, ``config_values`` where the writer gave
+    them) and its simulation time, without reading the state."""
+    path = Path(path)
+    with open_hdf5(path, "checkpoint") as f:
+        if f.attrs.get("format") != FORMAT:
+            raise RunFileError(f"{path}: {describe(f)}, not a bedload checkpoint")
+        attrs = {k: v.decode() if isinstance(v, bytes) else v for k, v in f.attrs.items()}
+        try:
+            attrs["time"] = float(f["simulation/time"][()])
+        except (KeyError, OSError, TypeError, ValueError):
+            attrs["time"] = float("nan")
+    return attrs
 
 
 def _fsync(path: Path) -> None:

@@ -37,7 +37,7 @@ def open_hdf5(path: str | Path, what: str = "file") -> h5py.File:
         raise RunFileError(f"{path}: not an HDF5 file, so not a bedload {what}")
     try:
         return h5py.File(path, "r")
-    except OSError as exc:
+    except (OSError, RuntimeError) as exc:  # garbage after the signature can give either
         message = str(exc)
     if "already open for write" in message or "lock" in message:
         stored = _stored_end_of_file(head)
@@ -49,11 +49,32 @@ def open_hdf5(path: str | Path, what: str = "file") -> h5py.File:
             )
         try:
             return h5py.File(path, "r", swmr=True)
-        except OSError as exc:
+        except (OSError, RuntimeError) as exc:
             message = str(exc)
     if "truncated" in message:
         raise RunFileError(f"{path}: truncated {what} ({message.split('(', 1)[-1].rstrip(')')})")
     raise RunFileError(f"{path}: corrupt {what} ({message})")
+
+
+FORMATS = {
+    "bedload-run": ("format", "a bedload run file (`bedload run`)"),
+    "bedload-checkpoint": ("format", "a bedload checkpoint (`bedload run --resume`)"),
+    "bedload-profiles": ("kind", "a bedload profiles file (`bedload upscale`)"),
+}
+"""Root attribute value -> (attribute, what the file is): the HDF5 files bedload writes."""
+
+
+def describe(file: h5py.File) -> str:
+    """What an open HDF5 file is, for messages that refuse it ("an empty HDF5 file" ...)."""
+    for value, (attribute, text) in FORMATS.items():
+        stored = file.attrs.get(attribute)
+        if isinstance(stored, bytes):
+            stored = stored.decode(errors="replace")
+        if stored == value:
+            return text
+    if not len(file) and not len(file.attrs):
+        return "an empty HDF5 file"
+    return "an HDF5 file that bedload did not write"
 
 
 def _stored_end_of_file(head: bytes) -> int | None:

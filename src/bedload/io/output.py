@@ -50,7 +50,8 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
         if output["writer"] is None:
             if sim.model.iteration > 0 and sim.last_good_checkpoint is not None:
                 time = float(load_checkpoint(sim.last_good_checkpoint)["simulation"]["time"])
-                output["writer"] = RunWriter.resume(run["output"], time)
+                output["writer"] = RunWriter.resume(run["output"], time,
+                                                    config_changes=sim.config_changes)
             else:
                 output["writer"] = RunWriter.create(
                     run["output"], attrs=run_attributes(config),

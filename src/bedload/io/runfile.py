@@ -34,7 +34,7 @@ import h5py
 import numpy as np
 
 from bedload.errors import RunFileError
-from bedload.io.hdf5 import open_hdf5
+from bedload.io.hdf5 import describe, open_hdf5
 
 FORMAT = "bedload-run"
 SCHEMA_VERSION = 1
@@ -147,8 +147,11 @@ class RunWriter:
         return cls(f, path, layout)
 
     @classmethod
-    def resume(cls, path: str | Path, time: float) -> RunWriter:
-        """Reopen ``path`` for appending, dropping every entry later than ``time``."""
+    def resume(cls, path: str | Path, time: float,
+               config_changes: Sequence[Mapping[str, Any]] = ()) -> RunWriter:
+        """Reopen ``path`` for appending, dropping every entry later than ``time``;
+        ``config_changes`` (``{"key", "old", "new", "time"}`` each) are added to the root
+        attribute ``config_changes`` (a JSON list; ``config_text`` stays the first run's)."""
         path = Path(path)
         tmp = path.with_name(f".{path.name}.resume-{os.getpid()}")
         with open_run(path) as run:
@@ -161,6 +164,9 @@ class RunWriter:
             for key in ("format", "schema_version", "layout"):
                 attrs.pop(key, None)
             attrs["resumed_at"] = float(time)
+            if config_changes:
+                earlier = json.loads(attrs.get("config_changes", "[]"))
+                attrs["config_changes"] = json.dumps([*earlier, *map(dict, config_changes)])
             writer = cls.create(
                 tmp, attrs=attrs, scales=run.scales, geometry=run.geometry, derived=run.derived,
                 static={n: run.dataset(n)[()] for n in layout["static"]},
@@ -444,7 +450,7 @@ def open_run(path: str | Path) -> RunFile:
     try:
         fmt = _plain(f.attrs.get("format"))
         if fmt != FORMAT:
-            raise RunFileError(f"{path}: HDF5 file but not a bedload run file (no format = {FORMAT!r})")
+            raise RunFileError(f"{path}: {describe(f)}, not a bedload run file")
         version = int(f.attrs.get("schema_version", -1))
         if version > SCHEMA_VERSION or version < 1:
             raise RunFileError(

@@ -31,6 +31,8 @@ def main(args: argparse.Namespace) -> int:
     for p in paths:
         if not p.exists():
             raise BedloadError(f"{p}: no such file")
+        if p.is_dir():
+            raise BedloadError(f"{p}: is a folder, not a run, profiles or fits file")
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     for written in families[args.family].draw(paths, out):

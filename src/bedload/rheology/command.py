@@ -117,6 +117,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="PROFILES.h5", help="profiles files")
     parser.add_argument("-o", "--output", default="fits.json", metavar="FITS.json",
                         help="fits file to write (default: fits.json)")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing fits file")
     windows = [
         ("--beta-phi", fits.BETA_PHI, "phi window of the beta fit"),
         ("--phi-m-phi", fits.PHI_M_PHI, "phi window of the Krieger-Dougherty phi_m fit"),
@@ -134,13 +135,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from bedload.io.paths import output_path
+
+    out = output_path(args.output, "fits file", args.overwrite)
     settings = FitSettings(
         tuple(args.beta_phi), tuple(args.phi_m_phi), tuple(args.granular_phi),
         tuple(args.granular_k), args.correlation_length, args.keep_going,
     )
     cases = [read_profiles(f) for f in args.files]
     result = fit_cases(cases, settings)
-    out = Path(args.output)
     out.write_text(json.dumps(result, indent=1, allow_nan=False) + "\n")
     for case in result["cases"]:
         print(f"{case['source']} (Re_p = {case['Re_p']:g}, theta = {case['theta']:g}):")

@@ -102,18 +102,20 @@ def read_profiles(path: str | Path) -> Profiles:
     """Read a profiles HDF5 file (root datasets on ``y``, root attrs)."""
     import h5py
 
+    from bedload.io.hdf5 import describe, open_hdf5
+
     path = Path(path)
     if not path.exists():
         raise RunFileError(f"{path}: no such file")
-    try:
-        with h5py.File(path, "r") as f:
-            if "y" not in f:
-                raise RunFileError(f"{path}: not a profiles file (no dataset 'y')")
+    with open_hdf5(path, "profiles file") as f:
+        if "y" not in f:
+            raise RunFileError(f"{path}: {describe(f)}, not a profiles file (no dataset 'y')")
+        try:
             raw = {name: f[name][()] for name in f
                    if isinstance(f[name], h5py.Dataset) and name != "y"}
             return make_profiles(str(path), f["y"][()], raw, dict(f.attrs))
-    except OSError as exc:
-        raise RunFileError(f"{path}: cannot read as HDF5 ({exc})") from None
+        except (OSError, RuntimeError) as exc:
+            raise RunFileError(f"{path}: corrupt profiles file ({exc})") from None
 
 
 def write_profiles(path: str | Path, y: np.ndarray, variables: dict[str, np.ndarray],

@@ -23,6 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "in the paper's window, else every snapshot in the window)")
     parser.add_argument("-o", "--output", metavar="PROFILES.h5", default=None,
                         help="profiles file (default: RUN_profiles_hgH.h5 beside the run)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing profiles file")
 
 
 def default_output(run: Path, hg: float | None) -> Path:
@@ -31,10 +33,12 @@ def default_output(run: Path, hg: float | None) -> Path:
 
 
 def main(args: argparse.Namespace) -> int:
+    from bedload.io.paths import output_path
     from bedload.upscale import upscale
 
     run = Path(args.run)
-    output = Path(args.output) if args.output else default_output(run, args.hg)
+    output = output_path(args.output or default_output(run, args.hg), "profiles file",
+                         args.overwrite)
     ds = upscale(run, hg=args.hg, window=args.window, samples=args.samples, output=output)
     a = ds.attrs
     print(f"upscaled {run} with h_g = {a['hg']:g} over [{a['t0']:g}, {a['t1']:g}] "
