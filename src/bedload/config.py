@@ -55,11 +55,17 @@ def machine_memory() -> int | None:
         return None
 
 
-def grid_size_problem(cells: float | int) -> str | None:
+def _cell_count_problem(cells: float) -> str | None:
+    if cells <= MAX_CELLS:
+        return None
+    shown = f"{float(cells):.3g}" if cells < 1e300 else "more than 1e300"
+    return f"{shown} grid cells; allowed: at most 2**60 (what numpy can address)"
+
+
+def grid_size_problem(cells: float) -> str | None:
     """Why a grid of ``cells`` cells cannot be run on this machine, or ``None`` if it can be."""
-    if not cells <= MAX_CELLS:
-        shown = f"{float(cells):.3g}" if cells < 1e300 else "more than 1e300"
-        return f"{shown} grid cells; allowed: at most 2**60 (what numpy can address)"
+    if (problem := _cell_count_problem(cells)) is not None:
+        return problem
     memory = machine_memory()
     if memory is not None and cells * BYTES_PER_CELL > memory:
         return (f"{cells:.3g} grid cells need at least {cells * BYTES_PER_CELL / 2**30:.3g} GiB "
@@ -336,13 +342,13 @@ def _derive_problem(kind: Any, config: Config) -> dict[str, float] | str:
     except (ArithmeticError, ValueError) as exc:
         return f"the derived numbers cannot be computed ({type(exc).__name__}: {exc})"
     for name, value in derived.items():
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            if not math.isfinite(value):
-                symbol = kind.derived_doc.get(name, name).partition(": ")[0]
-                return f"derived number {name} ({symbol}) = {value!r} is not finite"
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if number and not math.isfinite(value):
+            symbol = kind.derived_doc.get(name, name).partition(": ")[0]
+            return f"derived number {name} ({symbol}) = {value!r} is not finite"
     cells = derived.get("cells")
-    if cells is not None and cells > MAX_CELLS:
-        return f"{cells:.3g} grid cells; allowed: at most 2**60 (what numpy can address)"
+    if cells is not None and (problem := _cell_count_problem(cells)) is not None:
+        return problem
     steps = derived.get("dem_steps")
     if steps is not None and steps > CLOCK_STEPS:
         return f"{steps:.3g} DEM steps to t_end; allowed: at most 2**52 (a float64 clock)"
