@@ -182,15 +182,20 @@ def _write_json(path: Path, value: Any) -> None:
 def upscale_all(paths: Paths, hgs: tuple[float, ...], window: tuple[float, float],
                 samples: int) -> dict[float, Path]:
     """Profiles files at every h_g over ``window`` (at most ``samples`` snapshots, fewer when the
-    window holds fewer)."""
+    window holds fewer); an h_g below the run's grid spacing (d/10 at d/Δx = 5) is left out
+    with a log line, as ``upscale`` refuses it."""
     from bedload.io.runfile import open_run
     from bedload.upscale.pipeline import upscale
 
     with open_run(paths.run) as run:
         times = run.snapshot_times
+        dy = float(run.geometry["dx"])
     inside = int(np.sum((times >= window[0] - 1e-9) & (times <= window[1] + 1e-9)))
     out = {}
     for hg in hgs:
+        if hg < dy * (1 - 1e-9):
+            LOGGER.info(f"h_g = {hg:g} d left out: below the grid spacing {dy:g} d of the run")
+            continue
         target = paths.profiles(hg)
         clock = time.perf_counter()
         upscale(paths.run, hg=hg, window=window, samples=min(samples, inside), output=target)
