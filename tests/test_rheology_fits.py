@@ -200,7 +200,7 @@ def test_bad_files(tmp_path):
         read_profiles(tmp_path / "missing.h5")
     junk = tmp_path / "junk.h5"
     junk.write_text("not hdf5")
-    with pytest.raises(RunFileError, match="cannot read"):
+    with pytest.raises(RunFileError, match="not an HDF5 file, so not a bedload profiles file"):
         read_profiles(junk)
 
 
