@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bedload import build_simulation, load_config
 from bedload.cli import main
@@ -24,8 +25,6 @@ from bedload.rheology.profiles import write_profiles
 from bedload.rheology.synthetic import SyntheticTruth, synthetic_profiles
 from bedload.simulation import Simulation
 from bedload.upscale.synthetic import hydrostatic_bed
-
-from conftest import ROOT
 
 SIGNATURE = b"\x89HDF\r\n\x1a\n"
 

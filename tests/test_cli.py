@@ -7,12 +7,10 @@ import re
 import subprocess
 import sys
 
-import numpy as np
 import pytest
+from conftest import BEDLOAD_MINIMAL, ROOT
 
 from bedload.cli import main
-
-from conftest import BEDLOAD_MINIMAL, ROOT
 
 SUBCOMMANDS = ["run", "upscale", "fit", "plot", "validate", "bench", "info"]
 

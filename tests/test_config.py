@@ -7,11 +7,10 @@ import re
 import tomllib
 
 import pytest
+from conftest import BEDLOAD_MINIMAL, ROOT
 
 from bedload.config import load_config, loads_config
 from bedload.errors import ConfigError
-
-from conftest import BEDLOAD_MINIMAL, ROOT
 
 
 def error_of(text: str) -> str:

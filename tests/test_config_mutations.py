@@ -20,13 +20,12 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import ROOT
 
 from bedload.cli import main
 from bedload.config import load_config
 from bedload.errors import ConfigError
 from bedload.scenes import all_kinds
-
-from conftest import ROOT
 
 SEED = 19
 RANDOM_MUTATIONS_PER_CONFIG = 12

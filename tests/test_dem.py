@@ -50,7 +50,7 @@ def test_neighbour_list_is_complete_and_never_misses_a_contact() -> None:
     rng = np.random.default_rng(3)
     system = packing.loose_bed(80, 4.0, 4.0, LAW, 2.5, rng, solid_fraction=0.3)
     p, nb = system.particles, system.neighbours
-    listed = set(zip(nb.i[: nb.count[0]].tolist(), nb.j[: nb.count[0]].tolist()))
+    listed = set(zip(nb.i[: nb.count[0]].tolist(), nb.j[: nb.count[0]].tolist(), strict=False))
     assert listed == _brute_force_pairs(p.position, p.radius, p.kind, 4.0, nb.skin)
     # move every grain by just under half the skin: every pair now closer than contact
     # distance must already be listed (the rebuild rule's guarantee)
@@ -65,7 +65,7 @@ def test_fall_and_rebuild_keep_every_contact() -> None:
     system.advance(4.0)
     assert system.counters[1] > 1
     p, nb = system.particles, system.neighbours
-    listed = set(zip(nb.i[: nb.count[0]].tolist(), nb.j[: nb.count[0]].tolist()))
+    listed = set(zip(nb.i[: nb.count[0]].tolist(), nb.j[: nb.count[0]].tolist(), strict=False))
     wrapped = p.position.copy()
     wrapped[:, [0, 2]] %= 4.0
     assert _brute_force_pairs(wrapped, p.radius, p.kind, 4.0, 0.0) <= listed
@@ -200,7 +200,7 @@ def test_hold_and_release_a_bed() -> None:
     assert np.array_equal(system.particles.position, before)
     system.set_kind(kinds)
     listed = set(zip(system.neighbours.i[: system.neighbours.count[0]].tolist(),
-                     system.neighbours.j[: system.neighbours.count[0]].tolist()))
+                     system.neighbours.j[: system.neighbours.count[0]].tolist(), strict=False))
     p = system.particles
     assert _brute_force_pairs(p.position, p.radius, p.kind, 4.0, 0.0) <= listed
     system.advance(0.5)
@@ -246,7 +246,7 @@ def test_settle_reaches_static_equilibrium_and_switches_the_damping_off() -> Non
     moment, contacts = system.contact_moment()
     p = system.particles
     net = p.mass[:, None] * system.gravity
-    for (i, j), f in zip(contacts["pairs"], contacts["force"]):
+    for (i, j), f in zip(contacts["pairs"], contacts["force"], strict=False):
         net[i] += f
         if j >= 0:
             net[j] -= f

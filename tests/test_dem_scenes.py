@@ -54,7 +54,7 @@ def test_small_bed_settles_and_is_saved(tmp_path: Path) -> None:
         mass = 2.5 * np.pi / 6 * f["particles/diameter"][:] ** 3
         net = np.zeros((n, 3))
         net[:, 1] -= mass
-        for (i, j), force in zip(f["contacts/pairs"][last], f["contacts/force"][last]):
+        for (i, j), force in zip(f["contacts/pairs"][last], f["contacts/force"][last], strict=False):
             net[i] += force
             if j >= 0:
                 net[j] -= force

@@ -60,7 +60,7 @@ def _second_difference(kind: str, n: int) -> np.ndarray:
 def test_transform_solver_matches_dense_matrix(kinds, s, c):
     cells = (6, 5, 4)
     solver = TransformSolver(cells, kinds)
-    ops1 = [_second_difference(k, n) for k, n in zip(kinds, cells)]
+    ops1 = [_second_difference(k, n) for k, n in zip(kinds, cells, strict=False)]
     eye = [np.eye(a.shape[0]) for a in ops1]
     lap = (
         np.kron(np.kron(ops1[0], eye[1]), eye[2])
@@ -82,7 +82,6 @@ def _couette_grid(n=(6, 8, 4), speed=1.0):
 def test_tridiagonal_sweep_with_one_factorisation_equals_the_per_mode_sweep():
     # the physical-space path (one pivot per row, hoisted) against the per-mode path given the
     # same factorisation for every column, with wall terms and a force
-    from bedload.fluid import _kernels as K
     from bedload.fluid.direct import TridiagonalY
 
     rng = np.random.default_rng(5)
@@ -163,7 +162,7 @@ def test_substep_api_reproduces_time_step_bitwise():
         rhs = b.explicit_rhs(k, 0.01)
         b.project(b.viscous_solve(rhs, k, 0.01), k, 0.01)
     b.end_step(0.01)
-    for x, y in zip(a.velocity, b.velocity):
+    for x, y in zip(a.velocity, b.velocity, strict=False):
         np.testing.assert_array_equal(x, y)
     assert a.time == b.time and a.iteration == b.iteration
 
@@ -201,7 +200,7 @@ def test_state_round_trip_restarts_bit_for_bit():
     three.load_state(state)
     for _ in range(3):
         three.time_step(three.stable_dt())
-    for x, y in zip([*one.velocity, one.pressure], [*three.velocity, three.pressure]):
+    for x, y in zip([*one.velocity, one.pressure], [*three.velocity, three.pressure], strict=False):
         np.testing.assert_array_equal(x, y)
 
 
@@ -318,7 +317,7 @@ def test_couette_scene_resumes_bit_for_bit(tmp_path):
     rest = get_kind("couette").build_simulation(other)
     rest.run(resume=tmp_path / "b.chk.h5")
     assert rest.model.iteration == whole.model.iteration
-    for a, b in zip(whole.model.velocity, rest.model.velocity):
+    for a, b in zip(whole.model.velocity, rest.model.velocity, strict=False):
         np.testing.assert_array_equal(a, b)
     from bedload.io.runfile import open_run
 

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from bedload.ibm import ForcingSums, ImmersedBoundary, Lubrication, NodeSet, build_markers, solid_fraction
-from bedload.ibm import _kernels
+from bedload.ibm import (
+    ForcingSums,
+    ImmersedBoundary,
+    Lubrication,
+    NodeSet,
+    _kernels,
+    build_markers,
+    solid_fraction,
+)
 from bedload.ibm.boundary import FieldMoments
 from bedload.ibm.loads import hydrodynamic_loads
 

@@ -122,7 +122,7 @@ def test_results_do_not_depend_on_the_particle_chunks(forced):
         again = [np.zeros(s) for s in ib.shapes[:3]]
         other = ForcingSums.zeros(4)
         ib.add_forcing(fields, velocity, omega, 0.01, again, other)
-        assert all(np.array_equal(a, b) for a, b in zip(force, again))
+        assert all(np.array_equal(a, b) for a, b in zip(force, again, strict=False))
         assert np.array_equal(sums.force, other.force) and np.array_equal(sums.moment, other.moment)
         again_moments = ib.field_moments(fields)
         assert np.array_equal(moments.integral, again_moments.integral)
@@ -134,6 +134,6 @@ def test_balanced_chunks_split_the_work_evenly_in_order():
     work = np.array([376, 422, 339, 427, 356, 756, 755, 760, 751, 10, 0, 0])
     bounds = balanced_chunks(work, 2)
     assert bounds[0] == 0 and bounds[-1] == work.size and np.all(np.diff(bounds) >= 0)
-    halves = [work[a:b].sum() for a, b in zip(bounds[:-1], bounds[1:])]
+    halves = [work[a:b].sum() for a, b in zip(bounds[:-1], bounds[1:], strict=False)]
     assert abs(halves[0] - halves[1]) <= work.max()
     assert list(balanced_chunks(np.zeros(0, np.int64), 3)) == [0, 0, 0, 0]

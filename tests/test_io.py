@@ -14,12 +14,11 @@ import time
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bedload.errors import RunFileError
 from bedload.io.checkpoint import load_checkpoint, save_checkpoint
 from bedload.io.runfile import RunWriter, open_run
-
-from conftest import ROOT
 
 N = 6
 NY = 8
@@ -251,7 +250,7 @@ def assert_same(a, b, where="state"):
             assert_same(a[k], b[k], f"{where}/{k}")
     elif isinstance(a, (list, tuple)):
         assert len(a) == len(b), where
-        for i, (x, y) in enumerate(zip(a, b)):
+        for i, (x, y) in enumerate(zip(a, b, strict=False)):
             assert_same(x, y, f"{where}/{i}")
     elif isinstance(a, (np.ndarray, np.generic)):
         assert a.dtype == b.dtype and a.shape == b.shape, where

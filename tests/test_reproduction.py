@@ -5,15 +5,14 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from bedload.cli import main
 from bedload.reproduction.cases import CASES
-from bedload.reproduction.pipeline import flux_plateau, reproduce
+from bedload.reproduction.pipeline import flux_plateau
 from bedload.reproduction.report import write_report
 from bedload.validation import compare, write_records
-
-import numpy as np
 
 CASE = CASES["rep1_theta067_dx5"]
 

@@ -38,7 +38,7 @@ def test_fit_writes_the_documented_layout(fits_file):
     assert data["format"] == "bedload-fits" and data["version"] == 1
     assert data["confidence"] == 0.95
     assert len(data["cases"]) == len(CASES)
-    for case, (re_p, theta) in zip(data["cases"], CASES):
+    for case, (re_p, theta) in zip(data["cases"], CASES, strict=False):
         assert (case["Re_p"], case["theta"]) == (re_p, theta)
         assert set(case["fits"]) == {"beta", "phi_m", "phi_k", "mu_k"}
         beta = case["fits"]["beta"]

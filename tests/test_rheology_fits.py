@@ -100,7 +100,7 @@ def test_static_zone_and_walls_are_excluded():
     garbage = {name: np.where(hidden, np.nan, p.get(name))
                for name in ("phi", "eta_eq_f", "eta_eq_m", "K", "mu_eq_p")}
     spoiled = _replace(p, **garbage)
-    for fit, ref in zip(CASE_FITS, reference):
+    for fit, ref in zip(CASE_FITS, reference, strict=False):
         result = fit(spoiled)
         for name in ref.parameters:
             assert result[name].value == ref[name].value

@@ -60,7 +60,7 @@ def test_callbacks_fire_on_schedule_and_stop_time_is_hit():
     sim.run()
     assert sim.model.time == pytest.approx(1.05, rel=1e-14)
     assert steps[0] == 0.0 and steps[-1] == sim.model.time
-    assert all(b > a for a, b in zip(steps, steps[1:]))
+    assert all(b > a for a, b in zip(steps, steps[1:], strict=False))
     assert max(np.diff(steps)) <= 0.1 + 1e-15
     # an interval schedule fires at the first step at or after each multiple of its interval
     expected = [min(t for t in steps if t >= k * 0.25 - 1e-12) for k in range(5)]

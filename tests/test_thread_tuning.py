@@ -102,6 +102,6 @@ def test_switching_threads_every_step_changes_no_bit(tmp_path):
     one, switching = results["one"], results["switching"]
     np.testing.assert_array_equal(switching[0], one[0])
     np.testing.assert_array_equal(switching[1], one[1])
-    for a, b in zip(switching[2], one[2]):
+    for a, b in zip(switching[2], one[2], strict=False):
         np.testing.assert_array_equal(a, b)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

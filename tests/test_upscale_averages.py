@@ -28,10 +28,11 @@ def norm(y, hg):
 
 def expected_phi(y, heights, diameters, hg):
     total = 0.0
-    for yp, dp in zip(heights, diameters):
+    for yp, dp in zip(heights, diameters, strict=False):
         r = 0.5 * dp
         lo, hi = max(-r, -yp), min(r, LY - yp)
-        f = lambda s: math.pi * (r * r - s * s) * math.exp(-(((y - yp - s) / hg) ** 2))
+        def f(s, r=r, yp=yp):
+            return math.pi * (r * r - s * s) * math.exp(-(((y - yp - s) / hg) ** 2))
         total += quad(f, lo, hi, epsabs=1e-14, epsrel=1e-12)[0]
     return total / (LX * LZ * norm(y, hg))
 
@@ -71,7 +72,7 @@ def test_n_counts_mobile_grains_exactly(tmp_path, hg):
     path = particles_run(tmp_path / "run.h5", HEIGHTS, DIAMETERS, MOBILE)
     ds = upscale(path, hg=hg, window=(0.0, 1.0))
     y = ds.y.values
-    want = sum(np.exp(-(((y - yp) / hg) ** 2)) for yp, m in zip(HEIGHTS, MOBILE) if m)
+    want = sum(np.exp(-(((y - yp) / hg) ** 2)) for yp, m in zip(HEIGHTS, MOBILE, strict=False) if m)
     want = want / (LX * LZ * np.array([norm(v, hg) for v in y]))
     np.testing.assert_allclose(ds.n.values, want, rtol=1e-12)
 

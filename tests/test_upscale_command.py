@@ -76,10 +76,13 @@ def test_figure_families_draw(run, tmp_path):
     out = tmp_path / "p.h5"
     upscale(run, hg=1.0, output=out)
     figs = tmp_path / "figs"
+    expected = 0
     for family, count in (("profiles", 1), ("flux", 1), ("balances", 4), ("hg-sensitivity", 1)):
         assert main(["plot", family, str(out), "-o", str(figs)]) == 0
+        expected += count
+        assert len(list(figs.glob("*.png"))) == expected, family
     written = sorted(figs.glob("*.png"))
-    assert len(written) == 7 and all(p.stat().st_size > 5000 for p in written)
+    assert all(p.stat().st_size > 5000 for p in written)
 
 
 def test_bench_scene_quick():

@@ -53,7 +53,7 @@ def load(seed):
     pairs = snap["contacts/pairs"].astype(int)
     diameter = static["particles/diameter"]
     net = np.zeros((len(diameter), 3))
-    for (i, j), force in zip(pairs, snap["contacts/force"]):
+    for (i, j), force in zip(pairs, snap["contacts/force"], strict=False):
         net[i] += force
         if j >= 0:
             net[j] -= force

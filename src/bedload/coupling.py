@@ -205,7 +205,7 @@ class CoupledModel:
 
     # ------------------------------------------------------------------ the time loop
     def time_step(self, dt: float) -> None:
-        fluid, dem, p = self.fluid, self.dem, self.dem.particles
+        fluid, p = self.fluid, self.dem.particles
         step_loads = HydroLoads.zeros(p.n)
         fluid.begin_step()
         after = None

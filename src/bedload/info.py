@@ -17,6 +17,7 @@ from typing import Any
 from bedload.config import Config, load_config
 from bedload.errors import BedloadError
 
+
 def main(args: argparse.Namespace) -> int:
     if args.kinds:
         print(kinds_text())

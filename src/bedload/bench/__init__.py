@@ -15,8 +15,8 @@ from __future__ import annotations
 import importlib
 import json
 import os
-import platform
 import pkgutil
+import platform
 import time
 from collections.abc import Callable
 from pathlib import Path

@@ -38,9 +38,10 @@ def run(quick: bool) -> list[dict[str, Any]]:
         generate_s = time.perf_counter() - start
         for hg, label in ((1.0, "150 snapshots, h_g = d"), (0.1, "150 snapshots, h_g = Δy")):
             window = (float(times[0]), float(times[-1]))
-            wall, _ = median_time(lambda: upscale(path, hg=hg, window=window), repeats)
+            wall, _ = median_time(lambda hg=hg, window=window: upscale(path, hg=hg, window=window),
+                                  repeats)
             ds = upscale(path, hg=hg, window=window)
-            write_s, _ = median_time(lambda: write_profiles(ds, Path(tmp) / "p.h5"), repeats)
+            write_s, _ = median_time(lambda ds=ds: write_profiles(ds, Path(tmp) / "p.h5"), repeats)
             total = wall + write_s
             out.append({
                 "scene": "upscale",

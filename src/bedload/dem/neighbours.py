@@ -49,7 +49,7 @@ class NeighbourList:
         if 2 * self.capacity > 64 * self.ref_pos.shape[0] + 64:
             raise SimulationBlowup("neighbour list overflow: grains overlap far too much")
         self._allocate(2 * self.capacity)
-        for new, was in zip((self.i, self.j, self.mstar, self.hist, self.state), old):
+        for new, was in zip((self.i, self.j, self.mstar, self.hist, self.state), old, strict=False):
             new[:m] = was[:m]
 
     def build(self, pos: np.ndarray, radius: np.ndarray, mass: np.ndarray, kind: np.ndarray,

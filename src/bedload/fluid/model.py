@@ -28,7 +28,15 @@ from bedload.errors import ConfigError
 from bedload.fluid import _kernels as K
 from bedload.fluid import operators as ops
 from bedload.fluid.stepper import (
-    ALPHA, GAMMA, ZETA, Projection, ViscousSolver, check_scheme, implicit_axes, unknown_bounds, viscous_dt_limit,
+    ALPHA,
+    GAMMA,
+    ZETA,
+    Projection,
+    ViscousSolver,
+    check_scheme,
+    implicit_axes,
+    unknown_bounds,
+    viscous_dt_limit,
 )
 from bedload.grid import Grid
 

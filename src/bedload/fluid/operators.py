@@ -11,7 +11,6 @@ import numpy as np
 from bedload.fluid import _kernels as K
 from bedload.grid import Grid
 
-
 _AXIS_FIRST = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
 
 

@@ -16,12 +16,11 @@ from bedload.config import Config, Key, Section
 from bedload.errors import ConfigError
 from bedload.fluid import operators as ops
 from bedload.fluid.model import FluidModel
-from bedload.fluid.stepper import SCHEMES, choose_scheme
-from bedload.fluid.stepper import viscous_dt_limit
+from bedload.fluid.stepper import SCHEMES, choose_scheme, viscous_dt_limit
 from bedload.grid import Grid
-from bedload.scenes import SceneKind
 from bedload.io.fields import cell_fields, field_layout
 from bedload.io.output import attach_run_output
+from bedload.scenes import SceneKind
 from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
 from bedload.simulation import Simulation
 

@@ -64,6 +64,7 @@ from numba import njit, prange, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+
 @intrinsic
 def _prefetch(typingctx, array, index):
     """Hint the cache to fetch ``array[index]`` (1-D; llvm.prefetch, a hint that never faults,

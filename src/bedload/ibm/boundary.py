@@ -66,7 +66,7 @@ class ImmersedBoundary:
         self.thickness = float(thickness)
         self.sets = (*velocity_nodes, centre_nodes)
         self._builders = [MarkerBuilder(nodes, shape, self.thickness)
-                          for nodes, shape in zip(self.sets, self.shapes)]
+                          for nodes, shape in zip(self.sets, self.shapes, strict=False)]
         self.markers: list[Markers] = []
         self._centre_markers: Markers | None = None
         self._alpha: list[np.ndarray] | None = None

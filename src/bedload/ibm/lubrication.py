@@ -53,7 +53,7 @@ class Lubrication:
             np.asarray(self.periodic, np.bool_), cutoff, subtract, out,
         )
         if self.walls is not None:
-            for wall, side in zip(self.walls, (1, -1)):
+            for wall, side in zip(self.walls, (1, -1), strict=False):
                 _kernels.wall_lubrication_forces(
                     positions, velocities, radii, 1, float(wall), side, self.viscosity,
                     self.roughness, cutoff, subtract, out,

@@ -234,7 +234,7 @@ def build_markers(nodes: NodeSet, centres: np.ndarray, radii: np.ndarray, thickn
     on an array of ``shape`` (default: the node counts plus the ghosts on both sides); the result
     owns its arrays."""
     if shape is None:
-        shape = tuple(c + 2 * g for c, g in zip(nodes.count, nodes.ghost))
+        shape = tuple(c + 2 * g for c, g in zip(nodes.count, nodes.ghost, strict=False))
     return MarkerBuilder(nodes, shape, thickness).build(centres, radii)
 
 

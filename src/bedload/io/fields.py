@@ -64,7 +64,7 @@ def write_xdmf(run_path: str | Path, times: np.ndarray, layout: dict[str, Any], 
             dims = tuple(dims)
             shape = dims[:3]
             kind = "Vector" if len(dims) == 4 else "Scalar"
-            start = " ".join(["%d" % index] + ["0"] * len(dims))
+            start = " ".join([f"{index:d}"] + ["0"] * len(dims))
             stride = " ".join(["1"] * (len(dims) + 1))
             extent = " ".join(["1", *map(str, dims)])
             full = " ".join([str(count), *map(str, dims)])

@@ -276,10 +276,10 @@ def draw_mixture_models(paths: Sequence[Path], output: Path) -> list[Path]:
         beta = laws.beta_from_re_theta(p.re_p, p.theta, p.density_ratio)
         models = [laws.model_kd(phi), laws.model_bgp(phi),
                   laws.model_f(phi, p.re_p, beta, p.density_ratio), laws.model_flbc(phi, beta)]
-        for ax, predicted in zip(axes, models):
+        for ax, predicted in zip(axes, models, strict=False):
             ax.loglog(measured, predicted, **_style(p))
     line = np.logspace(0, 3, 10)
-    for ax, title in zip(axes, titles):
+    for ax, title in zip(axes, titles, strict=False):
         ax.loglog(line, line, "k-", lw=0.8)
         ax.loglog(line, 2 * line, "k--", lw=0.6)
         ax.loglog(line, 0.5 * line, "k--", lw=0.6)

@@ -219,7 +219,7 @@ def _value_at_phi(phi: np.ndarray, values: np.ndarray, probe: float, keep: np.nd
     """``values`` where φ first reaches ``probe`` coming down from the clear fluid (linear
     interpolation between the two heights that bracket it), NaN if φ never crosses it."""
     idx = np.nonzero(keep & np.isfinite(phi) & np.isfinite(values))[0]
-    for a, b in zip(idx[::-1][1:], idx[::-1][:-1]):  # from the top down
+    for a, b in zip(idx[::-1][1:], idx[::-1][:-1], strict=False):  # from the top down
         lo, hi = phi[b], phi[a]
         if (lo - probe) * (hi - probe) <= 0 and lo != hi:
             w = (probe - lo) / (hi - lo)

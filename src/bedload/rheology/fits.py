@@ -237,7 +237,7 @@ def least_squares_fit(
     if sum(b.shape[0] for b in blocks) != n:
         raise ValueError("correlation blocks do not match the number of residuals")
     starts = np.cumsum([0] + [b.shape[0] for b in blocks])
-    r_jac = np.vstack([b @ jac[i:j] for b, i, j in zip(blocks, starts[:-1], starts[1:])])
+    r_jac = np.vstack([b @ jac[i:j] for b, i, j in zip(blocks, starts[:-1], starts[1:], strict=False)])
     meat = jac.T @ r_jac  # J^T R J
     a_meat = bread @ meat
     # tr((I - H) R) and tr(((I - H) R)^2), with H = J (J^T J)^-1 J^T and R symmetric

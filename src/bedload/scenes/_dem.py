@@ -7,8 +7,6 @@ r = density_ratio) and sqrt(d/g) for time (g = 1), unless a scene says otherwise
 
 from __future__ import annotations
 
-from typing import Any
-
 from bedload.config import Config, Key, Section
 from bedload.dem.contacts import ContactLaw
 

@@ -238,7 +238,7 @@ def check(config: Config) -> None:
     box = config["geometry"]["box"]
     cells_per_d = config["grid"]["cells_per_d"]
     largest = 1.0 + config["particles"]["dispersion"]
-    for axis, length in zip("xyz", box):
+    for axis, length in zip("xyz", box, strict=False):
         if length <= largest:
             raise ConfigError(
                 f"geometry.box = {_fmt_box(box)}: L_{axis} = {length:g} d is not larger than "

@@ -19,8 +19,12 @@ from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION
-from bedload.scenes._ibm_common import (IBM_SECTION, coupled_model, coupling_parameters,
-                                        viscous_step_simulation)
+from bedload.scenes._ibm_common import (
+    IBM_SECTION,
+    coupled_model,
+    coupling_parameters,
+    viscous_step_simulation,
+)
 
 SPHERE = Section(
     "sphere",

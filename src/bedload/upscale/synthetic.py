@@ -124,7 +124,7 @@ def hydrostatic_bed(
     xs, zs = gx.ravel(), gz.ravel()
     m = len(xs)
     heights = [0.0] + [(j + 1) * d for j in range(layers)]
-    pos = np.array([[x, h, z] for h in heights for x, z in zip(xs, zs)])
+    pos = np.array([[x, h, z] for h in heights for x, z in zip(xs, zs, strict=False)])
     n_tot = len(pos)
     mobile = np.ones(n_tot, dtype=bool)
     mobile[:m] = False

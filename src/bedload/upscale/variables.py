@@ -67,7 +67,7 @@ def _table() -> dict[str, tuple[str, str, str]]:
                                           f"branch (NaN without contact lists), {c}", STRESS, "24")
         v[f"Sigma_tot_{c}"] = (f"total stress Σ^f_{c} + Σ^p_{c}", STRESS, "27")
     for a, phase, eqs in (("f", "fluid", ("44", "42")), ("p", "granular", ("48", "46"))):
-        for i, eq in zip("xy", eqs):
+        for i, eq in zip("xy", eqs, strict=False):
             terms = ["inertia", "stress", "f1", "weight"] + (["buoyancy"] if a == "p" else [])
             for t in terms:
                 v[f"bal_{a}_{i}_{t}"] = (f"{phase} {i}-balance term: {t}", FORCE_DENSITY, eq)

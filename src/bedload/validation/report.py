@@ -235,7 +235,7 @@ def _stability_map(path: Path, records: list[Record]) -> Path:
                              squeeze=False)
     if not grouped:
         axes[0][0].text(0.5, 0.5, "no stability records yet", ha="center", va="center")
-    for ax, (name, rs) in zip(axes[0], grouped.items()):
+    for ax, (name, rs) in zip(axes[0], grouped.items(), strict=False):
         params = _parameter_names(rs)
         x_name = params[0] if params else None
         y_name = params[1] if len(params) > 1 else None

@@ -265,7 +265,7 @@ def run_integrator_order(quick: bool) -> list[Record]:
     slope = np.polyfit(np.log(spcs), np.log(errors), 1)[0]
     out = [compare("dem_integrator_order", f"overlap error / static overlap, t_col/dt = {s}",
                    "bound", err, 0.0, 1e-2, "closed form", resolution=s,
-                   parameters={"steps_per_contact": s}) for s, err in zip(spcs, errors)]
+                   parameters={"steps_per_contact": s}) for s, err in zip(spcs, errors, strict=False)]
     out.append(compare("dem_integrator_order", "observed order", "order", -slope, 3.0, 0.3,
                        "Gear (1971): four-value scheme, global order 3",
                        parameters={"steps_per_contact": spcs}))

@@ -75,7 +75,7 @@ def order_records(case, quantity, resolutions, errors, source, walls, parameters
     """Observed orders of successive pairs; ``walls`` are the wall times of the runs at each
     resolution (the speed–accuracy chart plots ``errors`` against them)."""
     out = []
-    for (n0, n1), order in zip(zip(resolutions, resolutions[1:]), observed_orders(resolutions, errors), strict=True):
+    for (n0, n1), order in zip(zip(resolutions, resolutions[1:], strict=False), observed_orders(resolutions, errors), strict=True):
         out.append(compare(
             case, f"{quantity} order {n0}->{n1}", "order", order, 2.0, ORDER_TOL, source,
             resolution=n1, wall_s=walls[resolutions.index(n1)],
@@ -161,7 +161,7 @@ def _taylor_green_records(quick: bool) -> list[Record]:
         advance(model, TG_T, TG_T / m)
         t_err.append(max(float(np.max(np.abs(a - b))) for a, b in zip(model.velocity, fine.velocity, strict=True)))
     wall = time.perf_counter() - start
-    for (m0, m1), order in zip(zip(steps, steps[1:]), observed_orders(steps, t_err), strict=True):
+    for (m0, m1), order in zip(zip(steps, steps[1:], strict=False), observed_orders(steps, t_err), strict=True):
         records.append(compare(
             case, f"max velocity error (time) order {m0}->{m1} steps", "order", order, 2.0, 0.2,
             "Crank–Nicolson/RK3 is second order in time", resolution=32, wall_s=wall,
@@ -295,7 +295,7 @@ def _mms_fields():
     pi = math.pi
     a, da, dda = (lambda s: np.sin(pi * s) ** 2), (lambda s: pi * np.sin(2 * pi * s)), (lambda s: 2 * pi**2 * np.cos(2 * pi * s))
     b, db, ddb = (lambda s: np.sin(2 * pi * s)), (lambda s: 2 * pi * np.cos(2 * pi * s)), (lambda s: -4 * pi**2 * np.sin(2 * pi * s))
-    g, dg, ddg = (lambda s: np.sin(pi * s)), (lambda s: pi * np.cos(pi * s)), (lambda s: -(pi**2) * np.sin(pi * s))
+    g, ddg = (lambda s: np.sin(pi * s)), (lambda s: -(pi**2) * np.sin(pi * s))
 
     def u(x, y, z):
         return a(x) * b(y) * g(z)

@@ -197,7 +197,7 @@ def _write_history(case: str, cells: int, run) -> None:
     path = records_dir().parent / f"settling_sphere_{case}_d{cells}.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
     lines = ["# bedload ibm_settling_sphere: settling velocity history (units d, u_inf)", "t,u,height"]
-    lines += [f"{t:.6g},{u:.6g},{y:.6g}" for t, u, y in zip(run.t, run.velocity, run.height)]
+    lines += [f"{t:.6g},{u:.6g},{y:.6g}" for t, u, y in zip(run.t, run.velocity, run.height, strict=False)]
     path.write_text("\n".join(lines) + "\n")
 
 

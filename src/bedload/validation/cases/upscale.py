@@ -32,9 +32,9 @@ def _norm(y: float, hg: float) -> float:
 
 def _phi_reference(y: float, heights, diameters, hg: float) -> float:
     total = 0.0
-    for yp, dp in zip(heights, diameters):
+    for yp, dp in zip(heights, diameters, strict=False):
         r = 0.5 * dp
-        def section(s: float) -> float:
+        def section(s: float, r: float = r, yp: float = yp) -> float:
             return math.pi * (r * r - s * s) * math.exp(-(((y - yp - s) / hg) ** 2))
         total += quad(section, max(-r, -yp), min(r, LY - yp), epsabs=1e-14, epsrel=1e-12)[0]
     return total / (LX * LZ * _norm(y, hg))
