@@ -67,6 +67,8 @@ def test_resumed_run_equals_the_uninterrupted_one_and_skips_the_initialisation(t
     log = capsys.readouterr().err
     assert "dry settling:" in log and "fixed-bed Couette phase:" in log
     assert "run: t = 0.6/0.6, step " in log and "s per 1/Γ̇, ETA 0 s" in log
+    assert main(["info", str(tmp_path / "whole.h5")]) == 0
+    assert "progress: t = 0.6 of t_end = 0.6 (100.0 %), finished" in capsys.readouterr().out
 
     config = load_config(tiny_config(tmp_path, "cut"))
     simulation = build_simulation(config)

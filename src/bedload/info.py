@@ -151,6 +151,9 @@ def run_file_text(path: Path) -> str:
             f"  threads: {attrs.get('threads', '?')}, seed: {attrs.get('seed', '?')}, "
             f"created: {attrs.get('created', '?')}",
         ]
+        progress = _progress_line(run)
+        if progress:
+            lines.append(progress)
         lines.append("  scales: " + _mapping(run.scales))
         lines.append("  geometry: " + _mapping(run.geometry))
         times = run.snapshot_times
@@ -169,6 +172,24 @@ def run_file_text(path: Path) -> str:
         if derived:
             lines.append("  derived: " + _mapping(derived))
     return "\n".join(lines)
+
+
+def _progress_line(run: Any) -> str:
+    """How far the run is: the last time written against the config's t_end (a run in progress
+    writes its series at every checkpoint, so this is where its last checkpoint stands)."""
+    import tomllib
+
+    try:
+        t_end = float(tomllib.loads(run.config_text)["run"]["t_end"])
+    except (KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
+        return ""
+    times = [float(t[-1]) for t in (run.series.get("t", []), run.snapshot_times) if len(t)]
+    if not times:
+        return f"  progress: nothing written yet (t_end = {t_end:g})"
+    reached = max(times)
+    state = "finished" if reached >= t_end * (1 - 1e-9) else "not finished (or still running)"
+    return (f"  progress: t = {reached:.6g} of t_end = {t_end:g} ({100 * reached / t_end:.1f} %), "
+            f"{state}")
 
 
 def _span(times: Any) -> str:
