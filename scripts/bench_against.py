@@ -79,7 +79,7 @@ def main() -> int:
     loads = []
     try:
         for cells_per_d in (10, 5):
-            for name, (tree, cache) in trees.items():  # compile outside the timed rounds
+            for tree, cache in trees.values():  # compile outside the timed rounds
                 measure(tree, cache, cells_per_d, 1)
             for _ in range(args.rounds):
                 for name, (tree, cache) in trees.items():
