@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
-import bedload.coupling
+import bedload.scenes.bedload_couette
 from bedload import build_simulation, load_config
 from bedload.cli import main
 from bedload.simulation import Schedule
@@ -86,7 +86,7 @@ def test_resumed_run_equals_the_uninterrupted_one_and_skips_the_initialisation(t
     def no_second_initialisation(*args) -> None:
         raise AssertionError("a resumed run repeated the initialisation")
 
-    monkeypatch.setattr(bedload.coupling, "initialise_bedload", no_second_initialisation)
+    monkeypatch.setattr(bedload.scenes.bedload_couette, "initialise_bedload", no_second_initialisation)
     assert main(["run", str(tiny_config(tmp_path, "cut")), "--resume", str(checkpoint)]) == 0
 
     whole, cut = run_file_datasets(tmp_path / "whole.h5"), run_file_datasets(tmp_path / "cut.h5")

@@ -16,15 +16,22 @@ Defaults are the paper's reference set-up (Sec. II; DESIGN.md §4).
 
 from __future__ import annotations
 
+import logging
 import math
+import time
 from collections.abc import Mapping
 from typing import Any
+
+import numpy as np
 
 from bedload import scaling
 from bedload.config import Config, Key, Section
 from bedload.errors import ConfigError
+from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION
+from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+
+LOGGER = logging.getLogger(__name__)
 
 RANDOM_CLOSE_PACKING = 0.64
 """Largest mean solid fraction of the bed region accepted by ``check``."""
@@ -411,11 +418,130 @@ def carry_state(model: Any, state: dict[str, Any]) -> None:
     carry_coupled_state(model, state)
 
 
-def build(config: Config) -> Any:
-    """The coupled IBM-DEM simulation (``bedload.coupling.build_bedload_simulation``)."""
-    from bedload.coupling import build_bedload_simulation
+def build_bedload_simulation(config: Any) -> Any:
+    """The ``bedload_couette`` simulation, initialised as in the paper (Sec. II C) by
+    ``Simulation.prepare`` (which ``run()`` calls unless it resumes from a checkpoint, so a
+    resumed run does not repeat the initialisation):
 
-    return build_bedload_simulation(config)
+    1. dry settling of the grains on the rough wall of fixed half-grains (DEM only, full g);
+    2. the bed held fixed while the Couette flow becomes steady, started from the linear
+       profile between the bed top and the lid, stopped when the velocity changes by less than
+       ``init.couette_tolerance`` per 1/Γ̇ (or at ``init.couette_max_time``);
+    3. release at t = 0: the grains become free, the DEM history restarts from the current forces.
+    Output: the run file of ``[run] output`` (series, snapshots with particles and planes) and
+    checkpoints (``[run] checkpoint_interval``).
+    """
+    # the solver stack (numba kernels) is imported when a run is built, not for `bedload info`
+    from bedload.coupling import CoupledModel, CouplingParameters, reduced_gravity
+    from bedload.dem import packing
+    from bedload.dem.contacts import ContactLaw
+    from bedload.fluid.model import FluidModel
+    from bedload.fluid.stepper import choose_scheme
+    from bedload.grid import Grid
+    from bedload.simulation import Simulation
+
+    derived, run = config.derived, config["run"]
+    apply_thread_count(run)
+    dem_cfg = config["dem"]
+    g = derived["g"]
+    box = tuple(config["geometry"]["box"])
+    rng = np.random.default_rng(run["seed"])
+    law = ContactLaw(dem_cfg["restitution"], derived["t_col"], dem_cfg["stiffness_ratio"],
+                     dem_cfg["friction"])
+    dem = packing.loose_bed(config["particles"]["count"], box[0], box[2], law,
+                            derived["density_ratio"], rng, width=config["particles"]["dispersion"],
+                            gravity=g, steps_per_contact=dem_cfg["steps_per_collision"])
+    gravity = (0.0, -g, 0.0)
+    dem.gravity[:] = reduced_gravity(gravity, derived["density_ratio"])
+    cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
+    top = (derived["top_wall_speed"], 0.0, 0.0)
+    zero = (0.0, 0.0, 0.0)
+    grid = Grid(cells, derived["dx"], (True, False, True), ((zero, zero), (zero, top), (zero, zero)))
+    scheme = choose_scheme(grid, derived["eta_f"], top[0], run["cfl"], run["dt_max"])
+    fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=scheme, cfl=run["cfl"], dt_max=run["dt_max"])
+    params = CouplingParameters(thickness=config["ibm"]["transition_width"],
+                                forcing_subloops=config["ibm"]["forcing_subloops"],
+                                virtual_mass=config["ibm"]["virtual_mass"],
+                                subloop_projection=config["ibm"]["subloop_projection"],
+                                lubrication=dem_cfg["lubrication"])
+    model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
+    sim = Simulation(model, run["t_end"], run["dt_max"], **checkpointing(config),
+                     prepare=lambda: initialise_bedload(model, config))
+    sim.time_unit = "1/Γ̇"
+    attach_run_file(sim, model, config)
+    return sim
+
+
+def initialise_bedload(model: Any, config: Any) -> None:
+    """Phases 1–3 of ``build_bedload_simulation`` on a freshly built model; clocks end at 0."""
+    from bedload.dem import packing
+    from bedload.dem.particles import FIXED, FREE
+
+    fluid, dem, derived, init = model.fluid, model.dem, config.derived, config["init"]
+    g = derived["g"]
+    reduced, virtual = dem.gravity.copy(), dem.virtual_mass.copy()
+    dem.gravity[:] = (0.0, -g, 0.0)
+    dem.set_virtual_mass(np.zeros_like(virtual))  # dry settling: no fluid, no added inertia
+    clock = time.monotonic()
+    settled = packing.settle(dem, g, init["settle_tolerance"],
+                             max_time=init["settle_max_time"] / math.sqrt(g))
+    LOGGER.info(f"dry settling: {settled * math.sqrt(g):.4g} sqrt(d/g) in "
+                f"{format_duration(time.monotonic() - clock)}")
+    dem.set_virtual_mass(virtual)
+    dem.gravity[:] = reduced
+    model.place_markers()
+    p = dem.particles
+    free = p.kind == FREE
+    box, top = fluid.grid.box, fluid.grid.wall_velocity[1][1][0]
+    bed_top = float(np.max(p.position[free, 1] + p.radius[free])) if free.any() else 0.0
+    fluid.set_velocity((
+        lambda x, y, z: top * np.clip((y - bed_top) / (box[1] - bed_top), 0.0, 1.0),
+        lambda x, y, z: 0.0 * y, lambda x, y, z: 0.0 * y,
+    ))
+    p.kind[free] = FIXED
+    model.grains_held = not np.any(p.kind != FIXED)
+    steady_couette(model, init["couette_tolerance"], derived["couette_max_time"])
+    model.grains_held = False
+    p.kind[free] = FREE
+    dem.initialise_accelerations()
+    fluid.time, fluid.iteration = 0.0, 0
+    model.time, model.iteration = 0.0, 0
+    dem.time = 0.0
+
+
+def steady_couette(model: Any, tolerance: float, max_time: float) -> float:
+    """Advance the fixed-bed flow until max |Δu| per unit time < ``tolerance``; returns the time."""
+    fluid = model.fluid
+    start = fluid.time
+    previous = fluid.velocity[0].copy()
+    mark = fluid.time
+    change = math.inf
+    progress = Progress("fixed-bed Couette", 0.0, max_time)
+    while fluid.time - start < max_time:
+        model.time_step(min(fluid.stable_dt(), max_time - (fluid.time - start)))
+        if fluid.time - mark >= 1.0:
+            change = float(np.max(np.abs(fluid.velocity[0] - previous))) / (fluid.time - mark)
+            if change < tolerance:
+                break
+            previous[...] = fluid.velocity[0]
+            mark = fluid.time
+        progress.update(fluid.time - start, {"max |Δu|/Δt": change, "tolerance": tolerance})
+    LOGGER.info(f"fixed-bed Couette phase: {fluid.time - start:.4g}/Γ̇ "
+                f"(velocity change {change:.3g} per 1/Γ̇, tolerance {tolerance:g}) in "
+                f"{format_duration(progress.elapsed())}")
+    return fluid.time - start
+
+
+def attach_run_file(sim: Any, model: Any, config: Any) -> None:
+    """Series and snapshot callbacks writing ``[run] output`` (DESIGN.md §5, docs/hdf5.md);
+    a run resumed from a checkpoint reopens the file at the checkpoint's time."""
+    from bedload.io.output import attach_run_output
+
+    # the planes hold the full pressure; force_hydro lacks the buoyancy (reduced gravity)
+    scales = {**run_scales(config), "hydrostatic_in_pressure": True,
+              "hydrostatic_reference": tuple(model.hydrostatic_reference),
+              "buoyancy_in_force_hydro": False}
+    attach_run_output(sim, model, config, scales, run_geometry(config))
 
 
 KIND = register_kind(
@@ -424,7 +550,7 @@ KIND = register_kind(
         doc="Granular bed sheared by a laminar Couette flow (IBM-DEM; Fry et al. 2024, Sec. II C); "
         "units d, 1/Γ̇, ρ_f",
         sections=SECTIONS,
-        build=build,
+        build=build_bedload_simulation,
         check=check,
         derive=derive,
         derived_doc=DERIVED_DOC,
