@@ -96,26 +96,30 @@ def test_info_prints_the_reference_numbers(capsys):
     assert "wall time" in out
 
 
-def test_info_estimates_the_wall_time_from_a_benchmark(tmp_path):
+def test_info_estimates_the_wall_time_from_the_entry_of_the_runs_scheme(tmp_path):
     from bedload.config import load_config
-    from bedload.info import wall_time_text
+    from bedload.info import load_benchmarks, wall_time_text
+    from bedload.scenes.bedload_couette import estimate_wall_s
 
     cfg = load_config(ROOT / "configs" / "demo.toml").replace(run={"t_end": 100.0})
     assert "no benchmark yet" in wall_time_text(cfg, tmp_path)
+    entry = ('{{"scene": "coupled", "label": "{label}", "cells": 10000, "ms_per_step": {ms}, '
+             '"dem_steps_per_fluid_step": 100.0, "breakdown": {{"dem": 0.0}}, "threads": 2, '
+             '"forcing_subloops": {loops}, "subloop_projection": {projection}, '
+             '"markers_every_substep": true}}')
     (tmp_path / "coupled.json").write_text(
         '{"machine": {}, "scenes": ['
-        '{"scene": "coupled", "label": "paper", "cells": 10000, "wall_s_per_time_unit": 30.0, '
-        '"threads": 2, "forcing_subloops": 2, "subloop_projection": false, '
-        '"markers_every_substep": true}, '
-        '{"scene": "coupled", "label": "small", "cells": 10000, "wall_s_per_time_unit": 3.0, '
-        '"threads": 2, "forcing_subloops": 3, "subloop_projection": true, '
-        '"markers_every_substep": true}]}'
-    )
-    # the entry of the demo's scheme (3 subloops, subloop projection): 100/Γ̇ at 2e4 cells from
-    # 3 s per 1/Γ̇ at 1e4 cells, linear in cells: 600 s
-    assert "about 10 min" in wall_time_text(cfg, tmp_path)
-    paper = cfg.replace(ibm={"forcing_subloops": 2, "subloop_projection": False})
-    assert "about 100 min" in wall_time_text(paper, tmp_path)  # the paper scheme's entry: 10×
+        + entry.format(label="paper", ms=30.0, loops=2, projection="false") + ", "
+        + entry.format(label="small", ms=3.0, loops=3, projection="true") + "]}")
+    benchmarks = load_benchmarks(tmp_path)
+    demo = estimate_wall_s(cfg, benchmarks)[0]
+    paper = estimate_wall_s(cfg.replace(ibm={"forcing_subloops": 2, "subloop_projection": False}),
+                            benchmarks)[0]
+    assert paper == pytest.approx(10.0 * demo)  # each config reads its own scheme's entry
+    assert "wall time: about" in wall_time_text(cfg, tmp_path)
+    # twice the cells of the entry: the fluid and IBM time per step doubles
+    assert estimate_wall_s(cfg, {"coupled": {"scenes": [
+        {**benchmarks["coupled"]["scenes"][1], "cells": 20000}]}})[0] == pytest.approx(demo / 2)
 
 
 def test_info_summarises_a_run_file(tmp_path, capsys):
@@ -160,3 +164,21 @@ def test_openmp_threads_wait_passively_unless_the_user_chose(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "ACTIVE"
+
+
+def test_wall_time_estimate_counts_the_whole_run_at_the_scenes_time_step():
+    """At d/Δx = 5 the lid's CFL sets Δt = 0.5 · 0.2 d / (10 Γ̇d) = 0.01/Γ̇; an entry of the same
+    cells and scheme costing 100 ms per step with 20 ms of it DEM (500 DEM steps) gives
+    (t_end + 200/Γ̇ of fixed-bed flow) / Δt steps of 80 ms plus 0.04 ms per DEM step."""
+    from bedload import load_config
+    from bedload.scenes.bedload_couette import estimate_wall_s
+
+    config = load_config(ROOT / "configs" / "reproduction" / "rep1_theta067_dx5.toml")
+    entry = {"cells": 40000, "ms_per_step": 100.0, "dem_steps_per_fluid_step": 500.0,
+             "breakdown": {"dem": 20.0}, "forcing_subloops": 3, "subloop_projection": True,
+             "markers_every_substep": True}
+    seconds, text = estimate_wall_s(config, {"coupled": {"scenes": [entry]}})
+    simulated = 1300.0 + 200.0
+    assert seconds == pytest.approx(simulated / 0.01 * 0.080
+                                    + simulated / config.derived["dt_dem"] * 0.04e-3)
+    assert "at most" in text and "Δt = 0.01" in text

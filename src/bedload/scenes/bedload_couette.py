@@ -386,28 +386,57 @@ def run_geometry(config: Config) -> dict[str, Any]:
     }
 
 
+def scene_time_step(config: Config) -> tuple[float, str]:
+    """(Δt, fluid scheme) the scene starts with: the advective CFL target at the lid speed, the
+    explicit viscous limit of the scheme its cost rule picks, ``dt_max`` (the grains' own
+    limit binds only while they accelerate)."""
+    from bedload.fluid.stepper import choose_scheme, viscous_dt_limit
+    from bedload.grid import Grid
+
+    derived, run = config.derived, config["run"]
+    cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
+    zero = (0.0, 0.0, 0.0)
+    top = (derived["top_wall_speed"], 0.0, 0.0)
+    grid = Grid(cells, derived["dx"], (True, False, True), ((zero, zero), (zero, top), (zero, zero)))
+    scheme = choose_scheme(grid, derived["eta_f"], top[0], run["cfl"], run["dt_max"])
+    dt = min(run["dt_max"], run["cfl"] * derived["dx"] / top[0],
+             viscous_dt_limit(scheme, derived["eta_f"], derived["dx"]))
+    return dt, scheme
+
+
 def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[float, str] | None:
-    """Rough wall time of a run from the ``coupled`` benchmark entry of the run's coupling scheme
-    (forcing subloops, subloop projection, markers every substep): its wall time per 1/Γ̇,
-    scaled linearly with the number of cells (the fluid dominates at d/Δx = 10)."""
+    """Wall time of the whole run, initialisation included, from the ``coupled`` benchmark entry
+    of the run's coupling scheme nearest in cells: its fluid and IBM time per step scaled with
+    the number of cells and its DEM time per DEM step, at the scene's own Δt
+    (``scene_time_step``) and Δt_DEM, over t_end plus the longest fixed-bed Couette phase (an
+    upper bound: that phase usually meets its tolerance sooner, and holds the grains)."""
     ibm = config["ibm"]
     scheme = {"forcing_subloops": ibm["forcing_subloops"],
               "subloop_projection": ibm["subloop_projection"], "markers_every_substep": True}
     entries = [
         e for e in benchmarks.get("coupled", {}).get("scenes", [])
-        if e.get("wall_s_per_time_unit") and e.get("cells")
+        if e.get("ms_per_step") and e.get("cells") and e.get("dem_steps_per_fluid_step")
         and all(e.get(k) == v for k, v in scheme.items())
     ]
     if not entries:
         return None
-    cells = config.derived["cells"]
+    derived = config.derived
+    cells = derived["cells"]
     nearest = min(entries, key=lambda e: abs(math.log(e["cells"] / cells)))
-    seconds = config["run"]["t_end"] * nearest["wall_s_per_time_unit"] * cells / nearest["cells"]
+    dem_ms = nearest.get("breakdown", {}).get("dem", 0.0)
+    dem_ms_per_dem_step = dem_ms / nearest["dem_steps_per_fluid_step"]
+    fluid_ms = (nearest["ms_per_step"] - dem_ms) * cells / nearest["cells"]
+    dt, fluid_scheme = scene_time_step(config)
+    simulated = config["run"]["t_end"] + derived["couette_max_time"]
+    steps = simulated / dt
+    seconds = 1e-3 * (steps * fluid_ms + simulated / derived["dt_dem"] * dem_ms_per_dem_step)
     label = nearest.get("label", "")
     return seconds, (
-        f"scaled from benchmark 'coupled' {label} ({nearest['cells']} cells, "
-        f"{nearest['wall_s_per_time_unit']:.3g} s per 1/Γ̇, "
-        f"{nearest.get('threads', '?')} threads) linearly in cells"
+        f"at most: t_end + {derived['couette_max_time']:g}/Γ̇ of fixed-bed flow in "
+        f"{steps:.3g} steps of Δt = {dt:.3g} (fluid scheme {fluid_scheme}); from benchmark "
+        f"'coupled' {label} ({nearest['cells']} cells, {nearest['ms_per_step']:.3g} ms per step, "
+        f"{nearest.get('threads', '?')} threads), fluid and IBM time scaled with the cells, DEM "
+        f"time per DEM step"
     )
 
 
