@@ -24,7 +24,7 @@ from bedload.io.runfile import RunWriter, open_run
 from bedload.rheology.profiles import write_profiles
 from bedload.rheology.synthetic import SyntheticTruth, synthetic_profiles
 from bedload.simulation import Simulation
-from bedload.upscale.synthetic import hydrostatic_bed
+from bedload.upscaling.synthetic import hydrostatic_bed
 
 SIGNATURE = b"\x89HDF\r\n\x1a\n"
 

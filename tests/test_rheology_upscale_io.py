@@ -1,4 +1,4 @@
-"""The rheology reads the profiles files `bedload upscale` writes (skipped until both merge)."""
+"""The rheology reads the profiles files `bedload upscale` writes."""
 
 import numpy as np
 import pytest
@@ -6,15 +6,13 @@ import pytest
 from bedload.errors import BedloadError
 from bedload.rheology import fits
 from bedload.rheology.profiles import from_dataset, read_profiles
-
-upscale = pytest.importorskip("bedload.upscale")
-synthetic = pytest.importorskip("bedload.upscale.synthetic")
+from bedload.upscaling import synthetic, upscale
 
 
 def test_profiles_written_by_upscale_are_read(tmp_path):
     run = synthetic.hydrostatic_bed(tmp_path / "bed.h5", times=np.arange(540.0, 601.0, 5.0),
                                     layers=4)
-    ds = upscale.upscale(run, hg=0.5, output=tmp_path / "p.h5")
+    ds = upscale(run, hg=0.5, output=tmp_path / "p.h5")
     p = read_profiles(tmp_path / "p.h5")
     assert (p.re_p, p.theta, p.density_ratio, p.hg) == (
         ds.attrs["Re_p"], ds.attrs["theta"], ds.attrs["density_ratio"], 0.5)

@@ -13,8 +13,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.special import erf
 
-from bedload.upscale import upscale
-from bedload.upscale.synthetic import write_run
+from bedload.upscaling import upscale
+from bedload.upscaling.synthetic import write_run
 
 LX, LY, LZ, NY = 4.0, 20.0, 4.0, 200
 SCALES = {"rho_f": 1.0, "eta_f": 1.0, "density_ratio": 2.5, "d": 1.0,

@@ -1,6 +1,6 @@
 """Momentum balances (eqs. 42–49) on a synthetic hydrostatic bed, with and without fluid.
 
-The bed (``bedload.upscale.synthetic.hydrostatic_bed``): 8 simple-cubic layers of 16 grains
+The bed (``bedload.upscaling.synthetic.hydrostatic_bed``): 8 simple-cubic layers of 16 grains
 (d = 1, φ = π/6) resting on fixed half-grains, every grain in exact static equilibrium, the
 fluid at rest with a hydrostatic pressure. Closed forms used below:
 
@@ -23,8 +23,8 @@ import math
 import numpy as np
 import pytest
 
-from bedload.upscale import upscale
-from bedload.upscale.synthetic import hydrostatic_bed
+from bedload.upscaling import upscale
+from bedload.upscaling.synthetic import hydrostatic_bed
 
 G = 1.0 / (1.5 * 0.67)
 RHO_P, RHO_F = 2.5, 1.0

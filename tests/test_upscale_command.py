@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bedload.cli import main
-from bedload.upscale import open_profiles, upscale
-from bedload.upscale.synthetic import hydrostatic_bed
+from bedload.upscaling import open_profiles, upscale
+from bedload.upscaling.synthetic import hydrostatic_bed
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +67,9 @@ def test_not_a_run_file(tmp_path, capsys):
 def test_python_api_spellings(run):
     import bedload
 
-    first = bedload.upscale(run, hg=1.0)  # imports the package, which rebinds the name
+    first = bedload.upscale(run, hg=1.0)  # imports bedload.upscaling, which rebinds nothing
     second = bedload.upscale(run, hg=1.0)
+    assert callable(bedload.upscale) and not isinstance(bedload.upscale, type(bedload))
     np.testing.assert_array_equal(first.phi.values, second.phi.values)
 
 
@@ -97,7 +98,7 @@ def test_bench_scene_quick():
 def test_docs_list_every_variable():
     from pathlib import Path
 
-    from bedload.upscale.variables import markdown_table
+    from bedload.upscaling.variables import markdown_table
 
     doc = Path(__file__).resolve().parents[1] / "docs" / "profiles.md"
     assert markdown_table() in doc.read_text(encoding="utf8"), "regenerate the table"

@@ -36,7 +36,7 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.special import erf
 
 from bedload.io.runfile import open_run
-from bedload.upscale import upscale
+from bedload.upscaling import upscale
 
 DATA = Path(__file__).parent / "data"
 SEEDS = (12345, 2024)

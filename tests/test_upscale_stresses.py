@@ -11,8 +11,8 @@ from scipy.special import erf
 
 from bedload.cli import main
 from bedload.io.runfile import open_run
-from bedload.upscale import upscale
-from bedload.upscale.synthetic import write_run
+from bedload.upscaling import upscale
+from bedload.upscaling.synthetic import write_run
 
 LX, LY, LZ, NY = 4.0, 20.0, 4.0, 200
 

@@ -7,7 +7,7 @@ import pytest
 from scipy import stats
 
 from bedload.errors import BedloadError
-from bedload.upscale.timestats import confidence_band, f_conv, lag_autocorrelation, select_samples
+from bedload.upscaling.timestats import confidence_band, f_conv, lag_autocorrelation, select_samples
 
 
 def test_f_conv_of_a_linear_series_is_its_tail_mean():

@@ -57,6 +57,6 @@ def open_run(path: Any) -> Any:
 
 def upscale(path: Any, **kwargs: Any) -> Any:
     """Coarse-grain a run file into mesoscale profiles (an ``xarray.Dataset``)."""
-    from bedload.upscale import upscale as _upscale
+    from bedload.upscaling import upscale as _upscale
 
     return _upscale(path, **kwargs)

@@ -21,7 +21,7 @@ from bedload.progress import configure_cli_logging
 
 # command -> (module providing add_arguments/main, one-line help)
 STAGE_COMMANDS = {
-    "upscale": ("bedload.upscale.command", "coarse-grain a run file into mesoscale profiles"),
+    "upscale": ("bedload.upscaling.command", "coarse-grain a run file into mesoscale profiles"),
     "fit": ("bedload.rheology.command", "fit rheological laws to profiles files"),
     "plot": ("bedload.plots.command", "draw the figures of run, profiles and fits files"),
     "reproduce": ("bedload.reproduction.command",

@@ -1,6 +1,6 @@
 """``bedload bench upscale``: 150 snapshots of the reference box upscaled (target <= 30 s).
 
-The run file is synthetic (``bedload.upscale.synthetic.sheared_bed``) with the sizes of the
+The run file is synthetic (``bedload.upscaling.synthetic.sheared_bed``) with the sizes of the
 reference run: box 4d × 20d × 4d, 40 × 200 × 40 cells (200 x-z planes per snapshot), 170
 mobile grains on 16 fixed half-grains, every per-grain and plane array present. Timed: the
 ``upscale`` call (reading, kernel sums, derivation, 95 % bands) and writing the profiles file,
@@ -24,8 +24,8 @@ CELLS = 40 * 200 * 40
 
 @bench_scene("upscale")
 def run(quick: bool) -> list[dict[str, Any]]:
-    from bedload.upscale import upscale, write_profiles
-    from bedload.upscale.synthetic import sheared_bed
+    from bedload.upscaling import upscale, write_profiles
+    from bedload.upscaling.synthetic import sheared_bed
 
     snapshots = 20 if quick else 150
     repeats = 1 if quick else 3

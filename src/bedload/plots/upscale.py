@@ -21,7 +21,7 @@ from bedload.plots import figure_family
 
 
 def _open(path: Path):
-    from bedload.upscale import open_profiles
+    from bedload.upscaling import open_profiles
 
     return open_profiles(path)
 

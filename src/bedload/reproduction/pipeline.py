@@ -185,7 +185,7 @@ def upscale_all(paths: Paths, hgs: tuple[float, ...], window: tuple[float, float
     window holds fewer); an h_g below the run's grid spacing (d/10 at d/Δx = 5) is left out
     with a log line, as ``upscale`` refuses it."""
     from bedload.io.runfile import open_run
-    from bedload.upscale.pipeline import upscale
+    from bedload.upscaling.pipeline import upscale
 
     with open_run(paths.run) as run:
         times = run.snapshot_times
@@ -235,7 +235,7 @@ def flux_plateau(t: np.ndarray, q: np.ndarray, window: tuple[float, float]) -> d
     way, from t_max towards t = 0)."""
     from scipy import stats
 
-    from bedload.upscale.timestats import f_conv
+    from bedload.upscaling.timestats import f_conv
 
     inside = (t >= window[0]) & (t <= window[1])
     qs, ts = q[inside], t[inside]
@@ -385,7 +385,7 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     ``docs`` (None: nothing written there) receives ``<case>.json`` and the figures folder;
     ``run`` False only upscales and fits an existing run file (e.g. a run still going on);
     ``window`` replaces the case's averaging window (an interim analysis)."""
-    from bedload.upscale.profiles_file import open_profiles
+    from bedload.upscaling.profiles_file import open_profiles
 
     paths = Paths(runs, docs, case.name + ("_quick" if quick else ""))
     config = case_config(case, quick, paths)

@@ -1,6 +1,6 @@
 """Validation of the upscaling (Sec. III, IV A) on run files with closed-form answers.
 
-Each case writes a synthetic run file (``bedload.upscale.synthetic``), upscales it with the
+Each case writes a synthetic run file (``bedload.upscaling.synthetic``), upscales it with the
 public ``upscale`` and compares with expected values computed here from their definitions:
 quadrature of sphere cross-sections against the normalised Gaussian of eq. (11), Newtonian
 shear stress, hydrostatics and granulostatics. Tolerances are fixed from the error analysis
@@ -18,8 +18,8 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.special import erf
 
-from bedload.upscale import upscale
-from bedload.upscale.synthetic import hydrostatic_bed, write_run
+from bedload.upscaling import upscale
+from bedload.upscaling.synthetic import hydrostatic_bed, write_run
 from bedload.validation import Record, compare, validation_case
 
 PAPER = "Fry et al., Phys. Rev. Fluids 9, 024304 (2024)"

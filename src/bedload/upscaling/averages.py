@@ -21,8 +21,8 @@ import math
 
 import numpy as np
 
-from bedload.upscale.kernels import plane_weights, point_weights, segment_weights, sphere_weights
-from bedload.upscale.source import RunSource, Snapshot
+from bedload.upscaling.kernels import plane_weights, point_weights, segment_weights, sphere_weights
+from bedload.upscaling.source import RunSource, Snapshot
 
 
 def phase_average(total: np.ndarray, weight: np.ndarray, floor: float) -> np.ndarray:

@@ -34,7 +34,7 @@ def default_output(run: Path, hg: float | None) -> Path:
 
 def main(args: argparse.Namespace) -> int:
     from bedload.io.paths import output_path
-    from bedload.upscale import upscale
+    from bedload.upscaling import upscale
 
     run = Path(args.run)
     output = output_path(args.output or default_output(run, args.hg), "profiles file",

@@ -17,8 +17,8 @@ import numpy as np
 import xarray as xr
 
 from bedload.errors import BedloadError
-from bedload.upscale import timestats
-from bedload.upscale.averages import (
+from bedload.upscaling import timestats
+from bedload.upscaling.averages import (
     bed_height,
     granular_flux,
     mixture_velocity,
@@ -27,17 +27,17 @@ from bedload.upscale.averages import (
     snapshot_sums,
     volume_velocity,
 )
-from bedload.upscale.balances import momentum_balances, near_wall_mask
-from bedload.upscale.kernels import plane_weights
-from bedload.upscale.rheology_inputs import rheology_inputs, static_mask
-from bedload.upscale.source import RunSource, open_source
-from bedload.upscale.stresses import (
+from bedload.upscaling.balances import momentum_balances, near_wall_mask
+from bedload.upscaling.kernels import plane_weights
+from bedload.upscaling.rheology_inputs import rheology_inputs, static_mask
+from bedload.upscaling.source import RunSource, open_source
+from bedload.upscaling.stresses import (
     COMPONENTS,
     fluid_stress_parts,
     hydrodynamic_forces,
     particle_stress_parts,
 )
-from bedload.upscale.variables import VARIABLES
+from bedload.upscaling.variables import VARIABLES
 
 #: variables given 95 % bands ``<name>_lo`` / ``<name>_hi``
 BAND_VARIABLES = (
@@ -179,7 +179,7 @@ def upscale(
             samples_derived[name], central[name])
     ds = _dataset(src, y, central, bands, indices, flux, hg, t0, t1, h_bed, h_bed_method)
     if output is not None:
-        from bedload.upscale.profiles_file import write_profiles
+        from bedload.upscaling.profiles_file import write_profiles
 
         write_profiles(ds, output)
     return ds

@@ -2,12 +2,12 @@
 
 Units are those of the run (bedload scenes: length d, time 1/Γ̇, density ρ_f, so a stress is in
 ρ_f d² Γ̇² and η_f = 1/Re_p). ``docs/profiles.md`` is generated from this table
-(``python -m bedload.upscale.variables > docs/profiles_table.md``).
+(``python -m bedload.upscaling.variables > docs/profiles_table.md``).
 """
 
 from __future__ import annotations
 
-from bedload.upscale.stresses import COMPONENTS
+from bedload.upscaling.stresses import COMPONENTS
 
 STRESS = "ρ_f d² Γ̇²"
 FORCE_DENSITY = "ρ_f d Γ̇²"
