@@ -182,3 +182,11 @@ def test_wall_time_estimate_counts_the_whole_run_at_the_scenes_time_step():
     assert seconds == pytest.approx(simulated / 0.01 * 0.080
                                     + simulated / config.derived["dt_dem"] * 0.04e-3)
     assert "at most" in text and "Δt = 0.01" in text
+
+
+def test_version_is_the_installed_distributions():
+    from importlib import metadata
+
+    import bedload
+
+    assert bedload.__version__ == metadata.version("bedload")

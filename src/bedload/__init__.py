@@ -15,6 +15,7 @@ Python API (the CLI uses the same calls)::
 from __future__ import annotations
 
 import os
+from importlib import metadata as _metadata
 from typing import TYPE_CHECKING, Any
 
 # OpenMP threads that spin between parallel regions lose most of their time when another
@@ -29,7 +30,10 @@ from bedload.config import Config, load_config  # noqa: E402
 if TYPE_CHECKING:
     from bedload.simulation import Simulation
 
-__version__ = "0.1.0"
+try:
+    __version__ = _metadata.version("bedload")
+except _metadata.PackageNotFoundError:  # running from a source tree that was never installed
+    __version__ = "0+unknown"
 
 __all__ = ["Config", "__version__", "build_simulation", "load_config", "open_run", "upscale"]
 

@@ -37,8 +37,9 @@ from bedload.validation import Record, compare
 LOGGER = logging.getLogger(__name__)
 
 FIGURE_FAMILIES = ("flux", "profiles", "balances", "hg-sensitivity", "fluid-viscosity",
-                   "granular", "mixture-viscosity", "friction-viscosity", "mixture-models")
-"""The figure families of ``bedload plot`` drawn for a reproduction (Figs. 1(d)–16, 20)."""
+                   "granular", "mixture-viscosity", "mixture-friction", "phi-m",
+                   "friction-viscosity", "mixture-models")
+"""The figure families of ``bedload plot`` drawn for a reproduction (Figs. 1(d), 2–7, 10–16, 20)."""
 
 STATIC_EDGE_K = 1e-5
 """K below which the paper calls the bed static (Sec. IV B 2)."""
@@ -318,14 +319,18 @@ def _interior_max(ds: Any) -> float:
 
 
 def paper_records(case: ReproductionCase, measured: dict[str, Any]) -> list[Record]:
-    """One record per paper value that has a band."""
+    """One record per paper value that has a band; ``parameters`` say over which window and how
+    many snapshots it was averaged (an interim analysis is told apart from the protocol's)."""
     name = case.validation_name
+    averaged = {"window": [measured["t0"], measured["t1"]], "snapshots": measured["samples"],
+                "protocol_window": list(case.window)}
     records = []
     for pv in case.paper_values:
         if pv.tolerance is None:
             continue
         records.append(compare(name, pv.quantity, pv.kind, measured.get(pv.quantity, math.nan),
-                               pv.value, pv.tolerance, pv.source, resolution=case.resolution))
+                               pv.value, pv.tolerance, pv.source, resolution=case.resolution,
+                               parameters=averaged))
     return records
 
 
@@ -367,8 +372,8 @@ def draw_figures(paths_by_hg: dict[float, Path], fits_path: Path, run_path: Path
     written: list[Path] = []
     output.mkdir(parents=True, exist_ok=True)
     for family in FIGURE_FAMILIES:
-        inputs = {"hg-sensitivity": list(paths_by_hg.values()),
-                  "granular": [d_file, fits_path], "fluid-viscosity": [d_file, fits_path]}
+        inputs = {"hg-sensitivity": list(paths_by_hg.values()), "granular": [d_file, fits_path],
+                  "fluid-viscosity": [d_file, fits_path], "phi-m": [d_file, fits_path]}
         files = inputs.get(family, [d_file])
         try:
             written += families[family].draw(files, output)
