@@ -89,6 +89,32 @@ def test_checkpoints_need_the_io_package_or_work(tmp_path: Path) -> None:
     assert (tmp_path / "c.chk.h5").exists()
 
 
+def test_outputs_land_on_their_times(tmp_path: Path) -> None:
+    """Snapshots and checkpoints at their times although the DEM clock sums 25 000 sub-steps
+    per model step (some 1e-11 off), and with a snapshot interval that is no multiple of Δt."""
+    from bedload.io.checkpoint import load_checkpoint
+    from bedload.io.runfile import open_run
+
+    out = tmp_path / "bed.h5"
+    config = load_config(ROOT / "configs" / "dem_bed.toml").replace(
+        run={"output": str(out), "t_end": 3.0, "dt_max": 0.5, "snapshot_interval": 1.0,
+             "series_interval": 0.5, "checkpoint_interval": 2.0},
+        grains={"count": 40})
+    build_simulation(config).run()
+    with open_run(out) as run:
+        np.testing.assert_allclose(run.snapshot_times, [0.0, 1.0, 2.0, 3.0], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(run.series["t"], np.arange(7) * 0.5, rtol=0, atol=1e-9)
+    assert load_checkpoint(tmp_path / "bed.chk.h5")["simulation"]["time"] == pytest.approx(2.0, abs=1e-9)
+    config = config.replace(run={"snapshot_interval": 0.8, "series_interval": 0.0,
+                                 "checkpoint_interval": 0.0})
+    build_simulation(config).run()
+    with open_run(out) as run:
+        np.testing.assert_allclose(run.snapshot_times, [0.0, 0.8, 1.6, 2.4, 3.0], rtol=0, atol=1e-9)
+        steps = np.diff(run.series["t"])
+    # equal steps up to each output time, none longer than dt_max: no remnant step
+    np.testing.assert_allclose(steps, [0.4] * 6 + [0.3] * 2, rtol=1e-9)
+
+
 def _run_file_data(path: Path) -> dict[str, np.ndarray]:
     """Every dataset of a run file (its time axes, snapshots, contact lists, series)."""
     data: dict[str, np.ndarray] = {}

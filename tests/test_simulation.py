@@ -68,6 +68,23 @@ def test_callbacks_fire_on_schedule_and_stop_time_is_hit():
     assert third == steps[::3]
 
 
+def test_steps_land_on_the_times_of_landing_schedules_in_equal_steps():
+    sim = Simulation(Toy(), stop_time=1.05, dt_max=0.07)
+    steps = record_times(sim, "every_step", Schedule(every=1))
+    landed = record_times(sim, "landed", Schedule(interval=0.25, land=True))
+    after = record_times(sim, "after", Schedule(interval=0.1))
+    sim.run()
+    np.testing.assert_allclose(landed, [0.0, 0.25, 0.5, 0.75, 1.0], rtol=0, atol=1e-14)
+    dt = np.diff(steps)
+    assert dt.max() <= 0.07 * (1 + 1e-9)
+    # between two landing times every step is as long as the others: no remnant step
+    for lo, hi in zip([0.0, *landed[1:]], [*landed[1:], 1.05], strict=True):
+        inside = dt[(np.array(steps[:-1]) >= lo - 1e-12) & (np.array(steps[1:]) <= hi + 1e-12)]
+        assert inside.max() - inside.min() < 1e-12 and len(inside) == math.ceil((hi - lo) / 0.07 - 1e-9)
+    # a schedule that does not land fires at the first step at or after its times
+    assert after == [min(t for t in steps if t >= k * 0.1 - 1e-12) for k in range(11)]
+
+
 def test_blowup_raises_and_keeps_the_last_good_checkpoint(tmp_path):
     path = tmp_path / "ck.h5"
     sim = Simulation(Toy(blowup=0.7), stop_time=10.0, dt_max=0.05, checkpoint_path=path,
@@ -88,10 +105,12 @@ def test_restart_is_bit_for_bit(tmp_path):
         # "quarter" fires at the same steps as the checkpoint: a resumed run must neither
         # repeat nor skip those outputs
         fired = {"output": record_times(sim, "output", Schedule(interval=0.3)),
-                 "quarter": record_times(sim, "quarter", Schedule(interval=0.25))}
+                 "quarter": record_times(sim, "quarter", Schedule(interval=0.25)),
+                 "landed": record_times(sim, "landed", Schedule(interval=0.4, land=True))}
         return sim, fired
 
-    whole, fired_whole = simulation()
+    # the same checkpoint schedule as the interrupted run: steps land on checkpoint times
+    whole, fired_whole = simulation(tmp_path / "whole.h5", 0.5)
     whole.run()
 
     # a run stopped (as if killed) some steps after its last periodic checkpoint
@@ -102,7 +121,7 @@ def test_restart_is_bit_for_bit(tmp_path):
     ck = load_checkpoint(path)
     assert 0.5 < ck["simulation"]["time"] < first.model.time
 
-    second, fired_second = simulation()
+    second, fired_second = simulation(tmp_path / "second.h5", 0.5)
     second.run(resume=path)
     assert second.model.time == whole.model.time
     assert second.model.iteration == whole.model.iteration
@@ -121,11 +140,12 @@ def test_kept_checkpoints_are_written_once_each_and_not_again_after_a_resume(tmp
     sim.run()
     written = {t: float(load_checkpoint(kept(t))["simulation"]["time"]) for t in (0.0, 0.35, 0.5)}
     assert written[0.0] == 0.0
-    assert written[0.35] == pytest.approx(0.4) and written[0.5] == pytest.approx(0.5)
+    # steps land on the kept times
+    assert written[0.35] == pytest.approx(0.35, abs=1e-12) and written[0.5] == pytest.approx(0.5)
     stamps = {t: kept(t).stat().st_mtime_ns for t in (0.0, 0.35)}
     resumed = Simulation(Toy(), stop_time=0.9, dt_max=0.1)
     resumed.keep_checkpoints([0.0, 0.35, 0.5, 0.75], kept)
-    resumed.run(resume=kept(0.35))  # from t = 0.4: the times before are not written again
+    resumed.run(resume=kept(0.35))  # the times before are not written again
     assert {t: kept(t).stat().st_mtime_ns for t in stamps} == stamps
     assert float(load_checkpoint(kept(0.5))["simulation"]["time"]) == pytest.approx(0.5)
-    assert float(load_checkpoint(kept(0.75))["simulation"]["time"]) == pytest.approx(0.8)
+    assert float(load_checkpoint(kept(0.75))["simulation"]["time"]) == pytest.approx(0.75, abs=1e-12)

@@ -52,26 +52,35 @@ class Model(Protocol):
 
 @dataclass
 class Schedule:
-    """Fires every ``interval`` time units (or every ``every`` iterations), starting at ``start``."""
+    """Fires every ``interval`` time units (or every ``every`` iterations), starting at ``start``.
+
+    ``land``: the run's steps end on this schedule's times (``Simulation.next_dt``) instead of
+    the schedule firing at the first step after each.
+    """
 
     interval: float | None = None
     every: int | None = None
     start: float = 0.0
     next_time: float = 0.0
+    land: bool = False
 
     def __post_init__(self) -> None:
         if (self.interval is None) == (self.every is None):
             raise ValueError("a Schedule needs exactly one of interval= or every=")
+        if self.land and self.interval is None:
+            raise ValueError("only an interval Schedule can land steps on its times")
         self.next_time = self.start
 
-    def due(self, time: float, iteration: int) -> bool:
+    def due(self, time: float, iteration: int, slack: float = 0.0) -> bool:
+        """Due now; ``slack``: how far short of its time a step may end and still count (the
+        round-off of a clock summed over many sub-steps, ``Simulation.slack``)."""
         if self.every is not None:
             return iteration % self.every == 0
-        return time >= self.next_time - 1e-12 * max(1.0, abs(time))
+        return time >= self.next_time - slack - 1e-12 * max(1.0, abs(time))
 
-    def advance(self, time: float) -> None:
+    def advance(self, time: float, slack: float = 0.0) -> None:
         if self.interval is not None:
-            while self.next_time <= time + 1e-12 * max(1.0, abs(time)):
+            while self.next_time <= time + slack + 1e-12 * max(1.0, abs(time)):
                 self.next_time += self.interval
 
 
@@ -87,7 +96,9 @@ class Callback:
 class Simulation:
     """Runs a model to ``stop_time`` with adaptive Δt, callbacks and checkpoints.
 
-    Δt = min(dt_max, model.stable_dt()), shortened so the run lands exactly on ``stop_time``.
+    Δt = min(dt_max, model.stable_dt()), reduced so that steps land exactly on ``stop_time``
+    and on the times of every landing schedule (``Schedule.land``: snapshots, fields,
+    checkpoints, kept checkpoints), by equal steps (``next_dt``).
     After every step the model's ``health()`` is asked; a bad state raises ``SimulationBlowup``
     naming the last good checkpoint, which is never overwritten by a bad state.
     """
@@ -126,11 +137,14 @@ class Simulation:
         self.config_changes: list[dict[str, Any]] = []
         """Config changes a resume was allowed to make (``bedload run --allow-config-change``);
         the run-file writer records them when it reopens the file."""
+        self._kept_pending: list[float] = []
+        """Times of kept checkpoints not written yet (``keep_checkpoints``)."""
         self.time_unit = "time unit"
         """Name of the scene's time unit in progress lines (e.g. ``1/Γ̇``)."""
         if self.checkpoint_path is not None and checkpoint_interval:
             self.add_callback(
-                "checkpoint", Schedule(interval=checkpoint_interval), Simulation.write_checkpoint
+                "checkpoint", Schedule(interval=checkpoint_interval, land=True),
+                Simulation.write_checkpoint,
             )
 
     def add_callback(
@@ -141,15 +155,36 @@ class Simulation:
         self.callbacks.append(Callback(name, schedule, func))
 
     def next_dt(self) -> float:
+        """The next step: min(dt_max, stable Δt), then the interval up to the next landing time
+        (``landing_times``) divided into the fewest equal steps no longer than that. The step
+        count is that of full steps and one shortened step, but no step is a remnant: a
+        shortened step changes a load that depends on Δt (the IBM forcing) at the very step
+        an output records it (docs/decisions.md)."""
         dt = min(self.dt_max, self.model.stable_dt())
-        remaining = self.stop_time - self.model.time
+        now = self.model.time
+        tol = self.slack() + 1e-12 * max(1.0, abs(now))
+        target = min([self.stop_time, *(t for t in self.landing_times() if t > now + tol)])
+        remaining = target - now
         if remaining < dt * (1 + 1e-9):
             dt = remaining
+        elif math.isfinite(remaining):
+            dt = remaining / math.ceil(remaining / dt * (1 - 1e-9))
         if not (dt > 0 and math.isfinite(dt)):
             raise SimulationBlowup(
                 f"time step collapsed to {dt!r} at t = {self.model.time:.6g}{self._keep_note()}"
             )
         return dt
+
+    def landing_times(self) -> list[float]:
+        """The next time of every landing schedule and the kept checkpoints still to write."""
+        times = [cb.schedule.next_time for cb in self.callbacks if cb.schedule.land]
+        return times + self._kept_pending
+
+    def slack(self) -> float:
+        """How far short of an output time a step may end and still land on it: a millionth of
+        the step (a clock summed over thousands of DEM sub-steps, ``DemSystem.advance``, ends
+        some 1e-11 off), and nothing before the first step."""
+        return 1e-6 * self.dt if math.isfinite(self.dt) else 0.0
 
     def prepare(self) -> None:
         """Run the scene's initialisation (e.g. settling, a spin-up phase) if it has one and it has
@@ -215,22 +250,24 @@ class Simulation:
         a checkpoint holds a state in which this step's outputs are already written (a resumed
         run neither repeats nor skips them)."""
         t, it = self.model.time, self.model.iteration
-        due = [cb for cb in self.callbacks if cb.schedule.due(t, it)]
+        slack = self.slack()
+        due = [cb for cb in self.callbacks if cb.schedule.due(t, it, slack)]
         for cb in due:
-            cb.schedule.advance(t)
+            cb.schedule.advance(t, slack)
         for cb in sorted(due, key=lambda c: c.name in ("checkpoint", "kept_checkpoint")):
             cb.func(self)
 
     def keep_checkpoints(self, times: list[float], path_for: Callable[[float], Path]) -> None:
-        """Also write a checkpoint that is never overwritten at the first step at or after each
-        of ``times``, to ``path_for(time)`` (the state another run starts from, e.g. the
-        d/Δx = 10 reproduction from t = 550/Γ̇ of the d/Δx = 5 one). Times already passed when a
-        run resumes are not written again."""
-        pending = sorted(float(t) for t in times)
+        """Also write a checkpoint that is never overwritten at each of ``times`` (steps land on
+        them), to ``path_for(time)`` (the state another run starts from, e.g. the d/Δx = 10
+        reproduction from t = 550/Γ̇ of the d/Δx = 5 one). Times already passed when a run
+        resumes are not written again."""
+        pending = self._kept_pending
+        pending[:] = sorted(float(t) for t in times)
 
         def keep(sim: Simulation) -> None:
             now = sim.model.time
-            eps = 1e-12 * max(1.0, abs(now))
+            eps = sim.slack() + 1e-12 * max(1.0, abs(now))
             step = sim.dt if math.isfinite(sim.dt) else 0.0
             due = [t for t in pending if t <= now + eps]
             del pending[:len(due)]

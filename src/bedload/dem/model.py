@@ -34,7 +34,12 @@ class DemModel:
         self.system.time = value
 
     def time_step(self, dt: float) -> None:
+        start = self.time
         self.system.advance(dt)
+        # the model's clock is the sum of its steps: the DEM clock sums thousands of sub-steps
+        # and ends some 1e-11 off, which the next step landing on an output time would make up
+        # with a remnant DEM sub-step (a Gear step far shorter than the others spoils the jerk)
+        self.time = start + dt
         self.iteration += 1
 
     def stable_dt(self) -> float:

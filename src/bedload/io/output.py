@@ -22,10 +22,11 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
     """Series, snapshots and a final snapshot of ``model`` into ``[run] output``.
 
     ``model`` provides ``snapshot_layout()``, ``static()``, ``snapshot()``, ``diagnostics()`` and
-    the class attribute ``SERIES`` (the DEM-only and the coupled models do).
+    the attribute ``SERIES`` (names of the series) (the DEM-only and the coupled models do).
 
-    The series is written every ``series_interval`` (0: every model step), snapshots every
-    ``snapshot_interval`` (0: only the final one; no second snapshot at the same time);
+    The series is written every ``series_interval`` (0: every model step) at the first step at
+    or after each of its times, snapshots every ``snapshot_interval`` (0: only the final one;
+    no second snapshot at the same time) on steps landed on their times (``Schedule.land``);
     ``on_finish(simulation)`` runs after the final snapshot, before the file is closed.
     With ``[run] fields_interval`` > 0 the model must also provide ``field_layout()`` and
     ``fields()`` (the coupled model does; ``bedload.io.fields``): 3-D fields are written at that
@@ -57,14 +58,14 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
                     run["output"], attrs=run_attributes(config),
                     scales=scales, geometry=geometry, derived=dict(config.derived),
                     static=model.static(), snapshots=snapshots, ragged=ragged,
-                    fields=fields, series=type(model).SERIES,
+                    fields=fields, series=model.SERIES,
                 )
         return output["writer"]
 
     def series(sim: Simulation) -> None:
         values = sim.model.diagnostics()
         writer(sim).append_series(sim.model.time,
-                                  {k: values.get(k, math.nan) for k in type(model).SERIES})
+                                  {k: values.get(k, math.nan) for k in model.SERIES})
 
     def snapshot(sim: Simulation) -> None:
         if output["last_snapshot"] != sim.model.time:
@@ -93,8 +94,10 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
     simulation.add_callback("series", Schedule(interval=every) if every > 0 else Schedule(every=1),
                             series)
     if run["snapshot_interval"] > 0:
-        simulation.add_callback("snapshots", Schedule(interval=run["snapshot_interval"]), snapshot)
+        simulation.add_callback("snapshots", Schedule(interval=run["snapshot_interval"], land=True),
+                                snapshot)
     if fields is not None:
-        simulation.add_callback("fields", Schedule(interval=run["fields_interval"]), write_fields)
+        simulation.add_callback("fields", Schedule(interval=run["fields_interval"], land=True),
+                                write_fields)
     simulation.before_checkpoint.append(flush)
     simulation.add_callback("finish", Schedule(every=1), finish)
