@@ -33,3 +33,108 @@ def test_e_wet_leaves_out_the_launch_transient(monkeypatch) -> None:
     assert result.approach == pytest.approx(0.82)  # not the 0.95 of the launch
     assert result.e_wet == pytest.approx(0.3 / 0.82)
     assert result.stokes_impact == pytest.approx(27.0 * 0.82)
+
+
+SMALL = {
+    "periodic_array": {"array": {"cells_per_d": 5}, "run": {"t_end": 0.05}},
+    "rotating_sphere": {"sphere": {"box": 2.0, "cells_per_d": 4}, "run": {"t_end": 0.05}},
+    "shear_sphere": {"shear": {"box": [2.0, 2.5, 2.0], "cells_per_d": 4}, "run": {"t_end": 0.05}},
+    "settling_sphere": {"settling": {"case": "custom", "density_ratio": 2.0, "box": [3.0, 4.0, 3.0],
+                                     "start_height": 2.0, "cells_per_d": 4},
+                        "run": {"t_end": 0.1}},
+    "bouncing_sphere": {"bounce": {"box": [3.0, 4.0, 3.0], "start_gap": 1.5, "cells_per_d": 4},
+                        "run": {"t_end": 0.1}},
+}
+SERIES = {"periodic_array": ["force", "superficial_velocity", "K"],
+          "rotating_sphere": ["torque", "torque_ratio"],
+          "shear_sphere": ["omega_ratio", "stresslet_ratio"],
+          "settling_sphere": ["velocity", "height"], "bouncing_sphere": ["velocity", "height"]}
+SUMMARY = {"periodic_array": "K = ", "rotating_sphere": "torque/(8 pi eta a^3 omega) = ",
+           "shear_sphere": "omega/(shear/2) = ", "settling_sphere": "u_max/u_inf = ",
+           "bouncing_sphere": "e_wet = "}
+
+
+def small_config(kind: str, tmp_path: Path, **run) -> Path:
+    """The shipped config of ``kind`` made small (``SMALL``), writing into ``tmp_path``."""
+    import tomllib
+
+    name = kind if kind == "periodic_array" else kind.removesuffix("_sphere")
+    doc = tomllib.loads((ROOT / "configs" / "validation" / f"ibm_{name}"
+                         f"{'_sphere' if kind.endswith('_sphere') else ''}.toml").read_text())
+    for section, values in SMALL[kind].items():
+        doc[section].update(values)
+    doc["run"].update(output=str(tmp_path / f"{kind}.h5"), **run)
+    path = tmp_path / f"{kind}.toml"
+    path.write_text("".join(f"[{section}]\n" + "".join(f"{k} = {_toml(v)}\n" for k, v in table.items())
+                            for section, table in doc.items()))
+    return path
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_toml, value)) + "]"
+    return repr(value)
+
+
+@pytest.mark.parametrize("kind", sorted(SMALL))
+def test_every_ibm_scene_writes_its_series_and_a_summary(kind, tmp_path, capsys) -> None:
+    from bedload.cli import main
+    from bedload.io.runfile import open_run
+
+    path = small_config(kind, tmp_path)
+    assert main(["run", str(path)]) == 0
+    err = capsys.readouterr().err
+    summaries = [line for line in err.splitlines() if f"{kind}: {SUMMARY[kind]}" in line]
+    assert len(summaries) == 1, err
+    with open_run(tmp_path / f"{kind}.h5") as run:
+        series = run.series
+        assert run.attrs["scene_kind"] == kind and run.snapshot_count == 1
+        assert run.snapshot_times[-1] == pytest.approx(series["t"][-1])
+    assert set(SERIES[kind]) <= set(series)
+    t_end = load_config(path)["run"]["t_end"]
+    assert len(series["t"]) >= 3 and series["t"][-1] >= t_end * (1 - 1e-9)
+    for name in SERIES[kind]:
+        assert np.all(np.isfinite(series[name][1:])), name
+
+
+def test_periodic_array_stops_at_steady_state_with_the_validation_value(tmp_path) -> None:
+    """The scene's steady stop is the validation's test (1e-4 per check of 0.01 L²/ν = 1e-2 per
+    L²/ν): the same K at the same step, well before t_end."""
+    from bedload.coupling import CouplingParameters
+    from bedload.io.runfile import open_run
+    from bedload.scenes.periodic_array import drag_coefficient
+
+    config = load_config(small_config("periodic_array", tmp_path, t_end=2.0, steady_tolerance=1e-2))
+    simulation = build_simulation(config)
+    simulation.show_progress = False
+    simulation.run()
+    reference = drag_coefficient(0.064, 5, CouplingParameters())
+    assert reference.converged and simulation.model.iteration == reference.steps
+    with open_run(tmp_path / "periodic_array.h5") as run:
+        K = run.series["K"]
+    assert K[-1] == pytest.approx(reference.K, rel=1e-9)
+    assert simulation.model.time < 1.0
+
+
+def test_steady_value_does_not_depend_on_a_t_end_between_steps(tmp_path) -> None:
+    """t_end = 10.5 steps ends on step 11 with every step full: the same state as t_end = 11
+    steps (a shortened last step would change K by several per cent)."""
+    from bedload.io.runfile import open_run
+
+    ends = {}
+    for steps in (10.5, 11.0):
+        out = tmp_path / f"{steps}"
+        out.mkdir()
+        config = load_config(small_config("periodic_array", out, t_end=steps * 0.005))
+        simulation = build_simulation(config)
+        simulation.show_progress = False
+        simulation.run()
+        with open_run(out / "periodic_array.h5") as run:
+            ends[steps] = run.series
+    assert len(ends[10.5]["t"]) == 12  # t = 0 and 11 steps
+    np.testing.assert_allclose(ends[10.5]["dt"][1:], 0.005, rtol=1e-12)
+    assert ends[10.5]["K"][-1] == pytest.approx(ends[11.0]["K"][-1], rel=1e-12)

@@ -124,6 +124,9 @@ class FluidOutput:
     def __init__(self, model: FluidModel):
         self.model = model
 
+    def diagnostics(self) -> dict[str, float]:
+        return self.model.diagnostics()
+
     def snapshot_layout(self) -> tuple[dict[str, Any], dict[str, Any]]:
         ny = self.model.grid.cells[1]
         return {f"planes/{n}": ((ny, *shape), "f8") for n, shape in PLANES.items()}, {}

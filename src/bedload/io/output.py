@@ -22,7 +22,7 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
     """Series, snapshots and a final snapshot of ``model`` into ``[run] output``.
 
     ``model`` provides ``snapshot_layout()``, ``static()``, ``snapshot()``, ``diagnostics()`` and
-    the attribute ``SERIES`` (names of the series) (the DEM-only and the coupled models do).
+    the attribute ``SERIES``, the names of the series (the DEM-only and the coupled models do).
 
     The series is written every ``series_interval`` (0: every model step) at the first step at
     or after each of its times, snapshots every ``snapshot_interval`` (0: only the final one;
@@ -63,7 +63,7 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
         return output["writer"]
 
     def series(sim: Simulation) -> None:
-        values = sim.model.diagnostics()
+        values = model.diagnostics()
         writer(sim).append_series(sim.model.time,
                                   {k: values.get(k, math.nan) for k in model.SERIES})
 

@@ -1,8 +1,13 @@
-"""Pieces shared by the IBM validation scenes: the [ibm] section and a one-call model builder."""
+"""Pieces shared by the IBM validation scenes: the [ibm] section, a one-call model builder, the
+steady-state test and the run file each scene writes (its own series and a one-line summary).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import logging
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -15,6 +20,22 @@ from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
+from bedload.scenes._common import RUN_SECTION
+
+LOGGER = logging.getLogger("bedload.scenes")
+
+STEADY_RUN_SECTION = Section(
+    "run",
+    (*RUN_SECTION.keys,
+     Key("steady_tolerance", float, 0.0, "1/scene time unit",
+         "stop at steady state: when the scene's monitored value changes by less than this "
+         "(relative) per unit time between two of its checks (the scene's docstring); "
+         "0 = off, run to t_end", low=0)),
+    doc=RUN_SECTION.doc,
+    required=True,
+)
+""":data:`bedload.scenes._common.RUN_SECTION` plus the steady-state stop of the scenes whose
+goal is a steady state."""
 
 IBM_SECTION = Section(
     "ibm",
@@ -84,11 +105,122 @@ def coupled_model(
                         hydrostatic_reference=(0.0, grid.box[1], 0.0), refuse_unstable=refuse_unstable)
 
 
-def viscous_step_simulation(config: Config, model: CoupledModel, section: str) -> Any:
-    """A ``Simulation`` of ``model`` at the fixed viscous step Δt = viscous_number Δx²/ν of
-    ``[section]`` (keys ``viscous_number``, ``cells_per_d``, ``viscosity``), capped by dt_max."""
+def viscous_step_simulation(config: Config, model: CoupledModel, dt: float) -> Any:
+    """A ``Simulation`` of ``model`` at the fixed step ``dt`` (capped by dt_max) that ends on
+    the first whole step at or after t_end: a steady load depends on Δt, so a shortened last
+    step would change the value the run ends with (docs/decisions.md)."""
     from bedload.simulation import Simulation
 
-    s, run = config[section], config["run"]
-    dt = s["viscous_number"] / (s["cells_per_d"] ** 2 * s["viscosity"])
-    return Simulation(model, run["t_end"], min(dt, run["dt_max"]))
+    run = config["run"]
+    dt = min(dt, run["dt_max"])
+    steps = math.ceil(run["t_end"] / dt * (1 - 1e-9))
+    return Simulation(model, steps * dt, dt)
+
+
+@dataclass
+class SteadyMonitor:
+    """Relative change of a monitored value per unit time between two checks; steady once it is
+    at most ``tolerance`` (shared by the scenes' ``steady_tolerance`` stop and the validation
+    runs)."""
+
+    tolerance: float
+    time: float = math.nan
+    value: float = math.nan
+    rate: float = math.inf
+    """Relative change per unit time at the last check (inf before the second)."""
+
+    def steady(self, time: float, value: float) -> bool:
+        """Record a check of ``value`` at ``time``; True when steady."""
+        change, elapsed = abs(value - self.value), time - self.time
+        steady = change <= self.tolerance * abs(value) * elapsed  # False while nan (first check)
+        if elapsed > 0:
+            self.rate = change / (abs(value) * elapsed) if value != 0 else math.inf
+        self.time, self.value = time, value
+        return steady
+
+
+Measure = Callable[[CoupledModel], float]
+
+
+class SceneOutput:
+    """What ``bedload.io.output.attach_run_output`` writes for an IBM scene: the coupled model's
+    snapshots (grains, contacts, plane means; docs/hdf5.md) and the scene's own series
+    (``series``: name -> value of the model now), also kept in ``history`` for the summary."""
+
+    def __init__(self, model: CoupledModel, series: Mapping[str, Measure]):
+        self.model = model
+        self._series = dict(series)
+        self.SERIES = ("dt", *self._series)
+        self.history: dict[str, list[float]] = {name: [] for name in ("t", *self.SERIES)}
+
+    def diagnostics(self) -> dict[str, float]:
+        values = {"dt": self.model.fluid.last_dt,
+                  **{name: float(f(self.model)) for name, f in self._series.items()}}
+        for name, value in (("t", self.model.time), *values.items()):
+            self.history[name].append(value)
+        return values
+
+    def snapshot_layout(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        return self.model.snapshot_layout()
+
+    def static(self) -> dict[str, np.ndarray]:
+        return self.model.static()
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        return self.model.snapshot()
+
+    def field_layout(self) -> dict[str, Any]:
+        return self.model.field_layout()
+
+    def fields(self) -> dict[str, np.ndarray]:
+        return self.model.fields()
+
+
+def attach_scene_output(simulation: Any, config: Config, series: Mapping[str, Measure],
+                        summary: Callable[[Any, SceneOutput, SteadyMonitor | None], str],
+                        steady: tuple[Measure, float] | None = None) -> SceneOutput:
+    """Write ``[run] output`` for the IBM scene run by ``simulation``: ``series`` every
+    ``series_interval`` (0: every step), snapshots of the coupled model every
+    ``snapshot_interval`` and at the end, and the line ``summary(simulation, output,
+    monitor)`` logged at the end. ``steady`` = (monitored value, check interval): with
+    ``[run] steady_tolerance`` > 0 the run stops at the first check at which the value
+    changed by less than that per unit time since the previous check."""
+    from bedload.io.output import attach_run_output
+    from bedload.simulation import Schedule
+
+    model: CoupledModel = simulation.model
+    run = config["run"]
+    monitor = None
+    if steady is not None and run.get("steady_tolerance", 0.0) > 0:
+        measure, interval = steady
+        monitor = SteadyMonitor(run["steady_tolerance"])
+
+        def check(sim: Any) -> None:
+            if monitor.steady(sim.model.time, float(measure(sim.model))):
+                sim.stop_time = sim.model.time
+
+        # before the output's own callbacks: a stop found now still gets the final snapshot
+        simulation.add_callback("steady", Schedule(interval=interval), check)
+    output = SceneOutput(model, series)
+    grid, p = model.fluid.grid, model.dem.particles
+    ratio = p.mass / (model.fluid.density * p.volume())
+    scales = {"rho_f": model.fluid.density, "eta_f": model.fluid.viscosity * model.fluid.density,
+              "density_ratio": float(ratio[0]), "d": float(p.diameter[0]),
+              "g": tuple(float(g) for g in model.gravity)}
+    geometry = {"box": grid.box, "dx": grid.dx, "periodic": grid.periodic, "ny": grid.cells[1],
+                "wall_velocity_top": grid.wall_velocity[1][1]}
+
+    def report(sim: Any) -> None:
+        LOGGER.info(f"{config.kind}: {summary(sim, output, monitor)}; run file {run['output']}")
+
+    attach_run_output(simulation, output, config, scales, geometry, on_finish=report)
+    return output
+
+
+def steady_note(monitor: SteadyMonitor | None, unit: str) -> str:
+    """How a steady scene ended, for its summary line."""
+    if monitor is None:
+        return "no steady-state test (run.steady_tolerance = 0)"
+    state = "steady" if monitor.rate <= monitor.tolerance else "NOT steady at t_end"
+    return (f"{state}: relative change {monitor.rate:.2g} per {unit} "
+            f"(steady_tolerance {monitor.tolerance:g})")

@@ -11,6 +11,10 @@ Measured: e_wet = u_r/u_a, u_a the largest approach velocity once the sphere has
 (the launch transient left out) and before the first contact, u_r the largest rebound velocity
 after it; St_a = St · u_a/u_in the Stokes number of that impact; the closest approach is the
 smallest surface gap to the wall over the run (negative: the contact's overlap).
+
+``bedload run``: the run file's series are the velocity −u_y (``velocity``, u_in) and the centre
+height (``height``, d); the summary line gives e_wet, u_a, St_a and the closest approach
+measured on that series (``bounce_measures``, as the validation case does on its history).
 """
 
 from __future__ import annotations
@@ -25,8 +29,13 @@ from bedload.coupling import CouplingParameters
 from bedload.dem.contacts import ContactLaw
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION
-from bedload.scenes._ibm_common import IBM_SECTION, coupled_model, coupling_parameters
-from bedload.scenes.settling_sphere import settle
+from bedload.scenes._ibm_common import (
+    IBM_SECTION,
+    attach_scene_output,
+    coupled_model,
+    coupling_parameters,
+)
+from bedload.scenes.settling_sphere import HISTORY, settle
 
 BOUNCE = Section(
     "bounce",
@@ -84,16 +93,22 @@ def bounce(stokes: float, reynolds: float, box=(5.0, 8.0, 5.0), start_gap: float
     model = bouncing_model(stokes, reynolds, box, start_gap, cells_per_d, restitution, t_col, params,
                            lubrication_cutoff)
     run = settle(model, t_end, dt_max=dt_max)
-    down = run.velocity  # positive = moving down
+    return bounce_measures(run.velocity, run.height, stokes, run.wall_s, run.problem)
+
+
+def bounce_measures(down: np.ndarray, height: np.ndarray, stokes: float, wall_s: float = math.nan,
+                    problem: str | None = None) -> Bounce:
+    """e_wet, u_a, St_a and the closest gap (module docstring) of a history of the velocity
+    ``down`` (positive = moving down) and the centre ``height``, starting at the launch."""
     # the first bounce ends the approach: the first recorded step moving up
     rising = np.nonzero(down[1:] < 0.0)[0]
     first = int(rising[0]) + 1 if rising.size else len(down)
-    travelled = np.nonzero(run.height[:first] <= run.height[0] - 1.0)[0]
+    travelled = np.nonzero(height[:first] <= height[0] - 1.0)[0]
     approach = float(np.max(down[travelled])) if travelled.size else math.nan
     rebound = float(np.max(-down[first:])) if first < len(down) else math.nan
     e_wet = rebound / approach if approach > 0 else math.nan
-    closest = float(np.min(run.height)) - 0.5  # d = 1, the wall at y = 0
-    return Bounce(e_wet, approach, stokes * approach, closest, run.wall_s, run.problem)
+    closest = float(np.min(height)) - 0.5  # d = 1, the wall at y = 0
+    return Bounce(e_wet, approach, stokes * approach, closest, wall_s, problem)
 
 
 def build(config: Config):
@@ -103,7 +118,18 @@ def build(config: Config):
     model = bouncing_model(b["stokes"], b["reynolds"], b["box"], b["start_gap"], b["cells_per_d"],
                            b["restitution"], b["t_col"], coupling_parameters(config),
                            b["lubrication_cutoff"])
-    return Simulation(model, config["run"]["t_end"], config["run"]["dt_max"])
+    simulation = Simulation(model, config["run"]["t_end"], config["run"]["dt_max"])
+
+    def summary(sim, output, monitor) -> str:
+        m = bounce_measures(np.array(output.history["velocity"]),
+                            np.array(output.history["height"]), b["stokes"])
+        return (f"e_wet = {m.e_wet:.4g} (e_wet/e_dry = {m.e_wet / b['restitution']:.4g}), u_a = "
+                f"{m.approach:.4g} u_in, St_a = {m.stokes_impact:.4g}, closest gap "
+                f"{m.closest_gap:.3g} d at t_end = {sim.model.time:.4g} d/u_in "
+                f"(d/Δx = {b['cells_per_d']})")
+
+    attach_scene_output(simulation, config, HISTORY, summary)
+    return simulation
 
 
 register_kind(SceneKind(

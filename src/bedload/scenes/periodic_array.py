@@ -9,8 +9,12 @@ Measured (Zick & Homsy 1982): K = F/(6π η a U), F the total force per sphere �
 the IBM force balances the body force on the whole cell, F = ρ_f G L³, which includes the
 mean-pressure-gradient force on the particle volume — and U = L⁻³ ∫ (1 − α) u dv the
 superficial velocity. Units: L, ν = η/ρ_f = 1, G = 1. The time step is Δt = σ Δx²/ν (σ =
-``viscous_number``); the run stops when U changes by less than ``tolerance`` (relative) per
-0.01 L²/ν, or at ``t_end`` (in L²/ν).
+``viscous_number``).
+
+``bedload run``: the run file's series are the force F, U and K every ``series_interval``; U is
+checked every 0.01 L²/ν and with ``[run] steady_tolerance`` > 0 the run stops once it changes
+by less than that (relative) per L²/ν, else at ``t_end`` (in L²/ν). The summary line gives K.
+``drag_coefficient`` (the validation case) uses the same test with its tolerance per check.
 """
 
 from __future__ import annotations
@@ -24,8 +28,19 @@ import numpy as np
 from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION
-from bedload.scenes._ibm_common import IBM_SECTION, coupled_model, coupling_parameters
+from bedload.scenes._ibm_common import (
+    IBM_SECTION,
+    STEADY_RUN_SECTION,
+    SteadyMonitor,
+    attach_scene_output,
+    coupled_model,
+    coupling_parameters,
+    steady_note,
+    viscous_step_simulation,
+)
+
+CHECK_INTERVAL = 0.01
+"""L²/ν between two checks of U for steady state."""
 
 ARRAY = Section(
     "array",
@@ -33,7 +48,6 @@ ARRAY = Section(
         Key("solid_fraction", float, 0.064, "", "φ = π d³/(6 L³)", low=0, open_low=True, high=0.5236),
         Key("cells_per_d", float, 10.0, "", "target d/Δx (the grid rounds L/Δx)", low=2),
         Key("viscous_number", float, 0.5, "", "Δt ν/Δx²", low=0, open_low=True),
-        Key("tolerance", float, 1e-4, "", "steady when U changes less than this per 0.01 L²/ν", low=0, open_low=True),
     ),
     doc="Simple-cubic array of fixed spheres in Stokes flow (Zick & Homsy 1982).",
     required=True,
@@ -60,35 +74,39 @@ def array_geometry(solid_fraction: float, cells_per_d: float) -> tuple[int, floa
     return max(4, round(cells_per_d / diameter)), diameter
 
 
-def drag_coefficient(solid_fraction: float, cells_per_d: float, params: CouplingParameters,
-                     viscous_number: float = 0.5, tolerance: float = 1e-4,
-                     max_time: float = 2.0) -> DragResult:
-    """Run the array to steady state and return K = F/(6π η a U) (module docstring)."""
+def array_model(solid_fraction: float, cells_per_d: float, params: CouplingParameters):
+    """The coupled model of the module docstring at rest."""
     from bedload.grid import Grid
 
     n, diameter = array_geometry(solid_fraction, cells_per_d)
-    dx = 1.0 / n
-    grid = Grid((n, n, n), dx, (True, True, True))
-    model = coupled_model(grid, 1.0, params, [diameter], np.full((1, 3), 0.5), ["fixed"],
-                          body_force=(1.0, 0.0, 0.0))
-    dt = viscous_number * dx * dx
-    check_every = max(1, round(0.01 / dt))
+    grid = Grid((n, n, n), 1.0 / n, (True, True, True))
+    return coupled_model(grid, 1.0, params, [diameter], np.full((1, 3), 0.5), ["fixed"],
+                         body_force=(1.0, 0.0, 0.0))
+
+
+def drag_coefficient(solid_fraction: float, cells_per_d: float, params: CouplingParameters,
+                     viscous_number: float = 0.5, tolerance: float = 1e-4,
+                     max_time: float = 2.0) -> DragResult:
+    """Run the array to steady state (U changing by at most ``tolerance``, relative, per check
+    of every 0.01 L²/ν) and return K = F/(6π η a U) (module docstring)."""
+    model = array_model(solid_fraction, cells_per_d, params)
+    n = model.fluid.grid.cells[0]
+    dt = viscous_number / n**2
+    check_every = max(1, round(CHECK_INTERVAL / dt))
+    monitor = SteadyMonitor(tolerance / (check_every * dt))
     start = time.perf_counter()
-    previous, steps, converged = math.nan, 0, False
+    steps, converged = 0, False
     while steps * dt < max_time:
         for _ in range(check_every):
             model.time_step(dt)
         steps += check_every
-        velocity = superficial_velocity(model)
-        if abs(velocity - previous) <= tolerance * abs(velocity):
+        if monitor.steady(steps * dt, superficial_velocity(model)):
             converged = True
             break
-        previous = velocity
     wall = time.perf_counter() - start
-    force = float(model.loads.force[0, 0])
-    a = 0.5 * diameter
-    return DragResult(force / (6.0 * math.pi * a * velocity), force, velocity, n, diameter * n,
-                      steps, wall, converged)
+    diameter = float(model.dem.particles.diameter[0])
+    return DragResult(drag_of(model), float(model.loads.force[0, 0]), superficial_velocity(model),
+                      n, diameter * n, steps, wall, converged)
 
 
 def superficial_velocity(model) -> float:
@@ -98,17 +116,30 @@ def superficial_velocity(model) -> float:
     return float(np.mean((1.0 - alpha) * model.fluid.velocity[0][inner]))
 
 
-def build(config: Config):
-    from bedload.grid import Grid
-    from bedload.simulation import Simulation
+def drag_of(model) -> float:
+    """K = F/(6π η a U) of the array now (η = 1); nan at rest (U = 0, the first row)."""
+    a = 0.5 * float(model.dem.particles.diameter[0])
+    velocity = superficial_velocity(model)
+    return float(model.loads.force[0, 0]) / (6.0 * math.pi * a * velocity) if velocity else math.nan
 
+
+def build(config: Config):
     arr = config["array"]
-    n, diameter = array_geometry(arr["solid_fraction"], arr["cells_per_d"])
-    grid = Grid((n, n, n), 1.0 / n, (True, True, True))
-    model = coupled_model(grid, 1.0, coupling_parameters(config), [diameter], np.full((1, 3), 0.5),
-                          ["fixed"], body_force=(1.0, 0.0, 0.0))
-    dt = arr["viscous_number"] / n**2
-    return Simulation(model, config["run"]["t_end"], min(dt, config["run"]["dt_max"]))
+    model = array_model(arr["solid_fraction"], arr["cells_per_d"], coupling_parameters(config))
+    simulation = viscous_step_simulation(config, model, arr["viscous_number"] / model.fluid.grid.cells[0] ** 2)
+    d_over_dx = float(model.dem.particles.diameter[0]) / model.fluid.grid.dx
+
+    def summary(sim, output, monitor) -> str:
+        return (f"K = {drag_of(sim.model):.5g} at t = {sim.model.time:.4g} L²/ν "
+                f"(phi = {arr['solid_fraction']:g}, d/Δx = {d_over_dx:.3g}); "
+                f"{steady_note(monitor, 'L²/ν')}")
+
+    attach_scene_output(
+        simulation, config,
+        {"force": lambda m: float(m.loads.force[0, 0]), "superficial_velocity": superficial_velocity,
+         "K": drag_of},
+        summary, steady=(superficial_velocity, CHECK_INTERVAL))
+    return simulation
 
 
 def derive(config: Config) -> dict[str, float]:
@@ -119,7 +150,7 @@ def derive(config: Config) -> dict[str, float]:
 
 
 register_kind(SceneKind(
-    "periodic_array", __doc__.split("\n")[0], (RUN_SECTION, ARRAY, IBM_SECTION), build=build,
+    "periodic_array", __doc__.split("\n")[0], (STEADY_RUN_SECTION, ARRAY, IBM_SECTION), build=build,
     derive=derive,
     derived_doc={"cells_per_side": "n: cells per side of the periodic cell",
                  "d": "d/L: sphere diameter", "d_over_dx": "d/Δx: spheres' resolution",

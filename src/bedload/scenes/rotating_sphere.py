@@ -3,8 +3,12 @@
 A sphere of diameter d = 1 at the centre of a triply periodic cube of side L (in d), rotating
 at ω about z, fluid viscosity η (ρ_f = 1), Re = ω a²/ν small. Measured: the steady
 hydrodynamic torque against Stokes' 8π η a³ ω. The periodic images add a correction of the
-order of the solid fraction φ = π/(6 L³) (0.8 % at L = 4), stated with the records. The run stops
-when the torque changes by less than ``tolerance`` (relative) per 0.05 a²/ν.
+order of the solid fraction φ = π/(6 L³) (0.8 % at L = 4), stated with the records.
+
+``bedload run``: the run file's series are the torque T = −T_z and T/(8π η a³ ω); T is checked
+every 0.05 a²/ν and with ``[run] steady_tolerance`` > 0 the run stops once it changes by less
+than that (relative) per 1/ω, else at ``t_end``. ``rotating_torque`` (the validation case) uses
+the same test with its tolerance per check.
 """
 
 from __future__ import annotations
@@ -18,11 +22,14 @@ import numpy as np
 from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
+    STEADY_RUN_SECTION,
+    SteadyMonitor,
+    attach_scene_output,
     coupled_model,
     coupling_parameters,
+    steady_note,
     viscous_step_simulation,
 )
 
@@ -33,8 +40,6 @@ SPHERE = Section(
         Key("cells_per_d", int, 10, "", "d/Δx", low=2),
         Key("viscosity", float, 1.0, "ρ_f ω d²", "η (Re = ω a²/ν = 0.25/η)", low=0, open_low=True),
         Key("viscous_number", float, 0.5, "", "Δt ν/Δx²", low=0, open_low=True),
-        Key("tolerance", float, 1e-4, "", "steady when the torque changes less than this per 0.05 a²/ν",
-            low=0, open_low=True),
     ),
     doc="A sphere rotating at ω = 1 about z in a periodic box.",
     required=True,
@@ -62,17 +67,28 @@ def steady(model, dt: float, measure, check_interval: float, tolerance: float, m
     """Step ``model`` until ``measure(model)`` changes by less than ``tolerance`` (relative) per
     ``check_interval``; shared by the steady Stokes validation scenes."""
     every = max(1, round(check_interval / dt))
+    monitor = SteadyMonitor(tolerance / (every * dt))
     start = time.perf_counter()
-    previous, steps, value = math.nan, 0, math.nan
+    steps, value = 0, math.nan
     while steps < max_steps:
         for _ in range(every):
             model.time_step(dt)
         steps += every
         value = float(measure(model))
-        if abs(value - previous) <= tolerance * abs(value):
+        if monitor.steady(steps * dt, value):
             return SteadyLoad(value, steps, time.perf_counter() - start, True)
-        previous = value
     return SteadyLoad(value, steps, time.perf_counter() - start, False)
+
+
+def check_interval(viscosity: float) -> float:
+    """Time between two steady-state checks: 0.05 a²/ν (d = 1)."""
+    return 0.05 * 0.25 / viscosity
+
+
+def viscous_dt(model, viscous_number: float) -> float:
+    """Δt = viscous_number Δx²/ν of ``model``."""
+    fluid = model.fluid
+    return viscous_number * fluid.grid.dx ** 2 / fluid.viscosity
 
 
 def rotating_model(box: float, cells_per_d: int, viscosity: float, params: CouplingParameters):
@@ -87,21 +103,37 @@ def rotating_torque(box: float, cells_per_d: int, params: CouplingParameters, vi
                     max_steps: int = 5000) -> tuple[float, SteadyLoad]:
     """(torque / (8π η a³ ω), how it was reached) of the steady rotating sphere."""
     model = rotating_model(box, cells_per_d, viscosity, params)
-    dx = model.fluid.grid.dx
-    dt = viscous_number * dx * dx / viscosity
-    result = steady(model, dt, lambda m: -m.loads.torque[0, 2], 0.05 * 0.25 / viscosity, tolerance,
-                    max_steps)
+    result = steady(model, viscous_dt(model, viscous_number), torque, check_interval(viscosity),
+                    tolerance, max_steps)
     return result.value / (8.0 * math.pi * viscosity * 0.125), result
+
+
+def torque(model) -> float:
+    """T = −T_z, the torque the fluid resists the rotation with."""
+    return -float(model.loads.torque[0, 2])
+
+
+def torque_ratio(model) -> float:
+    """T/(8π η a³ ω) (ω = 1, a = 1/2)."""
+    return torque(model) / (8.0 * math.pi * model.fluid.viscosity * 0.125)
 
 
 def build(config: Config):
     s = config["sphere"]
     model = rotating_model(s["box"], s["cells_per_d"], s["viscosity"], coupling_parameters(config))
-    return viscous_step_simulation(config, model, "sphere")
+    simulation = viscous_step_simulation(config, model, viscous_dt(model, s["viscous_number"]))
+
+    def summary(sim, output, monitor) -> str:
+        return (f"torque/(8 pi eta a^3 omega) = {torque_ratio(sim.model):.5g} at t = "
+                f"{sim.model.time:.4g}/ω (d/Δx = {s['cells_per_d']}); {steady_note(monitor, '1/ω')}")
+
+    attach_scene_output(simulation, config, {"torque": torque, "torque_ratio": torque_ratio},
+                        summary, steady=(torque, check_interval(s["viscosity"])))
+    return simulation
 
 
 register_kind(SceneKind(
-    "rotating_sphere", __doc__.split("\n")[0], (RUN_SECTION, SPHERE, IBM_SECTION), build=build,
+    "rotating_sphere", __doc__.split("\n")[0], (STEADY_RUN_SECTION, SPHERE, IBM_SECTION), build=build,
     derive=lambda c: {"Re": 0.25 / c["sphere"]["viscosity"],
                       "solid_fraction": math.pi / (6 * c["sphere"]["box"] ** 3)},
     derived_doc={"Re": "ω a²/ν", "solid_fraction": "φ of the periodic images"},

@@ -8,6 +8,9 @@ walls (rounded to whole cells), d = 15 mm, ρ_p = 1120 kg/m³, centre 127.5 mm a
 ``case = "custom"`` uses ``density_ratio``, ``reynolds``, ``gravity`` and ``box`` instead, with
 walls on all sides or (``periodic_sides``) periodic in x and z. The sphere bounces on the DEM's
 bottom wall with the [contact] law. Measured: the velocity history and its maximum.
+
+``bedload run``: the run file's series are the settling velocity −u_y (``velocity``, u_inf) and
+the centre height (``height``, d); the summary line gives the largest velocity and its time.
 """
 
 from __future__ import annotations
@@ -26,7 +29,12 @@ from bedload.dem.contacts import ContactLaw
 from bedload.errors import ConfigError, SimulationBlowup
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION
-from bedload.scenes._ibm_common import IBM_SECTION, coupled_model, coupling_parameters
+from bedload.scenes._ibm_common import (
+    IBM_SECTION,
+    attach_scene_output,
+    coupled_model,
+    coupling_parameters,
+)
 
 TEN_CATE = REFERENCE_DIR / "ten_cate_2002_cases.csv"
 DIAMETER_MM, RHO_P, BOX_MM, START_MM, G = 15.0, 1120.0, (100.0, 160.0, 100.0), 127.5, 9.81
@@ -110,9 +118,23 @@ class SettlingRun:
         return float(np.max(self.velocity)) if self.velocity.size else math.nan
 
 
+def settling_velocity(model) -> float:
+    """−u_y of the sphere (positive downwards)."""
+    return -float(model.dem.particles.velocity[0, 1])
+
+
+def height(model) -> float:
+    """Height of the sphere's centre above the bottom (y = 0)."""
+    return float(model.dem.particles.position[0, 1])
+
+
+HISTORY = {"velocity": settling_velocity, "height": height}
+"""The series of the settling and bouncing scenes: name -> value of the model now."""
+
+
 def settle(model, t_end: float, dt_max: float = 0.05) -> SettlingRun:
     """Advance to ``t_end`` recording the history; stops at the first unhealthy state."""
-    t, v, y = [0.0], [0.0], [float(model.dem.particles.position[0, 1])]
+    t, v, y = [0.0], [settling_velocity(model)], [height(model)]
     start = time.perf_counter()
     problem = None
     while model.time < t_end * (1 - 1e-12):
@@ -128,8 +150,8 @@ def settle(model, t_end: float, dt_max: float = 0.05) -> SettlingRun:
         if problem is not None:
             break
         t.append(model.time)
-        v.append(-float(model.dem.particles.velocity[0, 1]))
-        y.append(float(model.dem.particles.position[0, 1]))
+        v.append(settling_velocity(model))
+        y.append(height(model))
     return SettlingRun(np.array(t), np.array(v), np.array(y), time.perf_counter() - start, problem)
 
 
@@ -140,7 +162,17 @@ def build(config: Config):
     law = ContactLaw(restitution=0.97, t_col=st["t_col"])
     model = settling_model(setup(st), st["cells_per_d"], coupling_parameters(config), law,
                            st["steps_per_contact"], config["run"]["cfl"])
-    return Simulation(model, config["run"]["t_end"], config["run"]["dt_max"])
+    simulation = Simulation(model, config["run"]["t_end"], config["run"]["dt_max"])
+
+    def summary(sim, output, monitor) -> str:
+        t, v = np.array(output.history["t"]), np.array(output.history["velocity"])
+        peak = int(np.argmax(v))
+        return (f"u_max/u_inf = {v[peak]:.4g} at t = {t[peak]:.4g} d/u_inf, height "
+                f"{height(sim.model):.4g} d at t = {sim.model.time:.4g} d/u_inf "
+                f"(d/Δx = {st['cells_per_d']})")
+
+    attach_scene_output(simulation, config, HISTORY, summary)
+    return simulation
 
 
 def derive(config: Config) -> dict[str, float]:

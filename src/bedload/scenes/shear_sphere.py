@@ -6,6 +6,11 @@ at rest in the linear profile. By symmetry it stays in place and spins up to its
 rate. Measured at steady state (Stokes, Re = Γ̇ a²/ν small): ω_z against −Γ̇/2 and the
 symmetric traceless part of the fluid stresslet, S_xy, against (20/3)π η a³ E_xy =
 (10/3)π η a³ Γ̇. Walls and periodic images perturb both by O((a/H)³, φ), stated in the records.
+
+``bedload run``: the run file's series are the two ratios (``omega_ratio`` = ω_z/(−Γ̇/2),
+``stresslet_ratio``); their sum is checked every 0.05 a²/ν and with ``[run] steady_tolerance``
+> 0 the run stops once it changes by less than that (relative) per 1/Γ̇, else at ``t_end``.
+``shear_response`` (the validation case) uses the same test with its tolerance per check.
 """
 
 from __future__ import annotations
@@ -17,14 +22,16 @@ import numpy as np
 from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
+    STEADY_RUN_SECTION,
+    attach_scene_output,
     coupled_model,
     coupling_parameters,
+    steady_note,
     viscous_step_simulation,
 )
-from bedload.scenes.rotating_sphere import SteadyLoad, steady
+from bedload.scenes.rotating_sphere import SteadyLoad, check_interval, steady, viscous_dt
 
 SHEAR = Section(
     "shear",
@@ -33,8 +40,6 @@ SHEAR = Section(
         Key("cells_per_d", int, 10, "", "d/Δx", low=2),
         Key("viscosity", float, 1.0, "ρ_f Γ̇ d²", "η (Re = Γ̇ a²/ν = 0.25/η)", low=0, open_low=True),
         Key("viscous_number", float, 0.5, "", "Δt ν/Δx²", low=0, open_low=True),
-        Key("tolerance", float, 1e-4, "", "steady when ω and S change less than this per 0.05 a²/ν",
-            low=0, open_low=True),
     ),
     doc="Free sphere in the middle of a plane Couette flow (Γ̇ = 1).",
     required=True,
@@ -65,28 +70,45 @@ def shear_response(box, cells_per_d: int, params: CouplingParameters, viscosity:
                    max_steps: int = 5000) -> tuple[float, float, SteadyLoad]:
     """(ω_z/(−Γ̇/2), S_xy/((10/3)π η a³ Γ̇), how it was reached) at steady state."""
     model = shear_model(box, cells_per_d, viscosity, params)
-    dx = model.fluid.grid.dx
-    dt = viscous_number * dx * dx / viscosity
-    reference = 10.0 / 3.0 * math.pi * viscosity * 0.125
+    result = steady(model, viscous_dt(model, viscous_number), monitored, check_interval(viscosity),
+                    tolerance, max_steps)
+    return omega_ratio(model), stresslet_ratio(model), result
 
-    def measure(m):
-        # ω and S together: a steady combination that moves when either moves
-        return -2.0 * m.dem.particles.omega[0, 2] + symmetric_traceless(m.stresslets()[0])[0, 1] / reference
 
-    result = steady(model, dt, measure, 0.05 * 0.25 / viscosity, tolerance, max_steps)
-    omega = -2.0 * model.dem.particles.omega[0, 2]
-    stresslet = symmetric_traceless(model.stresslets()[0])[0, 1] / reference
-    return float(omega), float(stresslet), result
+def omega_ratio(model) -> float:
+    """ω_z/(−Γ̇/2) (Γ̇ = 1)."""
+    return -2.0 * float(model.dem.particles.omega[0, 2])
+
+
+def stresslet_ratio(model) -> float:
+    """S_xy/((10/3)π η a³ Γ̇) of the symmetric traceless stresslet (a = 1/2)."""
+    reference = 10.0 / 3.0 * math.pi * model.fluid.viscosity * 0.125
+    return float(symmetric_traceless(model.stresslets()[0])[0, 1]) / reference
+
+
+def monitored(model) -> float:
+    # ω and S together: a steady combination that moves when either moves
+    return omega_ratio(model) + stresslet_ratio(model)
 
 
 def build(config: Config):
     s = config["shear"]
     model = shear_model(s["box"], s["cells_per_d"], s["viscosity"], coupling_parameters(config))
-    return viscous_step_simulation(config, model, "shear")
+    simulation = viscous_step_simulation(config, model, viscous_dt(model, s["viscous_number"]))
+
+    def summary(sim, output, monitor) -> str:
+        return (f"omega/(shear/2) = {omega_ratio(sim.model):.5g}, S_xy/((20/3) pi eta a^3 E) = "
+                f"{stresslet_ratio(sim.model):.5g} at t = {sim.model.time:.4g}/Γ̇ "
+                f"(d/Δx = {s['cells_per_d']}); {steady_note(monitor, '1/Γ̇')}")
+
+    attach_scene_output(simulation, config,
+                        {"omega_ratio": omega_ratio, "stresslet_ratio": stresslet_ratio},
+                        summary, steady=(monitored, check_interval(s["viscosity"])))
+    return simulation
 
 
 register_kind(SceneKind(
-    "shear_sphere", __doc__.split("\n")[0], (RUN_SECTION, SHEAR, IBM_SECTION), build=build,
+    "shear_sphere", __doc__.split("\n")[0], (STEADY_RUN_SECTION, SHEAR, IBM_SECTION), build=build,
     derive=lambda c: {"Re": 0.25 / c["shear"]["viscosity"]},
     derived_doc={"Re": "Γ̇ a²/ν"},
 ))
