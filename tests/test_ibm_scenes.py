@@ -101,22 +101,37 @@ def test_every_ibm_scene_writes_its_series_and_a_summary(kind, tmp_path, capsys)
         assert np.all(np.isfinite(series[name][1:])), name
 
 
-def test_periodic_array_stops_at_steady_state_with_the_validation_value(tmp_path) -> None:
-    """The scene's steady stop is the validation's test (1e-4 per check of 0.01 L²/ν = 1e-2 per
-    L²/ν): the same K at the same step, well before t_end."""
+def _validation_run(kind: str):
+    """(steps, value) of the validation run of the small form of ``kind``."""
     from bedload.coupling import CouplingParameters
-    from bedload.io.runfile import open_run
     from bedload.scenes.periodic_array import drag_coefficient
+    from bedload.scenes.rotating_sphere import rotating_torque
 
-    config = load_config(small_config("periodic_array", tmp_path, t_end=2.0, steady_tolerance=1e-2))
+    if kind == "periodic_array":
+        result = drag_coefficient(0.064, 5, CouplingParameters())
+        return result.converged, result.steps, result.K
+    ratio, result = rotating_torque(2.0, 4, CouplingParameters())
+    return result.converged, result.steps, ratio
+
+
+# the validation's 1e-4 per check as a rate: checks 2 steps of 0.005 L²/ν apart (array,
+# d/Δx = 5), every step of 0.03125/ω (rotating sphere, d/Δx = 4)
+@pytest.mark.parametrize(("kind", "name", "tolerance"), [("periodic_array", "K", 1e-4 / 0.01),
+                                                         ("rotating_sphere", "torque_ratio",
+                                                          1e-4 / 0.03125)])
+def test_steady_stop_is_the_validation_test(kind, name, tolerance, tmp_path) -> None:
+    """The scene's steady stop is the validation's test: the same value at the same step, well
+    before t_end."""
+    from bedload.io.runfile import open_run
+
+    config = load_config(small_config(kind, tmp_path, t_end=2.0, steady_tolerance=tolerance))
     simulation = build_simulation(config)
     simulation.show_progress = False
     simulation.run()
-    reference = drag_coefficient(0.064, 5, CouplingParameters())
-    assert reference.converged and simulation.model.iteration == reference.steps
-    with open_run(tmp_path / "periodic_array.h5") as run:
-        K = run.series["K"]
-    assert K[-1] == pytest.approx(reference.K, rel=1e-9)
+    converged, steps, value = _validation_run(kind)
+    assert converged and simulation.model.iteration == steps
+    with open_run(tmp_path / f"{kind}.h5") as run:
+        assert run.series[name][-1] == pytest.approx(value, rel=1e-9)
     assert simulation.model.time < 1.0
 
 

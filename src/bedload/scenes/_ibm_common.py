@@ -117,6 +117,11 @@ def viscous_step_simulation(config: Config, model: CoupledModel, dt: float) -> A
     return Simulation(model, steps * dt, dt)
 
 
+def check_steps(dt: float, interval: float) -> int:
+    """Steps of ``dt`` between two steady-state checks about ``interval`` apart (at least 1)."""
+    return max(1, round(interval / dt))
+
+
 @dataclass
 class SteadyMonitor:
     """Relative change of a monitored value per unit time between two checks; steady once it is
@@ -184,7 +189,8 @@ def attach_scene_output(simulation: Any, config: Config, series: Mapping[str, Me
     ``snapshot_interval`` and at the end, and the line ``summary(simulation, output,
     monitor)`` logged at the end. ``steady`` = (monitored value, check interval): with
     ``[run] steady_tolerance`` > 0 the run stops at the first check at which the value
-    changed by less than that per unit time since the previous check."""
+    changed by less than that per unit time since the previous check; checks are
+    ``check_steps`` fixed steps apart, as in the validation runs."""
     from bedload.io.output import attach_run_output
     from bedload.simulation import Schedule
 
@@ -193,6 +199,7 @@ def attach_scene_output(simulation: Any, config: Config, series: Mapping[str, Me
     monitor = None
     if steady is not None and run.get("steady_tolerance", 0.0) > 0:
         measure, interval = steady
+        interval = check_steps(simulation.dt_max, interval) * simulation.dt_max
         monitor = SteadyMonitor(run["steady_tolerance"])
 
         def check(sim: Any) -> None:

@@ -12,7 +12,7 @@ superficial velocity. Units: L, ν = η/ρ_f = 1, G = 1. The time step is Δt = 
 ``viscous_number``).
 
 ``bedload run``: the run file's series are the force F, U and K every ``series_interval``; U is
-checked every 0.01 L²/ν and with ``[run] steady_tolerance`` > 0 the run stops once it changes
+checked every round(0.01 L²/ν / Δt) steps and with ``[run] steady_tolerance`` > 0 the run stops once it changes
 by less than that (relative) per L²/ν, else at ``t_end`` (in L²/ν). The summary line gives K.
 ``drag_coefficient`` (the validation case) uses the same test with its tolerance per check.
 """
@@ -33,6 +33,7 @@ from bedload.scenes._ibm_common import (
     STEADY_RUN_SECTION,
     SteadyMonitor,
     attach_scene_output,
+    check_steps,
     coupled_model,
     coupling_parameters,
     steady_note,
@@ -92,7 +93,7 @@ def drag_coefficient(solid_fraction: float, cells_per_d: float, params: Coupling
     model = array_model(solid_fraction, cells_per_d, params)
     n = model.fluid.grid.cells[0]
     dt = viscous_number / n**2
-    check_every = max(1, round(CHECK_INTERVAL / dt))
+    check_every = check_steps(dt, CHECK_INTERVAL)
     monitor = SteadyMonitor(tolerance / (check_every * dt))
     start = time.perf_counter()
     steps, converged = 0, False

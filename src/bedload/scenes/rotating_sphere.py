@@ -6,7 +6,7 @@ hydrodynamic torque against Stokes' 8π η a³ ω. The periodic images add a cor
 order of the solid fraction φ = π/(6 L³) (0.8 % at L = 4), stated with the records.
 
 ``bedload run``: the run file's series are the torque T = −T_z and T/(8π η a³ ω); T is checked
-every 0.05 a²/ν and with ``[run] steady_tolerance`` > 0 the run stops once it changes by less
+every round(0.05 a²/ν / Δt) steps and with ``[run] steady_tolerance`` > 0 the run stops once it changes by less
 than that (relative) per 1/ω, else at ``t_end``. ``rotating_torque`` (the validation case) uses
 the same test with its tolerance per check.
 """
@@ -27,6 +27,7 @@ from bedload.scenes._ibm_common import (
     STEADY_RUN_SECTION,
     SteadyMonitor,
     attach_scene_output,
+    check_steps,
     coupled_model,
     coupling_parameters,
     steady_note,
@@ -66,7 +67,7 @@ def _cube(box: float, cells_per_d: int):
 def steady(model, dt: float, measure, check_interval: float, tolerance: float, max_steps: int) -> SteadyLoad:
     """Step ``model`` until ``measure(model)`` changes by less than ``tolerance`` (relative) per
     ``check_interval``; shared by the steady Stokes validation scenes."""
-    every = max(1, round(check_interval / dt))
+    every = check_steps(dt, check_interval)
     monitor = SteadyMonitor(tolerance / (every * dt))
     start = time.perf_counter()
     steps, value = 0, math.nan

@@ -8,7 +8,7 @@ symmetric traceless part of the fluid stresslet, S_xy, against (20/3)π η a³ E
 (10/3)π η a³ Γ̇. Walls and periodic images perturb both by O((a/H)³, φ), stated in the records.
 
 ``bedload run``: the run file's series are the two ratios (``omega_ratio`` = ω_z/(−Γ̇/2),
-``stresslet_ratio``); their sum is checked every 0.05 a²/ν and with ``[run] steady_tolerance``
+``stresslet_ratio``); their sum is checked every round(0.05 a²/ν / Δt) steps and with ``[run] steady_tolerance``
 > 0 the run stops once it changes by less than that (relative) per 1/Γ̇, else at ``t_end``.
 ``shear_response`` (the validation case) uses the same test with its tolerance per check.
 """
