@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from bedload.config import REQUIRED, SCENE_SECTION, Key, Section
+from bedload.config import SCENE_SECTION
 from bedload.reporting import GENERATED, cell, markdown_table
+from bedload.schema import REQUIRED, Key, Section
 
 
 def _default(key: Key) -> str:

@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from bedload.config import Config, Key, Section
 from bedload.errors import ConfigError
 from bedload.fluid import operators as ops
 from bedload.fluid.model import FluidModel
@@ -22,7 +21,11 @@ from bedload.io.fields import cell_fields, field_layout
 from bedload.io.output import attach_run_output
 from bedload.scenes import SceneKind
 from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.schema import Key, Section
 from bedload.simulation import Simulation
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 GRID_SECTION = Section(
     "grid",

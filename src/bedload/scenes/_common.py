@@ -1,10 +1,15 @@
 """Config sections and helpers shared by several scene kinds."""
 
+from __future__ import annotations
+
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from bedload.config import Config, Key, Section
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 RUN_SECTION = Section(
     "run",

@@ -7,8 +7,13 @@ r = density_ratio) and sqrt(d/g) for time (g = 1), unless a scene says otherwise
 
 from __future__ import annotations
 
-from bedload.config import Config, Key, Section
+from typing import TYPE_CHECKING
+
 from bedload.dem.contacts import ContactLaw
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 CONTACT_SECTION = Section(
     "contact",

@@ -8,11 +8,10 @@ import logging
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bedload.config import Config, Key, Section
 from bedload.coupling import VIRTUAL_MASS_COEFFICIENT, CoupledModel, CouplingParameters, reduced_gravity
 from bedload.dem.contacts import ContactLaw
 from bedload.dem.particles import KINDS, Particles
@@ -21,6 +20,10 @@ from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
 from bedload.scenes._common import RUN_SECTION
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 LOGGER = logging.getLogger("bedload.scenes")
 

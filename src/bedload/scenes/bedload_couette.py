@@ -20,16 +20,19 @@ import logging
 import math
 import time
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from bedload import scaling
-from bedload.config import Config, Key, Section
 from bedload.errors import ConfigError
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 LOGGER = logging.getLogger(__name__)
 

@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.dem.contacts import ContactLaw
 from bedload.scenes import SceneKind, register_kind
@@ -36,6 +36,10 @@ from bedload.scenes._ibm_common import (
     coupling_parameters,
 )
 from bedload.scenes.settling_sphere import HISTORY, settle
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 BOUNCE = Section(
     "bounce",

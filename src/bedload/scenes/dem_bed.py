@@ -13,10 +13,10 @@ is checked between blocks. Units: d, rho_f, sqrt(d/g).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bedload.config import Config, Key, Section
 from bedload.dem import packing
 from bedload.dem.model import DemModel
 from bedload.errors import ConfigError
@@ -24,7 +24,11 @@ from bedload.io.output import attach_run_output
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
 from bedload.scenes._dem import CONTACT_DERIVED_DOC, CONTACT_SECTION, contact_derived, contact_law
+from bedload.schema import Key, Section
 from bedload.simulation import Schedule, Simulation
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 GRAINS = Section(
     "grains",

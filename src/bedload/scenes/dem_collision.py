@@ -9,15 +9,19 @@ gravity acts in this scene unless [collision] gravity > 0).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from bedload.config import Config, Key, Section
 from bedload.dem import setups
 from bedload.dem.model import DemModel
 from bedload.io.output import attach_run_output
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
 from bedload.scenes._dem import CONTACT_DERIVED_DOC, CONTACT_SECTION, contact_derived, contact_law
+from bedload.schema import Key, Section
 from bedload.simulation import Simulation
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 COLLISION = Section(
     "collision",

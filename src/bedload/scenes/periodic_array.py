@@ -22,10 +22,10 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._ibm_common import (
@@ -39,6 +39,10 @@ from bedload.scenes._ibm_common import (
     steady_note,
     viscous_step_simulation,
 )
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 CHECK_INTERVAL = 0.01
 """L²/ν between two checks of U for steady state."""

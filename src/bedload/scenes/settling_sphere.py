@@ -19,10 +19,10 @@ import csv
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.data import REFERENCE_DIR
 from bedload.dem.contacts import ContactLaw
@@ -35,6 +35,10 @@ from bedload.scenes._ibm_common import (
     coupled_model,
     coupling_parameters,
 )
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 TEN_CATE = REFERENCE_DIR / "ten_cate_2002_cases.csv"
 DIAMETER_MM, RHO_P, BOX_MM, START_MM, G = 15.0, 1120.0, (100.0, 160.0, 100.0), 127.5, 9.81

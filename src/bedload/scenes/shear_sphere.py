@@ -16,10 +16,10 @@ symmetric traceless part of the fluid stresslet, S_xy, against (20/3)π η a³ E
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bedload.config import Config, Key, Section
 from bedload.coupling import CouplingParameters
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._ibm_common import (
@@ -32,6 +32,10 @@ from bedload.scenes._ibm_common import (
     viscous_step_simulation,
 )
 from bedload.scenes.rotating_sphere import SteadyLoad, check_interval, steady, viscous_dt
+from bedload.schema import Key, Section
+
+if TYPE_CHECKING:
+    from bedload.config import Config
 
 SHEAR = Section(
     "shear",

@@ -6,9 +6,9 @@ an exact Navier–Stokes solution decaying as exp(−ν(k_x² + k_y²) t).
 
 import numpy as np
 
-from bedload.config import Key, Section
 from bedload.fluid.scene import fluid_kind
 from bedload.scenes import register_kind
+from bedload.schema import Key, Section
 
 SECTION = Section(
     "taylor_green",
