@@ -133,6 +133,9 @@ IBM = Section(
             "(docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
         Key("subloop_projection", bool, True, "", "end each forcing subloop but the last with "
             "a projection (docs/coupling.md \"Stability\"; false = the paper's subloop)"),
+        Key("markers_every_substep", bool, True, "", "rebuild the markers at every RK substep; "
+            "false: once per fluid step, lagging the grains by their displacement over the step "
+            "(validation case ibm_markers_once_per_step)"),
     ),
     doc="Immersed boundary (Sec. II A).",
 )
@@ -415,7 +418,8 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
     upper bound: that phase usually meets its tolerance sooner, and holds the grains)."""
     ibm = config["ibm"]
     scheme = {"forcing_subloops": ibm["forcing_subloops"],
-              "subloop_projection": ibm["subloop_projection"], "markers_every_substep": True}
+              "subloop_projection": ibm["subloop_projection"],
+              "markers_every_substep": ibm["markers_every_substep"]}
     entries = [
         e for e in benchmarks.get("coupled", {}).get("scenes", [])
         if e.get("ms_per_step") and e.get("cells") and e.get("dem_steps_per_fluid_step")
@@ -495,6 +499,7 @@ def build_bedload_simulation(config: Any) -> Any:
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
                                 virtual_mass=config["ibm"]["virtual_mass"],
                                 subloop_projection=config["ibm"]["subloop_projection"],
+                                markers_every_substep=config["ibm"]["markers_every_substep"],
                                 lubrication=dem_cfg["lubrication"])
     model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
     sim = Simulation(model, run["t_end"], run["dt_max"], **checkpointing(config),

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from bedload.coupling import BEDLOAD_SCHEME
+from bedload.coupling import BEDLOAD_SCHEME, CouplingParameters
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import (
     ARRAY_TOLERANCE,
@@ -95,29 +95,55 @@ def _shear() -> list[Record]:
                     tol["stresslet"], SHEAR_SOURCE, **common)]
 
 
-def _settling(cases: list[str]) -> list[Record]:
+def _settling(cases: list[str], params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
+              suffix: str = SUFFIX, cells: int = CELLS, t_end: float = 6.0) -> list[Record]:
     records = []
     for case in cases:
-        s, run = settling_run(case, CELLS, BEDLOAD_SCHEME, 6.0)
-        common = dict(resolution=CELLS, wall_s=run.wall_s,
+        s, run = settling_run(case, cells, params, t_end)
+        common = dict(resolution=cells, wall_s=run.wall_s,
                       parameters={"case": case, "density_ratio": s.density_ratio,
                                   "reynolds": s.reynolds, "problem": run.problem or ""})
-        records.append(compare(CASE, f"u_max/u_inf ({case}){SUFFIX}", "range", run.max_velocity,
-                               list(SETTLING_BOUNDS), None, TEN_CATE, **common))
-        records.append(compare(CASE, f"stable to t_end ({case}){SUFFIX}", "range",
+        records.append(compare(case_name, f"u_max/u_inf ({case}){suffix}", "range",
+                               run.max_velocity, list(SETTLING_BOUNDS), None, TEN_CATE, **common))
+        records.append(compare(case_name, f"stable to t_end ({case}){suffix}", "range",
                                1.0 if run.problem is None else 0.0, [1.0, 1.0], None, TEN_CATE,
                                **common))
     return records
 
 
-def _bouncing() -> list[Record]:
+def _bouncing(params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
+              suffix: str = SUFFIX) -> list[Record]:
     records = []
     for stokes, reynolds in BOUNCE_CASES.items():
-        result = bounce_run(stokes, reynolds, CELLS, replace(BEDLOAD_SCHEME, lubrication=True))
+        result = bounce_run(stokes, reynolds, CELLS, replace(params, lubrication=True))
         records.append(compare(
-            CASE, f"e_wet/e_dry (St={stokes:g}){SUFFIX}", "absolute", result.e_wet / 0.97,
+            case_name, f"e_wet/e_dry (St={stokes:g}){suffix}", "absolute", result.e_wet / 0.97,
             math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE, BOUNCE_SOURCE,
             resolution=CELLS, wall_s=result.wall_s,
             parameters={"stokes_nominal": stokes, "stokes_impact": result.stokes_impact,
                         "dt_max": BOUNCE_DT_MAX, "problem": result.problem or ""}))
     return records
+
+
+MARKERS_CASE = "ibm_markers_once_per_step"
+MARKERS_SCHEME = replace(BEDLOAD_SCHEME, markers_every_substep=False)
+MARKERS_SUFFIX = "_markers_once_per_step"
+
+
+@validation_case(
+    MARKERS_CASE,
+    title="The bedload scheme with the markers rebuilt once per fluid step (moving grains)",
+    reference_source=f"{TEN_CATE}; {BOUNCE_SOURCE}",
+    tolerance_note="the tolerances of the paper-scheme cases (ibm_settling_sphere, "
+    "ibm_bouncing_sphere) and of ibm_bedload_scheme, unchanged: the markers lag a grain by its "
+    "displacement over one step, which only moving grains see (fixed arrays and prescribed "
+    "rotation keep their markers either way)",
+    topic="ibm",
+    quick={"ten Cate": ["E1"], "cells_per_d": 5, "t_end": 4.0},
+    full={"ten Cate": ["E1", "E4"], "cells_per_d": CELLS, "t_end": 6.0, "bounce St": [27, 152]},
+)
+def markers_once_per_step(quick: bool) -> list[Record]:
+    if quick:
+        return _settling(["E1"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX, cells=5, t_end=4.0)
+    return (_settling(["E1", "E4"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX)
+            + _bouncing(MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX))
