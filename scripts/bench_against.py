@@ -8,7 +8,8 @@ checkout's ``src`` and the base's on PYTHONPATH: the bedload scene's default sch
 forcing subloops, each but the last ended by a projection) on the reference box (d/Δx = 10)
 and on the reduced box (d/Δx = 5), ``--steps`` steps at the Δt the model chooses after two
 warm-up steps. ``--busy`` keeps one single-threaded competing process at the lowest priority
-running throughout. Writes ``benchmarks/results/coupled_against_<commit>.json`` (medians over
+running throughout (``--busy-nice 0``: at the benchmark's own priority). Writes
+``benchmarks/results/coupled_against_<commit>[_busy_nice<N>].json`` (medians over
 rounds of wall time per step and per simulated 1/Γ̇, their ratio base/this, load averages, CPU);
 ``bedload bench --report`` puts it into docs/performance.md.
 """
@@ -60,6 +61,9 @@ def main() -> int:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--busy", action="store_true")
+    parser.add_argument("--busy-nice", type=int, default=19, metavar="N",
+                        help="niceness of the competing process (default 19, the lowest priority; "
+                        "0: the same priority as the benchmark)")
     args = parser.parse_args()
     commit = subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT, check=True,
                             capture_output=True, text=True).stdout.strip()
@@ -74,7 +78,7 @@ def main() -> int:
     competitor = None
     if args.busy:
         competitor = subprocess.Popen([sys.executable, "-c", "while True: pass"],
-                                      preexec_fn=lambda: os.nice(19))
+                                      preexec_fn=lambda: os.nice(args.busy_nice))
     results: dict[tuple[str, int], list[dict]] = {}
     loads = []
     try:
@@ -101,14 +105,16 @@ def main() -> int:
         for name in trees:
             entries.append({
                 "label": f"{'this' if name == 'this' else 'base'} ({head if name == 'this' else commit}), "
-                         f"d/dx = {cells_per_d}, bedload scheme{', busy' if args.busy else ''}",
+                         f"d/dx = {cells_per_d}, bedload scheme"
+                         + (f", competitor at nice {args.busy_nice}" if args.busy else ""),
                 "commit": head if name == "this" else commit, "cells_per_d": cells_per_d,
                 "busy": args.busy, **med[name],
                 "ms_per_step_rounds": [r["ms_per_step"] for r in results[(name, cells_per_d)]],
                 "speedup_vs_base": med["base"]["wall_s_per_time_unit"] / med[name]["wall_s_per_time_unit"],
             })
     machine = {**machine_info(), "load_average_range": [min(loads), max(loads)]}
-    target = ROOT / "benchmarks" / "results" / f"coupled_against_{commit}{'_busy' if args.busy else ''}.json"
+    busy = f"_busy_nice{args.busy_nice}" if args.busy else ""
+    target = ROOT / "benchmarks" / "results" / f"coupled_against_{commit}{busy}.json"
     target.write_text(json.dumps({"machine": machine, "scenes": entries}, indent=1) + "\n")
     for e in entries:
         print(f"{e['label']}: {e['ms_per_step']:.1f} ms per step, {e['wall_s_per_time_unit']:.2f} s "
