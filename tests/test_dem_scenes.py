@@ -73,6 +73,27 @@ def test_collision_scene_writes_the_rebound(tmp_path: Path) -> None:
     assert v[1] == pytest.approx(0.7, rel=5e-3)
 
 
+def test_collision_scene_gravity_acts_during_the_flight(tmp_path: Path) -> None:
+    """[collision] gravity = 1: after the rebound the normal velocity drops by g t (exact for
+    the Gear scheme under a constant force); without it, it stays as it left the wall."""
+    rebound = {}
+    for gravity in (0.0, 1.0):
+        out = tmp_path / f"g{gravity:g}.h5"
+        config = load_config(ROOT / "configs" / "validation" / "dem_collision.toml").replace(
+            run={"output": str(out), "t_end": 0.1, "snapshot_interval": 0.05},
+            collision={"angle_deg": 0.0, "gravity": gravity})
+        build_simulation(config).run()
+        with h5py.File(out) as f:
+            times = f["snapshots/t"][:]
+            v = f["particles/velocity"][:, 0, 1]
+            assert f["scales"].attrs["g"][1] == -gravity
+        rebound[gravity] = (times, v)
+    times, v0 = rebound[0.0]
+    _, v1 = rebound[1.0]
+    assert v0[-1] == pytest.approx(v0[-2], abs=1e-12)
+    assert v1[-2] - v1[-1] == pytest.approx(1.0 * (times[-1] - times[-2]), rel=1e-9)
+
+
 def test_checkpoints_need_the_io_package_or_work(tmp_path: Path) -> None:
     config = load_config(ROOT / "configs" / "validation" / "dem_collision.toml").replace(
         run={"output": str(tmp_path / "c.h5"), "checkpoint_interval": 1e-3})

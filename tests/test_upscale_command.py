@@ -33,6 +33,9 @@ def test_command_writes_a_readable_profiles_file(run, tmp_path, capsys):
 def test_window_and_samples(run):
     ds = upscale(run, hg=1.0, window=(560.0, 600.0), samples=3)
     np.testing.assert_array_equal(ds.t_sample.values, [560.0, 580.0, 600.0])
+    one = upscale(run, hg=1.0, window=(580.0, 580.0))  # a single snapshot: profiles, no band
+    np.testing.assert_array_equal(one.t_sample.values, [580.0])
+    assert np.isfinite(one.phi.values).any() and np.isnan(one.phi_lo.values).all()
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -29,6 +29,9 @@ def test_select_samples_spreads_over_the_window():
         select_samples(times, 10.0, 12.0, 5)
     with pytest.raises(BedloadError, match="--window"):
         select_samples(times, 2000.0, 2100.0, None)
+    np.testing.assert_array_equal(select_samples(times, 600.0, 600.0, None), [600])
+    with pytest.raises(BedloadError, match="T0 after T1"):
+        select_samples(times, 601.0, 600.0, None)
 
 
 def test_geometric_band_of_lognormal_samples():

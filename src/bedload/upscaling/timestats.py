@@ -30,9 +30,10 @@ PAPER_SAMPLES = 150
 
 def select_samples(times: np.ndarray, t0: float, t1: float, samples: int | None) -> np.ndarray:
     """Indices of the snapshots used: ``samples`` of them, as evenly spread over [t0, t1] as
-    the stored snapshots allow (all snapshots in the window when ``samples`` is None)."""
-    if t1 <= t0:
-        raise BedloadError(f"empty averaging window [{t0:g}, {t1:g}]")
+    the stored snapshots allow (all snapshots in the window when ``samples`` is None); t0 = t1
+    picks the one snapshot at that time (a single-snapshot look, without a confidence band)."""
+    if t1 < t0:
+        raise BedloadError(f"empty averaging window [{t0:g}, {t1:g}] (T0 after T1)")
     slack = 1e-9 * max(1.0, abs(t1))
     inside = np.nonzero((times >= t0 - slack) & (times <= t1 + slack))[0]
     if len(inside) == 0:
