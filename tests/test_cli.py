@@ -12,7 +12,7 @@ from conftest import BEDLOAD_MINIMAL, ROOT
 
 from bedload.cli import main
 
-SUBCOMMANDS = ["run", "upscale", "fit", "plot", "validate", "bench", "info"]
+SUBCOMMANDS = ["run", "upscale", "fit", "plot", "reproduce", "validate", "bench", "info", "close"]
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)

@@ -332,3 +332,43 @@ def test_a_scene_without_grains_writes_empty_particle_arrays(tmp_path):
     with open_run(tmp_path / "empty.h5") as run:
         assert run.snapshot(1)["particles/position"].shape == (0, 3)
         np.testing.assert_array_equal(run.snapshot(1)["planes/eps"], np.ones(NY))
+
+
+def test_close_clears_the_flag_a_killed_writer_left(tmp_path, capsys):
+    """A SWMR writer killed before closing leaves "open for write" in the superblock: plain
+    h5py refuses the file; `bedload close` clears the flag (its checksum recomputed) and the
+    data is intact; a file a live writer holds is refused, one line, exit 2."""
+    import subprocess
+    import sys
+
+    import h5py
+
+    from bedload.cli import main
+
+    path = tmp_path / "killed.h5"
+    code = ("import h5py, numpy as np, os, sys\n"
+            "f = h5py.File(sys.argv[1], 'w', libver='latest')\n"
+            "f.create_dataset('x', data=np.arange(10.0), maxshape=(None,), chunks=(10,))\n"
+            "f.swmr_mode = True\nf.flush()\nos._exit(9)\n")
+    subprocess.run([sys.executable, "-c", code, str(path)], check=False)
+    with pytest.raises(OSError, match="already open for write"):
+        h5py.File(path, "r")
+    assert main(["close", str(path)]) == 0
+    assert "flag cleared" in capsys.readouterr().out
+    with h5py.File(path, "r") as f:
+        np.testing.assert_array_equal(f["x"][:], np.arange(10.0))
+    assert main(["close", str(path)]) == 0
+    assert "no flag was set" in capsys.readouterr().out
+
+    live = tmp_path / "live.h5"
+    alive = code.replace("os._exit(9)", "print('ready', flush=True)\nimport time\ntime.sleep(60)")
+    writer = subprocess.Popen([sys.executable, "-c", alive, str(live)], stdout=subprocess.PIPE,
+                              text=True)
+    try:
+        assert writer.stdout.readline().strip() == "ready"
+        assert main(["close", str(live)]) == 2
+    finally:
+        writer.kill()
+        writer.wait()
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "still open by process" in err[0]

@@ -1,4 +1,4 @@
-"""The ``bedload`` command: run | upscale | fit | plot | reproduce | validate | bench | info.
+"""The ``bedload`` command: run | upscale | fit | plot | reproduce | validate | bench | info | close.
 
 Every user error is one line on stderr and exit code 2 (``BedloadError``); a run that goes
 unstable exits with 3 after keeping its last good checkpoint. Stages that live in their own
@@ -88,6 +88,10 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="also write all results to FILE")
     p.add_argument("--quick", action="store_true", help="a short smoke run, nothing saved")
     p.add_argument("--report", action="store_true", help="rebuild docs/performance.md")
+
+    p = sub.add_parser("close", help="clear the open-for-write flag a killed run left in its "
+                       "run file, so that plain h5py opens it")
+    p.add_argument("files", nargs="+", metavar="RUN.h5")
 
     p = sub.add_parser("info", help="derived numbers of a config, or a summary of a run file")
     p.add_argument("target", nargs="?", metavar="CONFIG|FILE")
@@ -192,6 +196,15 @@ def cmd_info(args: argparse.Namespace) -> int:
     return main(args)
 
 
+def cmd_close(args: argparse.Namespace) -> int:
+    from bedload.io.hdf5 import clear_write_flag
+
+    for path in args.files:
+        state = "flag cleared" if clear_write_flag(path) else "no flag was set"
+        print(f"{path}: {state}")
+    return 0
+
+
 COMMANDS = {
     "run": cmd_run,
     "upscale": cmd_stage,
@@ -201,6 +214,7 @@ COMMANDS = {
     "validate": cmd_validate,
     "bench": cmd_bench,
     "info": cmd_info,
+    "close": cmd_close,
 }
 
 

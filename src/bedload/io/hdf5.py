@@ -90,3 +90,91 @@ def _stored_end_of_file(head: bytes) -> int | None:
     # superblock extension address, end-of-file address
     start = 12 + 2 * size_of_offsets
     return int(struct.unpack(fmt, head[start:start + size_of_offsets])[0])
+
+
+def _rot(x: int, k: int) -> int:
+    return ((x << k) | (x >> (32 - k))) & 0xFFFFFFFF
+
+
+def lookup3(data: bytes, initval: int = 0) -> int:
+    """Bob Jenkins' lookup3 ``hashlittle``, the checksum HDF5 stores after its metadata
+    (``H5_checksum_lookup3``)."""
+    mask = 0xFFFFFFFF
+    a = b = c = (0xDEADBEEF + len(data) + initval) & mask
+    pos, length = 0, len(data)
+    while length > 12:
+        a = (a + int.from_bytes(data[pos:pos + 4], "little")) & mask
+        b = (b + int.from_bytes(data[pos + 4:pos + 8], "little")) & mask
+        c = (c + int.from_bytes(data[pos + 8:pos + 12], "little")) & mask
+        a = (a - c) & mask; a ^= _rot(c, 4); c = (c + b) & mask  # noqa: E702
+        b = (b - a) & mask; b ^= _rot(a, 6); a = (a + c) & mask  # noqa: E702
+        c = (c - b) & mask; c ^= _rot(b, 8); b = (b + a) & mask  # noqa: E702
+        a = (a - c) & mask; a ^= _rot(c, 16); c = (c + b) & mask  # noqa: E702
+        b = (b - a) & mask; b ^= _rot(a, 19); a = (a + c) & mask  # noqa: E702
+        c = (c - b) & mask; c ^= _rot(b, 4); b = (b + a) & mask  # noqa: E702
+        pos += 12
+        length -= 12
+    if length == 0:
+        return c
+    tail = data[pos:] + bytes(12 - length)
+    a = (a + int.from_bytes(tail[0:4], "little")) & mask
+    b = (b + int.from_bytes(tail[4:8], "little")) & mask
+    c = (c + int.from_bytes(tail[8:12], "little")) & mask
+    c ^= b; c = (c - _rot(b, 14)) & mask  # noqa: E702
+    a ^= c; a = (a - _rot(c, 11)) & mask  # noqa: E702
+    b ^= a; b = (b - _rot(a, 25)) & mask  # noqa: E702
+    c ^= b; c = (c - _rot(b, 16)) & mask  # noqa: E702
+    a ^= c; a = (a - _rot(c, 4)) & mask  # noqa: E702
+    b ^= a; b = (b - _rot(a, 14)) & mask  # noqa: E702
+    c ^= b; c = (c - _rot(b, 24)) & mask  # noqa: E702
+    return c
+
+
+def open_by_another_process(path: Path) -> int | None:
+    """The id of another process that has ``path`` open (Linux ``/proc``), or None."""
+    target = path.resolve()
+    proc = Path("/proc")
+    if not proc.is_dir():
+        return None
+    for entry in proc.iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            for fd in (entry / "fd").iterdir():
+                if Path(os.readlink(fd)) == target:
+                    return int(entry.name)
+        except OSError:  # gone, or not ours to look at
+            continue
+    return None
+
+
+def clear_write_flag(path: str | Path) -> bool:
+    """Clear the "open for write" flags a killed writer left in a version 2/3 superblock (what
+    HDF5's ``h5clear -s`` does), so that a plain ``h5py.File(path, "r")`` opens the file.
+    Returns False when nothing was set. Refuses a file that is not HDF5, a truncated file, a
+    superblock whose checksum does not match (it is rewritten only when it was read right) and
+    a file that another process of this machine has open (a SWMR writer drops HDF5's file
+    lock, so ``/proc`` is asked; elsewhere that check is skipped)."""
+    path = Path(path)
+    with open_hdf5(path, "file"):  # one-line errors for missing, non-HDF5, truncated files
+        pass
+    holder = open_by_another_process(path)
+    if holder is not None:
+        raise RunFileError(f"{path}: still open by process {holder}; left as it is")
+    with path.open("r+b") as f:
+        head = f.read(64)
+        version, size_of_offsets = head[8], head[9]
+        if version not in (2, 3) or size_of_offsets not in (4, 8):
+            raise RunFileError(f"{path}: superblock version {version}: no write flags to clear")
+        end = 12 + 4 * size_of_offsets
+        stored = int.from_bytes(head[end:end + 4], "little")
+        if lookup3(head[:end]) != stored:
+            raise RunFileError(f"{path}: superblock checksum does not match; left as it is")
+        if head[11] == 0:
+            return False
+        fixed = head[:11] + b"\x00" + head[12:end]
+        f.seek(0)
+        f.write(fixed + lookup3(fixed).to_bytes(4, "little"))
+        f.flush()
+        os.fsync(f.fileno())
+    return True
