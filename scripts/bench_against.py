@@ -9,7 +9,7 @@ forcing subloops, each but the last ended by a projection) on the reference box 
 and on the reduced box (d/Δx = 5), ``--steps`` steps at the Δt the model chooses after two
 warm-up steps. ``--busy`` keeps one single-threaded competing process at the lowest priority
 running throughout (``--busy-nice 0``: at the benchmark's own priority). Writes
-``benchmarks/results/coupled_against_<commit>[_busy_nice<N>].json`` (medians over
+``src/bedload/data/benchmarks/coupled_against_<commit>[_busy_nice<N>].json`` (medians over
 rounds of wall time per step and per simulated 1/Γ̇, their ratio base/this, load averages, CPU);
 ``bedload bench --report`` puts it into docs/performance.md.
 """
@@ -114,7 +114,7 @@ def main() -> int:
             })
     machine = {**machine_info(), "load_average_range": [min(loads), max(loads)]}
     busy = f"_busy_nice{args.busy_nice}" if args.busy else ""
-    target = ROOT / "benchmarks" / "results" / f"coupled_against_{commit}{busy}.json"
+    target = ROOT / "src" / "bedload" / "data" / "benchmarks" / f"coupled_against_{commit}{busy}.json"
     target.write_text(json.dumps({"machine": machine, "scenes": entries}, indent=1) + "\n")
     for e in entries:
         print(f"{e['label']}: {e['ms_per_step']:.1f} ms per step, {e['wall_s_per_time_unit']:.2f} s "

@@ -27,3 +27,20 @@ def test_ibm_kernel_times_covers_the_three_pieces():
     times = ibm_kernel_times(repeats=1)
     assert set(times) == {"forcing", "markers", "moments"}
     assert all(math.isfinite(t) and t >= 0.0 for t in times.values())
+
+
+def test_benchmark_results_ship_inside_the_package():
+    """``bedload info``'s estimate reads them, so they live in the package (package data),
+    not beside a source checkout."""
+    import tomllib
+    from pathlib import Path
+
+    import bedload
+    from bedload.bench import results_dir
+
+    package = Path(bedload.__file__).resolve().parent
+    assert results_dir().is_relative_to(package) and (results_dir() / "coupled.json").exists()
+    pyproject = tomllib.loads((package.parents[1] / "pyproject.toml").read_text())
+    globs = pyproject["tool"]["setuptools"]["package-data"]["bedload"]
+    relative = (results_dir() / "coupled.json").relative_to(package)
+    assert any(relative.match(g) for g in globs)

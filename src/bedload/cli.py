@@ -83,7 +83,7 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
         help="rebuild docs/validation.md, the speed-accuracy chart and the stability map",
     )
 
-    p = sub.add_parser("bench", help="measure speed; writes benchmarks/results/<scene>.json")
+    p = sub.add_parser("bench", help="measure speed; writes src/bedload/data/benchmarks/<scene>.json")
     p.add_argument("scenes", nargs="*", metavar="SCENE", help="fluid, dem, coupled, upscale")
     p.add_argument("--json", metavar="FILE", help="also write all results to FILE")
     p.add_argument("--quick", action="store_true", help="a short smoke run, nothing saved")

@@ -2,7 +2,7 @@
 
 For a config: the scene kind, every key of every section, the derived numbers of that kind
 (with the symbol and description its ``derived_doc`` gives) and, when benchmark results exist in
-``benchmarks/results/``, the kind's own estimate of the wall time. For an HDF5 file: a summary
+``src/bedload/data/benchmarks/``, the kind's own estimate of the wall time. For an HDF5 file: a summary
 of the run file (provenance, scales, geometry, series, snapshots, fields).
 """
 
@@ -99,7 +99,7 @@ def config_text(config: Config, results: Path | None = None) -> str:
 
 
 def load_benchmarks(directory: Path | None = None) -> dict[str, Any]:
-    """Scene name -> content of ``benchmarks/results/<scene>.json`` (unreadable files skipped)."""
+    """Scene name -> content of ``src/bedload/data/benchmarks/<scene>.json`` (unreadable files skipped)."""
     from bedload.bench import results_dir
 
     directory = directory or results_dir()

@@ -6,7 +6,7 @@ dict is one measured configuration with the keys of DESIGN.md §5 that apply to 
 ``cells``, ``particles``, ``threads``, ``ms_per_step``, ``us_per_step``, ``ns_per_cell_step``,
 ``ns_per_particle_step``, ``wall_s_per_time_unit``, ``wall_s``, ``breakdown``...), medians over
 several repetitions. ``run_bench`` adds the machine description and writes
-``benchmarks/results/<scene>.json``; ``docs/performance.md`` is generated from those files by
+``src/bedload/data/benchmarks/<scene>.json``; ``docs/performance.md`` is generated from those files by
 ``bedload.bench.report``. Tests never assert wall times.
 """
 
@@ -50,8 +50,9 @@ def all_scenes() -> dict[str, BenchFunc]:
 
 
 def results_dir() -> Path:
-    """``benchmarks/results`` of the source checkout this package runs from."""
-    return Path(__file__).resolve().parents[3] / "benchmarks" / "results"
+    """``bedload/data/benchmarks``: the result files ship with the package, so that
+    ``bedload info``'s wall-time estimate works from any installation."""
+    return Path(__file__).resolve().parents[1] / "data" / "benchmarks"
 
 
 def machine_info() -> dict[str, Any]:

@@ -1,4 +1,4 @@
-"""``bedload bench --report``: docs/performance.md from benchmarks/results/*.json only.
+"""``bedload bench --report``: docs/performance.md from src/bedload/data/benchmarks/*.json only.
 
 One section per result file: the machine it was measured on, then a table with one row per
 measured configuration and one column per key present in any of them (``breakdown`` entries
@@ -28,12 +28,12 @@ def _flatten(entry: dict[str, Any]) -> dict[str, Any]:
 def write_report(results_directory: Path | None = None, output: Path | None = None) -> Path:
     """Rebuild the performance page; returns its path."""
     results_directory = results_directory or results_dir()
-    output = output or results_directory.parents[1] / "docs" / "performance.md"
+    output = output or Path(__file__).resolve().parents[3] / "docs" / "performance.md"
     lines = [
         "# Performance",
         "",
         GENERATED.format(command="bedload bench --report")
-        + " Results: `benchmarks/results/<scene>.json`, measured by `bedload bench SCENE`.",
+        + " Results: `src/bedload/data/benchmarks/<scene>.json`, measured by `bedload bench SCENE`.",
     ]
     files = sorted(results_directory.glob("*.json")) if results_directory.exists() else []
     if not files:

@@ -8,7 +8,7 @@ A scene kind (``[scene] kind = "..."`` in a config) declares
   computed with ``bedload.scaling``, printed by ``bedload info`` and stored in run files;
   ``derived_doc`` describes each as ``"symbol: description"`` (``bedload info`` prints the symbol),
 - ``estimate_wall_s(config, benchmarks)`` (optional): ``(seconds, how)`` from the
-  ``benchmarks/results`` files (scene name -> file content), or ``None`` without a usable one,
+  ``src/bedload/data/benchmarks`` files (scene name -> file content), or ``None`` without a usable one,
 - ``build(config)``: the ``bedload.simulation.Simulation`` that ``bedload run`` executes.
 
 Each kind lives in its own module of this package (``bedload/scenes/<module>.py``) and calls
