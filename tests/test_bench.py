@@ -13,8 +13,14 @@ def test_quick_bench_scene_runs(scene, tmp_path):
     entries = result["scenes"]
     assert entries and all(e["scene"] == scene for e in entries)
     assert not list(tmp_path.iterdir())  # quick runs write no result file
-    if scene == "coupled":
-        assert all(set(e["breakdown"]) >= {"fluid", "ibm_forcing", "dem"} for e in entries)
+    if scene == "coupled":  # the loop's own scopes, and a remainder that is the rest of the step
+        scopes = {"markers", "predictor", "forcing", "viscous_solves", "projections", "loads",
+                  "dem", "other"}
+        for e in entries:
+            assert set(e["breakdown"]) >= scopes
+            parts = sum(v for k, v in e["breakdown"].items() if k != "output_per_snapshot")
+            assert parts == pytest.approx(e["ms_per_step"], rel=1e-9)
+            assert min(e["breakdown"][k] for k in scopes - {"other"}) > 0
 
 
 def test_ibm_kernel_times_covers_the_three_pieces():

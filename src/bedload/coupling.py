@@ -43,6 +43,7 @@ from bedload.ibm import ForcingSums, HydroLoads, ImmersedBoundary, Lubrication, 
 from bedload.ibm.boundary import FieldMoments
 from bedload.ibm.planes import fluid_plane_means
 from bedload.io.fields import cell_fields, field_layout
+from bedload.timers import Timers
 
 CALIBRATED_RADIUS_SHIFT = 0.124
 """Optional hydrodynamic-radius correction (cells), calibrated ONCE on one case and frozen:
@@ -190,6 +191,8 @@ class CoupledModel:
         self._forcing_moment = np.zeros((count, 3, 3))
         self._rate_moment = np.zeros((count, 3, 3))
         self._force = [grid.zeros() for _ in range(3)]
+        self.timers = Timers()
+        """Wall time of the loop's pieces (``bedload.timers``; ``bedload bench coupled``)."""
         self.grains_held = False
         """True while every grain is held fixed (the initialisation's fixed-bed phase): the DEM
         subcycles then only advance the DEM clock, since no contact can move a fixed grain."""
@@ -199,38 +202,48 @@ class CoupledModel:
 
     # ------------------------------------------------------------------ the time loop
     def time_step(self, dt: float) -> None:
-        fluid, p = self.fluid, self.dem.particles
+        fluid, p, timed = self.fluid, self.dem.particles, self.timers
         step_loads = HydroLoads.zeros(p.n)
         fluid.begin_step()
         after = None
         for k in range(3):
             sub_dt = fluid.substep_dt(k, dt)
             if k > 0 and self.params.markers_every_substep:
-                self.place_markers()                                     # 1. markers
+                with timed("markers"):
+                    self.place_markers()                                 # 1. markers
                 after = None
             # with the markers unmoved, the last substep's end moments are this one's start
-            before = after if after is not None else self.ibm.field_moments(fluid.velocity)
-            rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)       # 2. predictor
+            with timed("loads"):
+                before = after if after is not None else self.ibm.field_moments(fluid.velocity)
+            with timed("predictor"):
+                rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)   # 2. predictor
             sums = ForcingSums.zeros(p.n)
             for loop in range(self.params.forcing_subloops):             # 3. forcing subloops
-                self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
+                with timed("forcing"):
+                    self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
                 last = loop + 1 == self.params.forcing_subloops
                 # the last solve leaves the force zero for the next substep; the projection
                 # fills the last predictor's ghosts, the forcing reads only the wall faces
-                u_tilde = fluid.viscous_solve(rhs, k, dt, self._force, clear_force=last)
-                if self.params.subloop_projection and not last:
-                    fluid.project_subloop(u_tilde, rhs, k, dt)
-                elif not last:
-                    fluid_ops.fill_wall_faces(fluid.grid, u_tilde)
-            fluid.project(u_tilde, k, dt)                                # 4. projection
-            after = self.ibm.field_moments(fluid.velocity)
-            loads = self._substep_loads(before, after, sums, sub_dt)     # 5. eqs. (6)-(7)
-            self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))   # 6. DEM subcycles
+                with timed("viscous_solves"):
+                    u_tilde = fluid.viscous_solve(rhs, k, dt, self._force, clear_force=last)
+                with timed("projections"):
+                    if self.params.subloop_projection and not last:
+                        fluid.project_subloop(u_tilde, rhs, k, dt)
+                    elif not last:
+                        fluid_ops.fill_wall_faces(fluid.grid, u_tilde)
+            with timed("projections"):
+                fluid.project(u_tilde, k, dt)                            # 4. projection
+            with timed("loads"):
+                after = self.ibm.field_moments(fluid.velocity)
+                loads = self._substep_loads(before, after, sums, sub_dt) # 5. eqs. (6)-(7)
+            with timed("dem"):
+                self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))  # 6. DEM subcycles
             self._accumulate(step_loads, loads, sub_dt / dt)
         fluid.end_step(dt)
         self.time, self.iteration = fluid.time, fluid.iteration
         self.loads = step_loads
-        self.place_markers()  # between steps the markers always sit at the grains' positions
+        with timed("markers"):
+            self.place_markers()  # between steps the markers always sit at the grains' positions
 
     # ------------------------------------------------------------------ pieces of the loop
     def place_markers(self) -> None:

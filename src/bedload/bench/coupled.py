@@ -6,11 +6,12 @@ r = 2.5 (units d, 1/Γ̇, ρ_f: η_f = 1, g = 1/((r − 1)θ)), two forcing subl
 10⁻³ sqrt(d/g), Δt_DEM = t_col/50, top wall at 10 Γ̇d, linear initial profile above the bed.
 A fixed number of coupled steps of the Δt the model chooses (CFL 0.5) is timed after a warm-up
 (``ms_per_step`` their mean, also their median and minimum: the machine is shared);
-the breakdown wraps the phases of ``CoupledModel.time_step``: ``fluid`` (explicit terms,
-predictor, implicit solves, projections), ``ibm_forcing`` (markers + eq. 3), ``loads``
-(the fluid-momentum integrals of eqs. 6–7), ``dem`` (the subcycles), ``other`` (the rest:
-load assembly, bookkeeping) and ``output_per_snapshot`` (one snapshot: particles, stresslets,
-contact moments, planes; not part of a step). ``wall_s_per_time_unit`` = time per step / Δt,
+the breakdown is the loop's own timer scopes (``CoupledModel.timers``, wall time and not the
+``clock`` argument): ``markers``, ``predictor`` (explicit terms and predictor),
+``forcing`` (eq. 3), ``viscous_solves`` (Crank–Nicolson), ``projections``, ``loads`` (the
+fluid-momentum integrals and eqs. 6–7), ``dem`` (the subcycles), ``other`` (the rest of the
+step: bookkeeping, Python between the kernels) and ``output_per_snapshot`` (one snapshot:
+particles, stresslets, contact moments, planes; not part of a step). ``wall_s_per_time_unit`` = time per step / Δt,
 the cost of a simulated 1/Γ̇ at the Δt the model chooses. A last entry times the bedload
 scene's scheme on the reduced box of the d/Δx = 5 reproduction (``REDUCED_CELLS_PER_D``);
 ``default`` marks the entries of the bedload scene's own scheme.
@@ -21,7 +22,6 @@ from __future__ import annotations
 import math
 import statistics
 import time
-from collections import defaultdict
 from collections.abc import Callable
 from typing import Any
 
@@ -99,28 +99,6 @@ def body_centred_bed(count: int, rng: np.random.Generator) -> np.ndarray:
     return centres + rng.uniform(-0.02, 0.02, centres.shape)
 
 
-def _instrument(model: CoupledModel, phases: dict[str, float], clock: Callable[[], float]) -> None:
-    """Wrap the phases of the loop with timers (instance attributes; the class is untouched)."""
-    def timed(owner: Any, name: str, phase: str) -> None:
-        method = getattr(owner, name)
-
-        def wrapper(*args: Any, **kwargs: Any) -> Any:
-            start = clock()
-            try:
-                return method(*args, **kwargs)
-            finally:
-                phases[phase] += clock() - start
-
-        setattr(owner, name, wrapper)
-
-    for name in ("explicit_rhs_and_predictor", "viscous_solve", "project_subloop", "project"):
-        timed(model.fluid, name, "fluid")
-    timed(model, "place_markers", "ibm_forcing")
-    timed(model.ibm, "add_forcing", "ibm_forcing")
-    timed(model.ibm, "field_moments", "loads")
-    timed(model, "_subcycle", "dem")
-
-
 @bench_scene("coupled")
 def run(quick: bool) -> list[dict[str, Any]]:
     """The paper's scheme with markers rebuilt every substep (the default) and once per step,
@@ -180,8 +158,7 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     steps = 2 if quick else 10
     model = reference_model(REDUCED_CELLS_PER_D if quick else cells_per_d, params=params)
     model.time_step(model.stable_dt())  # warm-up: compilation, first list build
-    phases: dict[str, float] = defaultdict(float)
-    _instrument(model, phases, clock)
+    model.timers.reset()
     total_dt = 0.0
     step_times = []
     start = clock()
@@ -196,7 +173,7 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     model.snapshot()
     output = clock() - out_start
     ms = 1e3 * wall / steps
-    breakdown = {k: 1e3 * v / steps for k, v in phases.items()}
+    breakdown = {k: 1e3 * v / steps for k, v in sorted(model.timers.totals.items())}
     breakdown["other"] = ms - sum(v for k, v in breakdown.items())
     breakdown["output_per_snapshot"] = 1e3 * output
     cells = math.prod(model.fluid.grid.cells)
