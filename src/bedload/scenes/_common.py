@@ -47,7 +47,7 @@ def checkpointing(config: Config) -> dict[str, Any]:
     """``Simulation`` keyword arguments for ``[run] checkpoint_interval``: checkpoints next to the
     output, ``<output without .h5>.chk.h5`` (every scene kind)."""
     run = config["run"]
-    if run["checkpoint_interval"] <= 0:
+    if not run.get("checkpoint_interval"):  # 0 or a scene without checkpoints
         return {}
     return {"checkpoint_path": output_stem(config) + ".chk.h5",
             "checkpoint_interval": run["checkpoint_interval"]}
