@@ -10,6 +10,7 @@ import numba
 import numpy as np
 import pytest
 
+from bedload import build_simulation
 from bedload.config import loads_config
 from bedload.errors import ConfigError
 from bedload.fluid import operators as ops
@@ -209,7 +210,10 @@ def test_stable_dt_respects_cfl_viscous_limit_and_dt_max():
     explicit = FluidModel(g, 1.0, scheme="explicit", cfl=0.5)
     assert explicit.stable_dt() == pytest.approx(0.5 * g.dx**2 / (1.0 * 3))
     implicit = FluidModel(g, 1.0, scheme="all", cfl=0.5, dt_max=10.0)
-    assert implicit.stable_dt() == pytest.approx(0.5 * g.dx / 2.0)  # the wall speed sets the CFL
+    # the first step of a start: ν Δt/Δx² = ½, growing ×1.2 per step (startup_dt_limit)
+    assert implicit.stable_dt() == pytest.approx(min(0.5 * g.dx / 2.0, 0.5 * g.dx**2))
+    implicit.iteration = 100  # once started, the wall speed sets the CFL
+    assert implicit.stable_dt() == pytest.approx(0.5 * g.dx / 2.0)
     capped = FluidModel(g, 1.0, scheme="all", dt_max=1e-4)
     assert capped.stable_dt() == 1e-4
 
@@ -357,3 +361,38 @@ def test_validation_configs_build_and_step(name, tmp_path):
     assert sim.model.iteration == 3
     assert sim.model.health() is None
     assert np.max(np.abs(sim.model.divergence())) * sim.model.grid.dx < 1e-12
+
+
+@pytest.mark.parametrize("viscosity", [10.0, 0.1])
+def test_couette_start_up_is_accurate_at_the_default_time_step(viscosity):
+    """Impulsive lid start, 80 cells across H = 1, U = 1, the default Δt rule: at ν = 10 the
+    CFL alone would give ν Δt/Δy² ≈ 400 and Crank–Nicolson's stiff modes ring (1.5 U next to
+    the lid); the start-up ramp keeps |u − exact| ≤ 1e-3 U from ν t/H² = 0.01 on."""
+    from bedload.validation.cases.fluid import couette_exact
+
+    cells = 80
+    config = loads_config(f"""
+[scene]
+kind = "couette"
+[grid]
+cells = [4, {cells}, 4]
+box = [{4 / cells}, 1.0, {4 / cells}]
+[fluid]
+viscosity = {viscosity}
+[couette]
+wall_speed = 1.0
+[run]
+t_end = {0.2 / viscosity}
+output = "unused.h5"
+""")
+    sim = build_simulation(config)
+    model = sim.model
+    y = (np.arange(cells) + 0.5) / cells
+    worst = 0.0
+    while model.time < sim.stop_time * (1 - 1e-12):
+        model.time_step(sim.next_dt())
+        if viscosity * model.time >= 0.01:
+            u = model.velocity[0][1, 1:cells + 1, 1]
+            worst = max(worst, float(np.max(np.abs(u - couette_exact(y, model.time, 1.0, 1.0,
+                                                                        viscosity)))))
+    assert model.scheme == "all" and worst <= 1e-3

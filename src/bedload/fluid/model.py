@@ -35,6 +35,7 @@ from bedload.fluid.stepper import (
     ViscousSolver,
     check_scheme,
     implicit_axes,
+    startup_dt_limit,
     unknown_bounds,
     viscous_dt_limit,
 )
@@ -281,7 +282,8 @@ class FluidModel:
     def stable_dt(self) -> float:
         """min(dt_max, CFL target · Δx / Σ_c max|u_c|, explicit viscous limit)."""
         dt_adv = self.cfl * self.grid.dx / max(sum(self.speeds()), 1e-300)
-        return min(self.dt_max, dt_adv, viscous_dt_limit(self.scheme, self.nu, self.grid.dx))
+        return min(self.dt_max, dt_adv, viscous_dt_limit(self.scheme, self.nu, self.grid.dx),
+                   startup_dt_limit(self.scheme, self.nu, self.grid.dx, self.iteration))
 
     def health(self) -> str | None:
         speeds = self.speeds()

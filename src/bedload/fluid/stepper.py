@@ -56,6 +56,24 @@ def implicit_axes(scheme: str) -> tuple[bool, bool, bool]:
     return {"explicit": (False,) * 3, "y": (False, True, False), "all": (True,) * 3}[scheme]
 
 
+START_R = 0.5
+"""ν Δt/Δx² of the first step of a run (or of a release) when some direction is implicit."""
+START_GROWTH = 1.2
+"""Growth of that limit per step: Crank–Nicolson is not L-stable, so a first step far beyond the
+viscous scale leaves the stiff modes of an impulsive start ringing (a factor −(2r − 1)/(2r + 1)
+per step); starting at r = ½, where the stiffest mode is damped at once, and growing by ×1.2
+costs about 30 steps to reach r = 400 and resolves the start (tests/test_fluid.py, Couette
+start-up at ν Δt/Δy² up to 400)."""
+
+
+def startup_dt_limit(scheme: str, nu: float, dx: float, steps_done: int) -> float:
+    """Δt allowed at step ``steps_done`` after a start when ``scheme`` has implicit
+    directions (inf once the ramp exceeds every other limit, and for the explicit scheme)."""
+    if not any(implicit_axes(scheme)) or nu == 0.0 or steps_done > 200:
+        return math.inf
+    return START_R * dx * dx / nu * START_GROWTH**steps_done
+
+
 def viscous_dt_limit(scheme: str, nu: float, dx: float) -> float:
     """Largest Δt the explicit viscous directions of ``scheme`` allow (inf if none)."""
     n_explicit = 3 - sum(implicit_axes(scheme))

@@ -189,6 +189,9 @@ DERIVED_DOC = {
     "transition_width": "Δ_α/d: IBM transition width",
     "particles": "N_p: mobile grains",
     "bed_solid_fraction": "φ_bed: grain volume / box volume below the fluid layer",
+    "dt": "Γ̇ Δt: fluid time step once started (CFL, viscous limit, dt_max)",
+    "viscous_number": "ν Δt/Δx²: the same along x, y, z (uniform grid)",
+    "implicit_directions": "n_implicit: implicit viscous directions of the fluid scheme (1 = y, 3 = all)",
     "length_scale_m": "d [m]: length unit (dimensional input only)",
     "time_scale_s": "1/Γ̇ [s]: time unit (dimensional input only)",
     "velocity_scale_m_s": "Γ̇d [m/s]: velocity unit (dimensional input only)",
@@ -358,6 +361,12 @@ def derive(config: Config) -> dict[str, float]:
         "particles": float(config["particles"]["count"]),
         "bed_solid_fraction": bed_solid_fraction(config),
     }
+    from bedload.fluid.stepper import implicit_axes
+
+    dt, scheme = scene_time_step(config, out)
+    out["dt"] = dt
+    out["viscous_number"] = eta_f * dt * cells_per_d**2
+    out["implicit_directions"] = float(sum(implicit_axes(scheme)))
     if _given(config["dimensional"]):
         dim = config["dimensional"]
         out["length_scale_m"] = dim["d"]
@@ -392,14 +401,16 @@ def run_geometry(config: Config) -> dict[str, Any]:
     }
 
 
-def scene_time_step(config: Config) -> tuple[float, str]:
-    """(Δt, fluid scheme) the scene starts with: the advective CFL target at the lid speed, the
-    explicit viscous limit of the scheme its cost rule picks, ``dt_max`` (the grains' own
-    limit binds only while they accelerate)."""
+def scene_time_step(config: Config, derived: Mapping[str, float] | None = None
+                    ) -> tuple[float, str]:
+    """(Δt, fluid scheme) the scene runs at once started: the advective CFL target at the lid
+    speed, the explicit viscous limit of the scheme its cost rule picks, ``dt_max`` (the
+    grains' own limit binds only while they accelerate; the start-up ramp of
+    ``bedload.fluid.stepper.startup_dt_limit`` only for the first steps)."""
     from bedload.fluid.stepper import choose_scheme, viscous_dt_limit
     from bedload.grid import Grid
 
-    derived, run = config.derived, config["run"]
+    derived, run = derived if derived is not None else config.derived, config["run"]
     cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
     zero = (0.0, 0.0, 0.0)
     top = (derived["top_wall_speed"], 0.0, 0.0)
