@@ -184,3 +184,23 @@ def test_start_from_a_checkpoint_of_another_box_is_one_line(tmp_path, capsys):
     assert main(["run", str(other), "--start-from", str(tmp_path / "coarse.chk.h5")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "box" in err[0]
+
+
+def test_wall_limit_stops_with_a_checkpoint_and_the_resume_finishes_the_same_run(tmp_path,
+                                                                                 capsys):
+    """`--wall-limit 1s` (below the 30 s margin): the run stops after its first step with a
+    checkpoint and a closed run file (plain h5py opens it); the resumed run ends as the
+    uninterrupted one, bit for bit."""
+    import h5py
+
+    assert main(["run", str(tiny_config(tmp_path, "whole"))]) == 0
+    cut = tiny_config(tmp_path, "cut")
+    assert main(["run", str(cut), "--wall-limit", "1s"]) == 0
+    log = capsys.readouterr().err
+    assert "wall limit: stopped at t = " in log and "resume with --resume" in log
+    with h5py.File(tmp_path / "cut.h5", "r") as f:  # closed cleanly, no final snapshot
+        assert len(f["snapshots/t"]) < 7
+    assert main(["run", str(cut), "--resume", str(tmp_path / "cut.chk.h5")]) == 0
+    whole, resumed = run_file_datasets(tmp_path / "whole.h5"), run_file_datasets(tmp_path / "cut.h5")
+    for key in ("particles/position", "particles/velocity", "snapshots/t"):
+        np.testing.assert_array_equal(resumed[key], whole[key], err_msg=key)

@@ -57,6 +57,9 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     p.add_argument("--start-from", metavar="CHECKPOINT",
                    help="start from another run's checkpoint (e.g. a coarser grid's): its grains "
                    "and interpolated fluid, its time; no initialisation")
+    p.add_argument("--wall-limit", metavar="DURATION", type=wall_duration,
+                   help="write a checkpoint and stop cleanly before this much wall time (e.g. "
+                   "90m, 2h, 1h30m, 5400s; a batch system's limit), to be resumed with --resume")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing run file and checkpoint (a resume appends to its "
                    "own run file without this)")
@@ -99,6 +102,21 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     return parser
 
 
+def wall_duration(text: str) -> float:
+    """Seconds in ``2h``, ``90m``, ``1h30m``, ``45s`` or a plain number of seconds."""
+    import re
+
+    match = re.fullmatch(r"\s*(?:(\d+(?:\.\d+)?)h)?\s*(?:(\d+(?:\.\d+)?)m)?\s*(?:(\d+(?:\.\d+)?)s?)?\s*",
+                         text)
+    if not text.strip() or match is None:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a duration such as 2h, 90m, 1h30m")
+    hours, minutes, seconds = (float(g) if g else 0.0 for g in match.groups())
+    total = 3600.0 * hours + 60.0 * minutes + seconds
+    if not total > 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: the wall limit must be positive")
+    return total
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from bedload import build_simulation, load_config
     from bedload.config import check_machine
@@ -114,6 +132,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     except ConfigError as exc:
         raise ConfigError(_in_file(args.config, str(exc))) from None
     _check_outputs(config, args)
+    simulation.wall_limit_s = args.wall_limit
     if args.start_from:
         from bedload.scenes import get_kind
 

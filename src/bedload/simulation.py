@@ -13,6 +13,7 @@ checkpoint, restart, N/2 steps, bit for bit.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -23,6 +24,8 @@ from typing import Any, Protocol
 from bedload.errors import BedloadError, RunFileError, SimulationBlowup
 from bedload.progress import Progress
 from bedload.thread_tuning import ThreadTuner
+
+LOGGER = logging.getLogger(__name__)
 
 
 class Model(Protocol):
@@ -139,6 +142,12 @@ class Simulation:
         the run-file writer records them when it reopens the file."""
         self._kept_pending: list[float] = []
         """Times of kept checkpoints not written yet (``keep_checkpoints``)."""
+        self.wall_limit_s: float | None = None
+        """Stop, with a checkpoint, before this much wall time has passed in ``run`` (a batch
+        system's limit; ``bedload run --wall-limit``); None: no limit."""
+        self.stopped_at_wall_limit = False
+        self.after_early_stop: list[Callable[[Simulation], None]] = []
+        """Run when ``run`` stops at the wall limit (output writers close their files here)."""
         self.time_unit = "time unit"
         """Name of the scene's time unit in progress lines (e.g. ``1/Γ̇``)."""
         if self.checkpoint_path is not None and checkpoint_interval:
@@ -201,6 +210,10 @@ class Simulation:
         on a finer grid): then the initialisation is skipped, the clock goes on from that
         state's time, and the outputs are written for that state and then at the multiples of
         their intervals."""
+        began = time.perf_counter()
+        if self.wall_limit_s is not None and self.checkpoint_path is None:
+            raise BedloadError("a wall limit needs checkpoints to stop at: set [run] "
+                               "checkpoint_interval > 0")
         if resume is not None:
             self._prepare = None
             self.restore(resume)
@@ -235,8 +248,26 @@ class Simulation:
             self._fire_callbacks()
             if self.show_progress:
                 progress.update(self.model.time, self._progress_fields)
+            if self.wall_limit_s is not None and self._near_wall_limit(began, started):
+                self._stop_at_wall_limit()
+                break
         if self.show_progress:
             progress.update(self.model.time, self._progress_fields, force=True)
+
+    def _near_wall_limit(self, began: float, step_started: float) -> bool:
+        """True when another step and a checkpoint might not fit before the wall limit (the
+        margin: three times the last step, and at least 30 s for the checkpoint)."""
+        now = time.perf_counter()
+        margin = max(3.0 * (now - step_started), 30.0)
+        return now - began + margin >= float(self.wall_limit_s)
+
+    def _stop_at_wall_limit(self) -> None:
+        target = self.write_checkpoint()
+        for hook in self.after_early_stop:
+            hook(self)
+        self.stopped_at_wall_limit = True
+        LOGGER.info(f"wall limit: stopped at t = {self.model.time:.6g} (step "
+                    f"{self.model.iteration}); resume with --resume {target}")
 
     def _progress_fields(self) -> dict[str, float]:
         fields = {"step": float(self.model.iteration), "Δt": self.dt}

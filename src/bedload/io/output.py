@@ -99,5 +99,11 @@ def attach_run_output(simulation: Simulation, model: Any, config: Any,
     if fields is not None:
         simulation.add_callback("fields", Schedule(interval=run["fields_interval"], land=True),
                                 write_fields)
+    def close_early(sim: Simulation) -> None:  # stopped before t_end: no final snapshot
+        if not output["closed"]:
+            writer(sim).close()
+            output["closed"] = True
+
     simulation.before_checkpoint.append(flush)
+    simulation.after_early_stop.append(close_early)
     simulation.add_callback("finish", Schedule(every=1), finish)

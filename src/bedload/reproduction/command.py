@@ -9,6 +9,7 @@ from bedload.errors import BedloadError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from bedload.cli import wall_duration
     from bedload.reproduction.cases import CASES
 
     parser.description = (
@@ -31,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"), default=None,
                         help="average over [T0, T1] instead of the case's window (an interim "
                         "look at a run that has not reached the window yet; the page says so)")
+    parser.add_argument("--wall-limit", metavar="DURATION", default=None, type=wall_duration,
+                        help="stop the run with a checkpoint before this much wall time (e.g. "
+                        "2h); run the command again to go on")
     parser.add_argument("--report", action="store_true",
                         help="only rebuild docs/reproduction.md from the records and summaries")
 
@@ -50,7 +54,11 @@ def main(args: argparse.Namespace) -> int:
     if runs.exists() and not runs.is_dir():
         raise BedloadError(f"--runs {runs}: not a folder")
     records, summary = reproduce(case, args.quick, runs, docs, run=not args.no_run,
-                                 window=tuple(args.window) if args.window else None)
+                                 window=tuple(args.window) if args.window else None,
+                                 wall_limit_s=args.wall_limit)
+    if summary.get("stopped_at_wall_limit"):
+        print(f"{case.validation_name}: stopped at the wall limit; run the same command to go on")
+        return 0
     for r in records:
         mark = "ok " if r.passed else "BAD"
         print(f"  {mark} {r.quantity}: {r.value:.4g} vs {r.reference} (tol {r.tolerance})")

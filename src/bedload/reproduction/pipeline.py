@@ -98,7 +98,8 @@ def simulated_end(run_path: Path) -> float:
     return float(times.max()) if len(times) else -math.inf
 
 
-def run_case(config: Any, paths: Paths, start_from: Path | None = None) -> dict[str, Any]:
+def run_case(config: Any, paths: Paths, start_from: Path | None = None,
+             wall_limit_s: float | None = None) -> dict[str, Any]:
     """Run (or resume, or skip) the simulation; returns this sitting's entry of the sittings
     file, which is rewritten at every checkpoint (a killed sitting keeps its entry up to its
     last checkpoint) and at the end. ``start_from``: a first sitting starts from this other
@@ -133,6 +134,7 @@ def run_case(config: Any, paths: Paths, start_from: Path | None = None) -> dict[
         _write_json(paths.sittings, entries)
 
     simulation.before_checkpoint.append(record)
+    simulation.wall_limit_s = wall_limit_s
     if resume is not None:
         LOGGER.info(f"resuming {paths.run} from {resume} at t = {t_from:g}")
     elif start_from is not None:
@@ -144,6 +146,7 @@ def run_case(config: Any, paths: Paths, start_from: Path | None = None) -> dict[
             simulation.run(resume=resume)
     finally:
         record()
+    entry["stopped_at_wall_limit"] = simulation.stopped_at_wall_limit
     return entry
 
 
@@ -383,20 +386,25 @@ def draw_figures(paths_by_hg: dict[float, Path], fits_path: Path, run_path: Path
 
 
 def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None,
-              run: bool = True, window: tuple[float, float] | None = None
-              ) -> tuple[list[Record], dict[str, Any]]:
+              run: bool = True, window: tuple[float, float] | None = None,
+              wall_limit_s: float | None = None) -> tuple[list[Record], dict[str, Any]]:
     """The whole chain (module docstring); returns the records and the summary.
 
     ``docs`` (None: nothing written there) receives ``<case>.json`` and the figures folder;
     ``run`` False only upscales and fits an existing run file (e.g. a run still going on);
-    ``window`` replaces the case's averaging window (an interim analysis)."""
+    ``window`` replaces the case's averaging window (an interim analysis); ``wall_limit_s``
+    stops the run with a checkpoint before that much wall time (then nothing is averaged, and
+    the summary says ``stopped_at_wall_limit``: run the chain again to go on)."""
     from bedload.upscaling.profiles_file import open_profiles
 
     paths = Paths(runs, docs, case.name + ("_quick" if quick else ""))
     config = case_config(case, quick, paths)
     if run:
         start = source_checkpoint(case, quick, runs) if not paths.checkpoint.exists() else None
-        run_case(config, paths, start)
+        sitting = run_case(config, paths, start, wall_limit_s)
+        if sitting.get("stopped_at_wall_limit"):
+            return [], {"case": case.name, "form": "quick" if quick else "full",
+                        "stopped_at_wall_limit": True}
     elif not paths.run.exists():
         raise BedloadError(f"{paths.run}: no run file to upscale")
     protocol = case.quick_window if quick else case.window
