@@ -50,8 +50,10 @@ class Progress:
 
     def __init__(self, phase: str, start: float, end: float, unit: str = "1/Γ̇",
                  interval: float | None = None, clock: Callable[[], float] = time.monotonic,
-                 logger: logging.Logger = LOGGER, window: int = 30):
+                 logger: logging.Logger = LOGGER, window: int = 30, label: str = "t"):
         self.phase, self.start, self.end, self.unit = phase, float(start), float(end), unit
+        self.label = label
+        """What is counted: ``t`` (simulated time) or, e.g., ``cases done``."""
         self.interval = interval if interval is not None else default_interval()
         self.clock, self.logger = clock, logger
         now = clock()
@@ -84,7 +86,7 @@ class Progress:
     def line(self, time_now: float, fields: Mapping[str, float]) -> str:
         rate = self.rate()
         remaining = max(self.end - time_now, 0.0)
-        parts = [f"{self.phase}: t = {time_now:.4g}/{self.end:.4g}"]
+        parts = [f"{self.phase}: {self.label} = {time_now:.4g}/{self.end:.4g}"]
         parts += [f"{name} {value:.3g}" for name, value in fields.items()]
         parts.append(f"{rate:.3g} s per {self.unit}" if math.isfinite(rate) else f"? s per {self.unit}")
         parts.append(f"ETA {format_duration(remaining * rate)}")

@@ -17,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from bedload.errors import BedloadError
+from bedload.progress import Progress
 from bedload.upscaling import timestats
 from bedload.upscaling.averages import (
     bed_height,
@@ -117,8 +118,11 @@ def _collect(src: RunSource, indices: np.ndarray, y: np.ndarray, hg: float
     flux = np.empty(len(indices))
     floor = 0.0
     planes_matrix = None if src.y_planes is None else plane_weights(y, src.y_planes, hg)
+    progress = Progress(f"upscale (h_g = {hg:g})", 0, len(indices), unit="snapshot",
+                        label="snapshots done")
     with src.reader() as read:
         for s, k in enumerate(indices):
+            progress.update(s)
             snap = read(int(k))
             fixed = ~src.mobile
             if fixed.any():

@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from bedload.errors import BedloadError
+from bedload.progress import Progress
 from bedload.validation import all_cases, run_case, write_records
 
 
@@ -24,7 +26,14 @@ def main(args: argparse.Namespace) -> int:
     names = args.cases or list(cases)
     all_records = []
     failed = []
-    for name in names:
+    unknown = [n for n in names if n not in cases]
+    if unknown:
+        raise BedloadError(f"unknown validation case {unknown[0]!r}; `bedload validate --list` "
+                           "lists them")
+    progress = Progress("validate", 0, len(names), unit="case", interval=0.0, label="cases done")
+    for done, name in enumerate(names):
+        if done:  # the cases done so far, the time they took, the ETA of the rest
+            progress.update(done)
         records = run_case(name, quick=args.quick)
         if not args.quick:
             # docs/ holds the full forms only; quick records go to --json if asked for.
