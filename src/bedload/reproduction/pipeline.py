@@ -295,11 +295,9 @@ def measure(profiles_by_hg: dict[float, Any], fits_file: dict[str, Any],
     above = keep & np.isfinite(k) & (k > STATIC_EDGE_K)
     out["phi at the static-zone edge K = 1e-5"] = (float(np.nanmax(phi[above])) if above.any()
                                                    else math.nan)
-    drag = ds["nf1_x"].values
-    rz = ds["drag_rz"].values
-    moving = keep & np.isfinite(drag) & np.isfinite(rz) & (phi > 0.05) & (np.abs(rz) > 0)
-    out["drag / Richardson-Zaki (median over the moving layer)"] = (
-        float(np.median(drag[moving] / rz[moving])) if moving.any() else math.nan)
+    out["drag / Richardson-Zaki (median over the moving layer)"] = _drag_ratio(ds)
+    out["drag / Richardson-Zaki by h_g"] = {f"{hg:g}": _drag_ratio(p)
+                                            for hg, p in sorted(profiles_by_hg.items())}
     case_fits = fits_file["cases"][0]["fits"]
     for fit_name, names in (("beta", ("beta",)), ("phi_k", ("phi_c", "b")),
                             ("mu_k", ("mu1", "mu2", "sqrt_k0")), ("phi_m", ("phi_m",))):
@@ -313,6 +311,16 @@ def measure(profiles_by_hg: dict[float, Any], fits_file: dict[str, Any],
     out["max granular velocity by h_g"] = {f"{hg:g}": _interior_max(p)
                                            for hg, p in sorted(profiles_by_hg.items())}
     return out
+
+
+def _drag_ratio(ds: Any) -> float:
+    """Median of n⟨f_1⟩^p_x over the Richardson–Zaki drag of the measured slip (App. C, eq. C2)
+    where grains move (φ > 0.05, outside the static zone and the walls' reach)."""
+    phi = ds["phi"].values
+    keep = ~(ds["static"].values.astype(bool) | ds["near_wall"].values.astype(bool))
+    drag, rz = ds["nf1_x"].values, ds["drag_rz"].values
+    moving = keep & np.isfinite(drag) & np.isfinite(rz) & (phi > 0.05) & (np.abs(rz) > 0)
+    return float(np.median(drag[moving] / rz[moving])) if moving.any() else math.nan
 
 
 def _interior_max(ds: Any) -> float:

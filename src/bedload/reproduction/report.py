@@ -96,6 +96,8 @@ def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
     q += [(key, _fmt(value)) for key, value in m.items() if key.startswith("max |zeta")]
     q += [(f"max granular velocity at h_g = {hg} d", _fmt(v))
           for hg, v in m["max granular velocity by h_g"].items()]
+    q += [(f"drag / Richardson–Zaki at h_g = {hg} d", _fmt(v))
+          for hg, v in m.get("drag / Richardson-Zaki by h_g", {}).items()]
     lines += ["### Other measurements", "", markdown_table(["quantity", "value"], q), ""]
     errors = [f"- {k}: {v}" for k, v in m.items() if k.endswith(" error")]
     if errors:
