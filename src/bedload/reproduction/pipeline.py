@@ -50,10 +50,9 @@ PHI_PROBE = 0.3
 
 @dataclass(frozen=True)
 class Paths:
-    """Where a reproduction's files go: run files under ``runs``, results under ``docs``."""
+    """Where a reproduction's run, checkpoint, sittings, profiles and fits files go."""
 
     runs: Path
-    docs: Path | None
     name: str
 
     @property
@@ -160,7 +159,7 @@ def source_checkpoint(case: ReproductionCase, quick: bool, runs: Path) -> Path |
         return None
     source_name, time_full = case.start_from
     source = CASES[source_name]
-    source_paths = Paths(runs, None, source.name + ("_quick" if quick else ""))
+    source_paths = Paths(runs, source.name + ("_quick" if quick else ""))
     source_config = case_config(source, quick, source_paths)
     kept = kept_checkpoint_path(source_config, case.quick_start if quick else time_full)
     if not kept.exists() and quick:
@@ -372,8 +371,7 @@ def plumbing_records(case: ReproductionCase, profiles: Any, expected_samples: in
     ]
 
 
-def draw_figures(paths_by_hg: dict[float, Path], fits_path: Path, run_path: Path,
-                 output: Path) -> list[Path]:
+def draw_figures(paths_by_hg: dict[float, Path], fits_path: Path, output: Path) -> list[Path]:
     """Every figure family of ``FIGURE_FAMILIES`` into ``output`` (failures logged, not fatal:
     a figure that needs data the run lacks is a result to show, not a reason to stop)."""
     from bedload.plots import all_families
@@ -405,7 +403,7 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     the summary says ``stopped_at_wall_limit``: run the chain again to go on)."""
     from bedload.upscaling.profiles_file import open_profiles
 
-    paths = Paths(runs, docs, case.name + ("_quick" if quick else ""))
+    paths = Paths(runs, case.name + ("_quick" if quick else ""))
     config = case_config(case, quick, paths)
     if run:
         start = source_checkpoint(case, quick, runs) if not paths.checkpoint.exists() else None
@@ -448,7 +446,7 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
         docs.mkdir(parents=True, exist_ok=True)
         target = docs / f"{case.name}.json"
         target.write_text(json.dumps(summary, indent=1, default=_json_default) + "\n")
-        draw_figures(profiles, paths.fits, paths.run, docs / case.name)
+        draw_figures(profiles, paths.fits, docs / case.name)
     return records, summary
 
 
