@@ -24,7 +24,8 @@ def uniform_layer():
     tau = (-bq + math.sqrt(bq * bq + 4.0 * a * lid)) / (2.0 * a)
     depth = tau / (mu * w * phi_c)
     exact = {"tau": tau, "flux": phi_c * tau * depth**2 / (6.0 * eta_e), "surface": h / phi_c}
-    return Cell(eta_f, w, 2.5, height, lid, h), MixtureLaws(beta, phi_c, 0.0, mu, mu), exact
+    law = MixtureLaws(beta=beta, phi_c=phi_c, b=0.0, mu1=mu, mu2=mu)
+    return Cell(eta_f, w, 2.5, height, lid, h), law, exact
 
 
 def test_uniform_layer_with_constant_friction_matches_its_closed_form(uniform_layer):
@@ -49,7 +50,8 @@ def test_the_quadratures_converge_at_second_order():
     p_b, c = w * h, eta_e * w * phi_c
     tau = (lid + mu * p_b**2 / (2.0 * c)) / (p_b / c + (height - h / phi_c) / eta_f)
     flux = (tau * p_b**2 / 2.0 - mu * p_b**3 / 3.0) / (eta_e * w**2 * phi_c)
-    cell, law = Cell(eta_f, w, 2.5, height, lid, h), MixtureLaws(beta, phi_c, 0.0, mu, mu)
+    cell = Cell(eta_f, w, 2.5, height, lid, h)
+    law = MixtureLaws(beta=beta, phi_c=phi_c, b=0.0, mu1=mu, mu2=mu)
     solutions = [solve(cell, law, pressure_points=n) for n in (500, 1000, 2000)]
     assert min(s.gamma_dot[s.phi > 0].min() for s in solutions) > 0  # the whole bed moves
     errors = [abs(s.flux - flux) for s in solutions]

@@ -35,16 +35,12 @@ SURFACE_PRESSURE = 1e-12
 """P^p at the top of the bed relative to the bottom pressure: the surface where φ → 0."""
 
 
-@dataclass(frozen=True)
-class MixtureLaws:
-    """The laws of rung 0 (defaults: the paper's values, eqs. 37–38 all cases, eq. 51 for β)."""
+@dataclass(frozen=True, kw_only=True)
+class MixtureLaws(laws.GranularParams):
+    """The laws of rung 0: the granular laws (eqs. 37–38; defaults the paper's all-case values),
+    β of the fluid-phase law (eq. 32) and α of K (eq. 36)."""
 
     beta: float
-    phi_c: float = laws.PAPER["phi_c"]
-    b: float = laws.PAPER["b"]
-    mu1: float = laws.PAPER["mu1"]
-    mu2: float = laws.PAPER["mu2"]
-    sqrt_k0: float = laws.PAPER["sqrt_k0"]
     alpha: float = laws.PAPER["alpha"]
 
 
