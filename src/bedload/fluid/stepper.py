@@ -83,15 +83,25 @@ def viscous_dt_limit(scheme: str, nu: float, dx: float) -> float:
 
 
 def allowed_schemes(grid: Grid) -> tuple[str, ...]:
-    return tuple(s for s in SCHEMES if s != "y" or not grid.periodic[1])
+    return _allowed(grid.periodic[1])
+
+
+def _allowed(periodic_y: bool) -> tuple[str, ...]:
+    return tuple(s for s in SCHEMES if s != "y" or not periodic_y)
 
 
 def choose_scheme(grid: Grid, nu: float, velocity_scale: float, cfl: float, dt_max: float) -> str:
     """The scheme of least estimated cost per simulated time unit (see the module docstring)."""
-    dt_adv = cfl * grid.dx / velocity_scale if velocity_scale > 0 else math.inf
+    return cheapest_scheme(grid.dx, grid.periodic[1], nu, velocity_scale, cfl, dt_max)
+
+
+def cheapest_scheme(dx: float, periodic_y: bool, nu: float, velocity_scale: float, cfl: float,
+                    dt_max: float) -> str:
+    """``choose_scheme`` from the spacing and the y axis alone (no grid needs to exist)."""
+    dt_adv = cfl * dx / velocity_scale if velocity_scale > 0 else math.inf
     best, best_cost = "all", math.inf
-    for scheme in allowed_schemes(grid):
-        dt = min(dt_max, dt_adv, viscous_dt_limit(scheme, nu, grid.dx))
+    for scheme in _allowed(periodic_y):
+        dt = min(dt_max, dt_adv, viscous_dt_limit(scheme, nu, dx))
         cost = COST[scheme] / dt
         if cost < best_cost * (1 - 1e-12):
             best, best_cost = scheme, cost

@@ -407,16 +407,13 @@ def scene_time_step(config: Config, derived: Mapping[str, float] | None = None
     speed, the explicit viscous limit of the scheme its cost rule picks, ``dt_max`` (the
     grains' own limit binds only while they accelerate; the start-up ramp of
     ``bedload.fluid.stepper.startup_dt_limit`` only for the first steps)."""
-    from bedload.fluid.stepper import choose_scheme, viscous_dt_limit
-    from bedload.grid import Grid
+    from bedload.fluid.stepper import cheapest_scheme, viscous_dt_limit
 
     derived, run = derived if derived is not None else config.derived, config["run"]
-    cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
-    zero = (0.0, 0.0, 0.0)
-    top = (derived["top_wall_speed"], 0.0, 0.0)
-    grid = Grid(cells, derived["dx"], (True, False, True), ((zero, zero), (zero, top), (zero, zero)))
-    scheme = choose_scheme(grid, derived["eta_f"], top[0], run["cfl"], run["dt_max"])
-    dt = min(run["dt_max"], run["cfl"] * derived["dx"] / top[0],
+    top = derived["top_wall_speed"]
+    scheme = cheapest_scheme(derived["dx"], False, derived["eta_f"], top, run["cfl"],
+                             run["dt_max"])
+    dt = min(run["dt_max"], run["cfl"] * derived["dx"] / top,
              viscous_dt_limit(scheme, derived["eta_f"], derived["dx"]))
     return dt, scheme
 
