@@ -66,6 +66,9 @@ def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
         f"{summary['protocol_window'][1]:g}]).",
         "",
     ]
+    if reached < summary["t_end"] * (1 - 1e-9):
+        lines += [f"**Interim:** the run has not reached t_end; `bedload reproduce {name}` goes on "
+                  "from its last checkpoint, and the page is rebuilt at the end.", ""]
     if summary.get("sittings"):
         lines += ["Cost of the run, per sitting:", "", _sittings_table(summary["sittings"]), ""]
     lines += [
