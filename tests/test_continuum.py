@@ -83,3 +83,17 @@ def test_the_fits_recover_the_laws_from_the_models_profiles(tmp_path, capsys):
     beta_eq51 = 0.565 + 0.85 * (2.5 * 0.67 * math.sqrt(1.0)) ** (2.0 / 3.0)  # eq. (51)
     assert value == pytest.approx({"beta": beta_eq51, "phi_c": 0.615, "b": 0.7, "mu1": 0.23,
                                    "mu2": 0.8, "sqrt_k0": 0.15}, rel=1e-4)
+
+
+def test_info_of_a_resolved_scene_gives_rung_0s_answer(capsys):
+    """`bedload info` of a bedload_couette config solves the same cell with rung 0 (the
+    [rheology] defaults) and says so; its flux is the continuum_1d scene's for that cell."""
+    from bedload.config import load_config
+    from bedload.scenes.continuum_1d import cell_and_laws
+
+    path = ROOT / "configs" / "reproduction" / "rep1_theta067_dx5.toml"
+    assert main(["info", str(path)]) == 0
+    line = [x for x in capsys.readouterr().out.splitlines() if x.startswith("rung 0")][0]
+    cell, law = cell_and_laws(load_config(path))
+    expected = solve(cell, law).flux * 18.0 * 0.67  # V_s = 1/(18 θ) in units Γ̇d
+    assert f"q/(V_s d) = {expected:.3g}," in line

@@ -95,6 +95,10 @@ def config_text(config: Config, results: Path | None = None) -> str:
     vwidth = max((len(r[1]) for r in rows), default=0)
     lines.extend(f"  {s:<{width}} = {v:<{vwidth}}  {d}" for s, v, d in rows)
     lines.append(wall_time_text(config, results))
+    if kind.name == "bedload_couette":
+        from bedload.scenes.continuum_1d import rung0_line
+
+        lines.append(rung0_line(config))
     return "\n".join(lines)
 
 

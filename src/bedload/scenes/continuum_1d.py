@@ -61,14 +61,16 @@ RHEOLOGY = Section(
 
 
 def cell_and_laws(config: Config) -> tuple[Any, Any]:
-    """The ``Cell`` and ``MixtureLaws`` of a config (units d, 1/Γ̇, ρ_f)."""
+    """The ``Cell`` and ``MixtureLaws`` of a config (units d, 1/Γ̇, ρ_f); a config without
+    ``[rheology]`` (a ``bedload_couette`` one) gets the section's defaults."""
     from bedload.continuum import Cell, MixtureLaws
 
     numbers, _ = dimensionless(config)
     box = config["geometry"]["box"]
     particles = config["particles"]
     grains = particles["count"] * math.pi / 6.0 * scaling.mean_cube_uniform(particles["dispersion"])
-    rheology = config["rheology"]
+    rheology = (config["rheology"] if "rheology" in config.sections
+                else {key.name: key.default for key in RHEOLOGY.keys})
     beta = rheology["beta"]
     if beta is None:
         beta = float(laws.beta_from_re_theta(numbers.reynolds, numbers.shields,
@@ -141,6 +143,26 @@ def profiles_dataset(solution: Solution, config: Config) -> Any:
              "model": "continuum_1d (bedload.continuum, rung 0)"}
     return xr.Dataset({k: ("y", np.asarray(v)) for k, v in data.items()},
                       coords={"y": ("y", s.y, {"units": "d"})}, attrs=attrs)
+
+
+def rung0_line(config: Config) -> str:
+    """What rung 0 says about a config of the same cell (``bedload info`` of a resolved scene)."""
+    import time
+
+    from bedload.continuum import solve
+    from bedload.errors import BedloadError
+
+    try:
+        cell, law = cell_and_laws(config)
+        clock = time.perf_counter()
+        solution = solve(cell, law)
+    except (BedloadError, ValueError, ArithmeticError) as exc:
+        return f"rung 0 (continuum_1d): no solution for this cell ({exc})"
+    numbers, _ = dimensionless(config)
+    return (f"rung 0 (continuum_1d, the paper's laws, docs/continuum.md): q/(V_s d) = "
+            f"{solution.flux / numbers.settling_velocity:.3g}, bed surface "
+            f"{solution.bed_surface:.3g} d, in {1e3 * (time.perf_counter() - clock):.0f} ms; its "
+            "error against the resolved runs is not measured yet")
 
 
 class ContinuumRun:
