@@ -328,6 +328,41 @@ def _interior_max(ds: Any) -> float:
     return float(np.nanmax(u_p)) if np.isfinite(u_p).any() else math.nan
 
 
+def rung0_beside(config: Any, measured: dict[str, Any], profiles: Any) -> dict[str, Any]:
+    """Rung 0 (``bedload.continuum``) of the same cell with the paper's laws and with this run's
+    own fits: its flux, bed surface and φ, u profiles against the run's (h_g = d), and its cost."""
+    import time
+    from dataclasses import replace
+
+    from bedload.continuum import solve
+    from bedload.scenes.continuum_1d import cell_and_laws
+
+    cell, paper_law = cell_and_laws(config)
+    laws_by_name = {"paper's laws": paper_law}
+    fitted = {k: measured.get(k) for k in ("beta", "phi_c", "b", "mu1", "mu2", "sqrt_k0")}
+    if all(v is not None and math.isfinite(v) and v > 0 for v in fitted.values()):
+        laws_by_name["this run's fits"] = replace(paper_law, **fitted)
+    y = profiles["y"].values
+    phi_run, u_run = profiles["phi"].values, profiles["u_vol"].values
+    inside = ~profiles["near_wall"].values.astype(bool)
+    out = {}
+    for name, law in laws_by_name.items():
+        clock = time.perf_counter()
+        try:
+            s = solve(cell, law)
+        except (BedloadError, ValueError, ArithmeticError) as exc:
+            out[name] = {"error": str(exc)}
+            continue
+        wall = time.perf_counter() - clock
+        phi0, u0 = np.interp(y, s.y, s.phi), np.interp(y, s.y, s.u)
+        out[name] = {"q/(V_s d)": s.flux / measured["V_s"], "bed surface": s.bed_surface,
+                     "wall_s": wall,
+                     "max |phi - phi_run|": float(np.nanmax(np.abs(phi0 - phi_run)[inside])),
+                     "max |u - u_run| / lid": float(np.nanmax(np.abs(u0 - u_run)[inside]))
+                     / cell.lid_speed}
+    return out
+
+
 def paper_records(case: ReproductionCase, measured: dict[str, Any]) -> list[Record]:
     """One record per paper value that has a band; ``parameters`` say over which window and how
     many snapshots it was averaged (an interim analysis is told apart from the protocol's)."""
@@ -424,6 +459,8 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     datasets = {hg: open_profiles(p) for hg, p in profiles.items()}
     fits_result = fit(profiles[min(profiles, key=lambda h: abs(h - 1.0))], paths.fits)
     measured = measure(datasets, fits_result, window)
+    measured["rung 0"] = rung0_beside(config, measured,
+                                      datasets[min(datasets, key=lambda h: abs(h - 1.0))])
     if quick:
         spacing = float(config["run"]["snapshot_interval"])
         expected = (math.floor(window[1] / spacing + 1e-9) - math.ceil(window[0] / spacing - 1e-9)

@@ -102,6 +102,19 @@ def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
     q += [(f"drag / Richardson–Zaki at h_g = {hg} d", _fmt(v))
           for hg, v in m.get("drag / Richardson-Zaki by h_g", {}).items()]
     lines += ["### Other measurements", "", markdown_table(["quantity", "value"], q), ""]
+    rung0 = m.get("rung 0", {})
+    if rung0:
+        rows = [(name, _fmt(r.get("q/(V_s d)", math.nan)), _fmt(r.get("bed surface", math.nan)),
+                 _fmt(r.get("max |phi - phi_run|", math.nan)),
+                 _fmt(r.get("max |u - u_run| / lid", math.nan)), _fmt(r.get("wall_s", math.nan)),
+                 r.get("error", ""))
+                for name, r in rung0.items()]
+        rows.append(("this run (h_g = d)", m["q_mean/(V_s d)"], m["h_bed"], 0.0, 0.0, None, ""))
+        lines += ["### Rung 0 beside the run (docs/continuum.md)", "",
+                  "The steady 1-D continuum model of the same cell, with the paper's laws and "
+                  "with this run's own fits; its profiles against the run's away from the walls.",
+                  "", markdown_table(["laws", "q/(V_s d)", "bed surface (d)", "largest Δφ",
+                                      "largest Δu / lid speed", "wall (s)", "problem"], rows), ""]
     errors = [f"- {k}: {v}" for k, v in m.items() if k.endswith(" error")]
     if errors:
         lines += ["Fits that failed:", "", *errors, ""]
