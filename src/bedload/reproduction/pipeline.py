@@ -357,10 +357,15 @@ def rung0_beside(config: Any, measured: dict[str, Any], profiles: Any) -> dict[s
         phi0, u0 = np.interp(y, s.y, s.phi), np.interp(y, s.y, s.u)
         out[name] = {"q/(V_s d)": s.flux / measured["V_s"], "bed surface": s.bed_surface,
                      "wall_s": wall,
-                     "max |phi - phi_run|": float(np.nanmax(np.abs(phi0 - phi_run)[inside])),
-                     "max |u - u_run| / lid": float(np.nanmax(np.abs(u0 - u_run)[inside]))
+                     "max |phi - phi_run|": _largest(np.abs(phi0 - phi_run)[inside]),
+                     "max |u - u_run| / lid": _largest(np.abs(u0 - u_run)[inside])
                      / cell.lid_speed}
     return out
+
+
+def _largest(values: np.ndarray) -> float:
+    finite = values[np.isfinite(values)]
+    return float(finite.max()) if finite.size else math.nan
 
 
 def paper_records(case: ReproductionCase, measured: dict[str, Any]) -> list[Record]:
