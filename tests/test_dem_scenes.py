@@ -187,3 +187,27 @@ def _flatten(tree: dict, prefix: str = "") -> dict[str, np.ndarray]:
         else:
             out[prefix + key] = np.asarray(value)
     return out
+
+
+@pytest.mark.parametrize("slope_deg, rolls", [(20.0, True), (50.0, False)])
+def test_grain_on_a_slope_rolls_or_slides_as_the_closed_forms_say(tmp_path, slope_deg, rolls):
+    """[collision] slope_deg tilts gravity: a sphere on a plane inclined by α with friction μ
+    rolls without slipping at a = (5/7) g sin α while tan α <= (7/2) μ, and slides at
+    a = g (sin α − μ cos α) beyond (μ = 0.25: the limit is 41.2°)."""
+    import math
+
+    out = tmp_path / "slope.h5"
+    config = load_config(ROOT / "configs" / "validation" / "dem_collision.toml").replace(
+        run={"output": str(out), "t_end": 2.0, "snapshot_interval": 0.25, "dt_max": 0.01},
+        collision={"angle_deg": 0.0, "speed": 0.01, "gravity": 1.0, "slope_deg": slope_deg})
+    build_simulation(config).run()
+    with h5py.File(out) as f:
+        t = f["snapshots/t"][:]
+        v = f["particles/velocity"][:, 0, 0]
+        slip = v + 0.5 * f["particles/omega"][:, 0, 2]  # contact-point velocity, R = d/2
+    alpha = math.radians(slope_deg)
+    expected = 5.0 / 7.0 * math.sin(alpha) if rolls else math.sin(alpha) - 0.25 * math.cos(alpha)
+    late = t >= 0.5
+    acceleration = np.polyfit(t[late], v[late], 1)[0]
+    assert acceleration == pytest.approx(expected, rel=5e-3)
+    assert (np.max(np.abs(slip[late])) < 1e-3) == rolls

@@ -34,6 +34,8 @@ COLLISION = Section(
         Key("density_ratio", float, 2.5, "", "grain / fluid density r", low=0, open_low=True),
         Key("gravity", float, 0.0, "g", "gravity along −y (toward the wall), in units of g; "
             "0: none", low=0),
+        Key("slope_deg", float, 0.0, "deg", "tilt of gravity toward +x (a wall inclined by this "
+            "angle: a grain on a slope)", low=0, high=90, open_high=True),
     ),
     doc="The colliding pair.",
     required=True,
@@ -49,16 +51,18 @@ def _build(config: Config) -> Simulation:
         angle = math.radians(c["angle_deg"])
         system = setups.grain_wall(c["d1"], c["speed"] * math.cos(angle), law, c["density_ratio"],
                                    tangential_speed=c["speed"] * math.sin(angle),
-                                   steps_per_contact=spc, gravity=c["gravity"])
+                                   steps_per_contact=spc)
     else:
         system = setups.grain_grain(c["d1"], c["d2"], c["speed"], law, c["density_ratio"],
                                     angle_deg=c["angle_deg"], steps_per_contact=spc)
-        system.gravity[:] = (0.0, -c["gravity"], 0.0)
+    slope = math.radians(c["slope_deg"])
+    gravity = (c["gravity"] * math.sin(slope), -c["gravity"] * math.cos(slope), 0.0)
+    system.gravity[:] = gravity
     model = DemModel(system)
     simulation = Simulation(model, stop_time=run["t_end"], dt_max=run["dt_max"],
                             **checkpointing(config))
     scales = {"rho_f": 1.0, "eta_f": 0.0, "density_ratio": c["density_ratio"], "d": 1.0,
-              "g": [0.0, -c["gravity"], 0.0]}
+              "g": list(gravity)}
     geometry = {"box": [0.0, 0.0, 0.0], "dx": 0.0, "periodic": [False, False, False],
                 "wall_velocity_top": [0.0, 0.0, 0.0], "ny": 0}
     attach_run_output(simulation, model, config, scales, geometry)
