@@ -307,9 +307,7 @@ class Simulation:
             if due and (due[-1] > now - step + eps or step == 0.0):
                 target = path_for(due[-1])
                 sim.write_checkpoint(target)
-                self._kept.append(target)
 
-        self._kept: list[Path] = []
         self.add_callback("kept_checkpoint", Schedule(every=1), keep)
 
     def _keep_note(self) -> str:
