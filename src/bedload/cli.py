@@ -162,7 +162,7 @@ def _resume_changes(config: Any, args: argparse.Namespace) -> list[dict[str, Any
     as ``{"key", "old", "new", "time"}`` records for the run file."""
     import json
 
-    from bedload.config import config_values, physical_changes
+    from bedload.config import config_values, default_values, physical_changes
     from bedload.errors import RunFileError
     from bedload.io.checkpoint import checkpoint_attributes
 
@@ -174,7 +174,7 @@ def _resume_changes(config: Any, args: argparse.Namespace) -> list[dict[str, Any
     stored = attrs.get("config_values")
     if stored is None:  # a checkpoint written without bedload.build_simulation
         return []
-    changes = physical_changes(json.loads(stored), config_values(config))
+    changes = physical_changes(json.loads(stored), config_values(config), default_values(config.kind))
     if changes and not args.allow_config_change:
         key, old, new = changes[0]
         more = f" (and {len(changes) - 1} more)" if len(changes) > 1 else ""

@@ -160,12 +160,25 @@ def config_values(config: Config) -> dict[str, Any]:
             for name, section in config.sections.items() for key, value in section.items()}
 
 
-def physical_changes(old: Mapping[str, Any], new: Mapping[str, Any]) -> list[tuple[str, Any, Any]]:
+def physical_changes(old: Mapping[str, Any], new: Mapping[str, Any],
+                     defaults: Mapping[str, Any] | None = None) -> list[tuple[str, Any, Any]]:
     """``(key, old, new)`` for every key outside ``RESUME_HARMLESS`` whose value differs between
-    two ``config_values`` (a key missing on one side counts as ``None``), in ``new``'s order."""
+    two ``config_values`` (a key missing on one side counts as ``None``), in ``new``'s order.
+    A key missing from ``old`` whose new value is its entry in ``defaults`` (``default_values``)
+    is no change: the schema gained it since ``old`` was written, and a new key's default is the
+    behaviour from before it existed."""
+    defaults = defaults or {}
     keys = [*new, *(k for k in old if k not in new)]
     return [(k, old.get(k), new.get(k)) for k in keys
-            if k not in RESUME_HARMLESS and old.get(k) != new.get(k)]
+            if k not in RESUME_HARMLESS and old.get(k) != new.get(k)
+            and not (k not in old and k in defaults and new.get(k) == defaults[k])]
+
+
+def default_values(kind: str) -> dict[str, Any]:
+    """The schema default of every key of scene kind ``kind``, keyed as ``config_values``."""
+    sections = (SCENE_SECTION, *get_kind(kind).sections)
+    return {f"{s.name}.{k.name}": list(k.default) if isinstance(k.default, tuple) else k.default
+            for s in sections for k in s.keys}
 
 
 def from_dict(raw: Mapping[str, Any], text: str = "", path: str | None = None) -> Config:
