@@ -1,4 +1,4 @@
-"""The ``bedload`` command: run | upscale | fit | plot | reproduce | validate | bench | info | close.
+"""The ``bedload`` command: run | upscale | fit | plot | reproduce | sweep | validate | bench | info | close.
 
 Every user error is one line on stderr and exit code 2 (``BedloadError``); a run that goes
 unstable exits with 3 after keeping its last good checkpoint. Stages that live in their own
@@ -14,6 +14,7 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from bedload.errors import BedloadError, ConfigError
@@ -26,6 +27,8 @@ STAGE_COMMANDS = {
     "plot": ("bedload.plots.command", "draw the figures of run, profiles and fits files"),
     "reproduce": ("bedload.reproduction.command",
                   "run a reproduction of the paper end to end (run, upscale, fit, records)"),
+    "sweep": ("bedload.sweep.command",
+              "run a folder of case configs on a Dask cluster (run, upscale, fit, cross-case fits)"),
 }
 
 
@@ -138,7 +141,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         get_kind(config.kind).start_from(simulation, args.start_from)
         return 0
-    simulation.config_changes = _resume_changes(config, args) if args.resume else []
+    simulation.config_changes = (resume_changes(config, args.config, args.resume,
+                                                args.allow_config_change) if args.resume else [])
     simulation.run(resume=args.resume)
     return 0
 
@@ -156,32 +160,37 @@ def _check_outputs(config: Any, args: argparse.Namespace) -> None:
         output_path(checkpoint, "checkpoint", args.overwrite or not fresh)
 
 
-def _resume_changes(config: Any, args: argparse.Namespace) -> list[dict[str, Any]]:
+ALLOW_CHANGE_HINT = ("give --allow-config-change to resume anyway; the change is recorded in the "
+                     "run file")
+
+
+def resume_changes(config: Any, config_name: str, checkpoint: str | Path,
+                   allow_change: bool = False, hint: str = ALLOW_CHANGE_HINT) -> list[dict[str, Any]]:
     """Refuse a checkpoint of another scene kind, and one whose config differs from ``config``
-    in a key that changes the physics unless ``--allow-config-change``; the changes allowed,
-    as ``{"key", "old", "new", "time"}`` records for the run file."""
+    (read from ``config_name``) in a key that changes the physics unless ``allow_change``
+    (``--allow-config-change``; ``hint`` ends the refusal); the changes allowed, as
+    ``{"key", "old", "new", "time"}`` records for the run file."""
     import json
 
     from bedload.config import config_values, physical_changes
     from bedload.errors import RunFileError
     from bedload.io.checkpoint import checkpoint_attributes
 
-    attrs = checkpoint_attributes(args.resume)
+    attrs = checkpoint_attributes(checkpoint)
     kind = attrs.get("scene_kind")
     if kind is not None and kind != config.kind:
-        raise RunFileError(f"{args.resume}: checkpoint of a {kind!r} scene; {args.config} "
+        raise RunFileError(f"{checkpoint}: checkpoint of a {kind!r} scene; {config_name} "
                            f"describes a {config.kind!r} scene")
     stored = attrs.get("config_values")
     if stored is None:  # a checkpoint written without bedload.build_simulation
         return []
     changes = physical_changes(json.loads(stored), config_values(config))
-    if changes and not args.allow_config_change:
+    if changes and not allow_change:
         key, old, new = changes[0]
         more = f" (and {len(changes) - 1} more)" if len(changes) > 1 else ""
         raise ConfigError(
-            f"{args.config}: {key} = {new!r} differs from the checkpoint's {old!r}{more}; "
-            f"resuming {args.resume} would change the physics of the run (give "
-            "--allow-config-change to resume anyway; the change is recorded in the run file)")
+            f"{config_name}: {key} = {new!r} differs from the checkpoint's {old!r}{more}; "
+            f"resuming {checkpoint} would change the physics of the run ({hint})")
     return [{"key": k, "old": o, "new": n, "time": attrs["time"]} for k, o, n in changes]
 
 
@@ -230,6 +239,7 @@ COMMANDS = {
     "fit": cmd_stage,
     "plot": cmd_stage,
     "reproduce": cmd_stage,
+    "sweep": cmd_stage,
     "validate": cmd_validate,
     "bench": cmd_bench,
     "info": cmd_info,

@@ -7,7 +7,9 @@ the phase, the simulated time against the phase's end, the fields given (Δt, CF
 the wall time per simulated time unit over the recent past and the ETA to the phase's end.
 
 Output goes through the ``logging`` logger ``bedload.progress``; on a terminal the CLI's handler
-redraws one line in place (``CliHandler``), elsewhere each update is one log record.
+redraws one line in place (``CliHandler``), elsewhere each update is one log record. Each record
+also carries its numbers as ``record.progress`` (phase, time, end, rate), which a sweep's task
+forwards to the sweep's summary table.
 """
 
 from __future__ import annotations
@@ -79,7 +81,9 @@ class Progress:
             return False
         self._last_shown = now
         values = fields() if callable(fields) else fields
-        self.logger.info(self.line(time_now, values or {}))
+        # the numbers behind the line, for handlers that show them otherwise (``bedload sweep``)
+        numbers = {"phase": self.phase, "time": float(time_now), "end": self.end, "rate": self.rate()}
+        self.logger.info(self.line(time_now, values or {}), extra={"progress": numbers})
         self.lines += 1
         return True
 

@@ -78,15 +78,7 @@ def fit_cases(cases: Sequence[Profiles], settings: FitSettings = FitSettings()) 
             "beta_eq51": float(laws.beta_from_re_theta(p.re_p, p.theta, p.density_ratio)),
             "fits": entries,
         })
-    across: dict[str, Any] = {}
-    if len(cases) > 1:
-        jobs = {
-            "beta_scaling": lambda: fits.fit_beta_scaling(betas),
-            "phi_k": lambda: fits.fit_phi_k(cases, settings.granular_phi, settings.granular_k, cl),
-            "mu_k": lambda: fits.fit_mu_k(cases, settings.granular_phi, settings.granular_k, cl),
-        }
-        for name, job in jobs.items():
-            _, across[name] = _attempt(name, job, settings, errors, "all cases")
+    across = fit_across(cases, betas, settings, errors) if len(cases) > 1 else {}
     return {
         "format": FITS_FORMAT, "version": FITS_VERSION, "bedload_version": __version__,
         "confidence": fits.CONFIDENCE,
@@ -98,6 +90,22 @@ def fit_cases(cases: Sequence[Profiles], settings: FitSettings = FitSettings()) 
         },
         "cases": per_case, "global": across, "errors": errors,
     }
+
+
+def fit_across(cases: Sequence[Profiles], betas: Sequence[fits.CaseBeta],
+               settings: FitSettings = FitSettings(), errors: list[str] | None = None) -> dict[str, Any]:
+    """The fits across cases, as the fits file's ``global`` entry: (beta0, a) of eq. (51) from
+    the per-case ``betas``, and (phi_c, b) of eq. (37) and (mu1, mu2, sqrt(K0)) of eq. (38)
+    fitted to every case's points together. With ``settings.keep_going`` a fit that cannot be
+    made is an error entry and a line of ``errors``."""
+    cl = settings.correlation_length
+    errors = [] if errors is None else errors
+    jobs: dict[str, Callable[[], fits.FitResult]] = {
+        "beta_scaling": lambda: fits.fit_beta_scaling(betas),
+        "phi_k": lambda: fits.fit_phi_k(cases, settings.granular_phi, settings.granular_k, cl),
+        "mu_k": lambda: fits.fit_mu_k(cases, settings.granular_phi, settings.granular_k, cl),
+    }
+    return {name: _attempt(name, job, settings, errors, "all cases")[1] for name, job in jobs.items()}
 
 
 def read_fits_file(path: str | Path) -> dict[str, Any]:
