@@ -9,6 +9,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import run_file_datasets
 
 import bedload.scenes.bedload_couette
 from bedload import build_simulation, load_config
@@ -46,18 +47,6 @@ def tiny_config(tmp_path: Path, name: str) -> Path:
     path = tmp_path / f"{name}.toml"
     path.write_text(TINY.format(output=tmp_path / f"{name}.h5"))
     return path
-
-
-def run_file_datasets(path: Path) -> dict[str, np.ndarray]:
-    out: dict[str, np.ndarray] = {}
-
-    def keep(key: str, obj: object) -> None:
-        if isinstance(obj, h5py.Dataset):
-            out[key] = obj[()]
-
-    with h5py.File(path, "r") as f:
-        f.visititems(keep)
-    return out
 
 
 def test_resumed_run_equals_the_uninterrupted_one_and_skips_the_initialisation(tmp_path, monkeypatch,

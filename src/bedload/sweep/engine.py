@@ -36,6 +36,9 @@ DEFAULT_JOB_MEMORY = "8GB"
 case holds about 0.3 M cells (some 60 MB of fields) and its upscaling a snapshot at a time, so
 this leaves room for numba, the worker and the profiles with a wide margin."""
 
+CONNECT_TIMEOUT_S = 10.0
+"""How long ``--scheduler`` waits for the scheduler to answer."""
+
 LIFETIME_MARGIN_S = 300.0
 """A job's worker retires this long before the job's wall time, so that the batch system never
 kills it in the middle of a checkpoint."""
@@ -137,7 +140,7 @@ def open_engine(options: EngineOptions, configured_threads: int, cases: int) -> 
 
     if options.scheduler is not None:
         try:
-            client = Client(options.scheduler, timeout="10s")
+            client = Client(options.scheduler, timeout=CONNECT_TIMEOUT_S)
         except (OSError, ValueError) as exc:
             raise BedloadError(f"--scheduler {options.scheduler}: no scheduler answers ({exc})") from None
         with client:
