@@ -33,19 +33,28 @@ def flat(state, prefix=""):
     return out
 
 
-def test_restart_is_bit_for_bit(tmp_path):
-    straight = two_settling_spheres()
+def restarted_state_matches(make, path):
+    """Six steps straight against three, a checkpoint at ``path``, a fresh ``make()`` loading it
+    and three more: every array of the two end states equal bit for bit. Returns the straight
+    run's model and its state after three steps."""
+    straight = make()
     advance(straight, 6)
-    first = two_settling_spheres()
+    first = make()
     advance(first, 3)
-    save_checkpoint(tmp_path / "c.h5", first.state())
-    resumed = two_settling_spheres()
-    resumed.load_state(load_checkpoint(tmp_path / "c.h5"))
+    saved = first.state()
+    save_checkpoint(path, saved)
+    resumed = make()
+    resumed.load_state(load_checkpoint(path))
     advance(resumed, 3)
     a, b = flat(straight.state()), flat(resumed.state())
     assert a.keys() == b.keys()
     for key in a:
         assert np.array_equal(np.asarray(a[key]), np.asarray(b[key])), key
+    return straight, saved
+
+
+def test_restart_is_bit_for_bit(tmp_path):
+    straight, _ = restarted_state_matches(two_settling_spheres, tmp_path / "c.h5")
     assert straight.dem.particles.velocity[0, 1] < 0.0  # the spheres did fall
 
 

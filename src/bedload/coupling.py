@@ -51,10 +51,21 @@ Zick & Homsy's K at φ = 0.064, d/Δx = 9.93, 2 forcing subloops, Δt ν/Δx² =
 shift 0, 2.974 at 0.25, linear interpolation to 2.810; docs/ibm.md). Off by default."""
 
 
+CONVERGED_RETRACTION = 0.0796
+"""Retraction c_r (cells) of the converged forcing's α profile, centred on R − c_r Δx
+(``radius_shift`` = −c_r): calibrated ONCE by ``scripts/calibrate_retraction.py`` (Zick &
+Homsy's K = 4.292 at φ = 0.125, d/Δx = 9.93, from the mean K of three placements of the sphere
+on the grid, interpolated linearly between the scanned c_r = 0.07 and 0.08) and frozen
+(docs/ibm.md "The converged forcing")."""
+
+
 VIRTUAL_MASS_COEFFICIENT = 0.0
 """Default C_v of the virtual-mass stabilisation: 0, the paper's explicit scheme. C_v = 1 damps
 the bedload scene's top-layer instability without curing it (docs/coupling.md "Stability");
 every validation record is of the default, so the default changes only with all of them."""
+
+
+FORCING_SCHEMES = ("subloops", "converged")
 
 
 @dataclass(frozen=True)
@@ -87,7 +98,14 @@ class CouplingParameters:
     C_v ρ_f V_p times the velocity change of the previous substep (``VirtualMass``).
     0 = the paper's explicit scheme."""
 
+    forcing: str = "subloops"
+    """``subloops``: the force rebuilt from zero every substep (``forcing_subloops``,
+    ``subloop_projection``); ``converged``: the force carried from substep to substep and
+    corrected by one increment of eq. (3) (docs/ibm.md "The converged forcing")."""
+
     def __post_init__(self) -> None:
+        if self.forcing not in FORCING_SCHEMES:
+            raise ConfigError(f"ibm.forcing = {self.forcing!r}: expected one of {', '.join(FORCING_SCHEMES)}")
         if not self.thickness > 0:
             raise ConfigError(f"ibm.thickness = {self.thickness!r}: expected a positive number of cells")
         if not self.lubrication_cutoff >= 0:
@@ -191,6 +209,7 @@ class CoupledModel:
         self._forcing_moment = np.zeros((count, 3, 3))
         self._rate_moment = np.zeros((count, 3, 3))
         self._force = [grid.zeros() for _ in range(3)]
+        self._increment = [grid.zeros() for _ in range(3)] if params.forcing == "converged" else None
         self.timers = Timers()
         """Wall time of the loop's pieces (``bedload.timers``; ``bedload bench coupled``)."""
         self.grains_held = False
@@ -215,9 +234,18 @@ class CoupledModel:
             # with the markers unmoved, the last substep's end moments are this one's start
             with timed("loads"):
                 before = after if after is not None else self.ibm.field_moments(fluid.velocity)
+            sums = ForcingSums.zeros(p.n)
+            if self.params.forcing == "converged":
+                self._converged_substep(k, dt, sub_dt, sums)
+                with timed("loads"):
+                    after = self.ibm.field_moments(fluid.velocity)
+                    loads = self._substep_loads(before, after, sums, sub_dt)
+                with timed("dem"):
+                    self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))
+                self._accumulate(step_loads, loads, sub_dt / dt)
+                continue
             with timed("predictor"):
                 rhs, u_tilde = fluid.explicit_rhs_and_predictor(k, dt)   # 2. predictor
-            sums = ForcingSums.zeros(p.n)
             for loop in range(self.params.forcing_subloops):             # 3. forcing subloops
                 with timed("forcing"):
                     self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, self._force, sums)
@@ -249,7 +277,42 @@ class CoupledModel:
     def place_markers(self) -> None:
         """Markers, α and forcing factors of every grain at its current position."""
         p = self.dem.particles
-        self.ibm.place(p.position, p.radius + self.params.radius_shift * self.fluid.grid.dx)
+        moved = self.ibm.place(p.position, p.radius + self.params.radius_shift * self.fluid.grid.dx)
+        if moved and self.params.forcing == "converged":
+            # the carried force stays where the grains still are; nodes they left lose it
+            self.ibm.keep_inside(self._force)
+            self.fluid.set_mass_source_cells(self.ibm.enclosed_cells(self.fluid.grid))
+
+    def _converged_substep(self, k: int, dt: float, sub_dt: float, sums: ForcingSums) -> None:
+        """Fluid part of one substep of the converged forcing (docs/ibm.md): Crank–Nicolson
+        with the carried force f_c; ``forcing_subloops`` increments f_inc = (U_d − ũ)/Δt_k of
+        eq. (3) without its leading α, applied node by node (ũ += Δt_k f_inc, f_c += f_inc),
+        each after the first preceded by a subloop projection; one projection, whose cells
+        enclosed by forced faces keep the divergence of the constrained velocities (a mass
+        source, ``FluidModel.set_mass_source_cells``). ``sums`` gets the substep's ∫f_c."""
+        fluid, p, timed = self.fluid, self.dem.particles, self.timers
+        with timed("predictor"):
+            rhs = fluid.explicit_rhs(k, dt)
+        with timed("forcing"):
+            self.ibm.force_sums(self._force, sums)
+        with timed("viscous_solves"):
+            u_tilde = fluid.viscous_solve(rhs, k, dt, self._force)
+            fluid_ops.fill_wall_faces(fluid.grid, u_tilde)
+        for loop in range(self.params.forcing_subloops):
+            if loop > 0:
+                with timed("projections"):
+                    fluid.project_subloop(u_tilde, rhs, k, dt)
+            with timed("forcing"):
+                increment = self._increment
+                self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, increment, sums,
+                                     weighted=False)
+                for c in range(3):
+                    inner = fluid.grid.interior_slices(c)
+                    u_tilde[c][inner] += sub_dt * increment[c][inner]
+                    self._force[c][inner] += increment[c][inner]
+                    increment[c].fill(0.0)
+        with timed("projections"):
+            fluid.project(u_tilde, k, dt)
 
     def _substep_loads(self, before: FieldMoments, after: FieldMoments, sums: ForcingSums,
                        sub_dt: float) -> HydroLoads:
@@ -348,6 +411,8 @@ class CoupledModel:
             "loads": {"force": self.loads.force.copy(), "torque": self.loads.torque.copy(),
                       "stresslet": self.loads.stresslet.copy()},
             "virtual_mass": self._virtual.state(),
+            **({"carried_force": [f.copy() for f in self._force]}
+               if self.params.forcing == "converged" else {}),
         }
 
     def load_state(self, state: dict[str, Any]) -> None:
@@ -356,6 +421,10 @@ class CoupledModel:
         self.loads = HydroLoads(np.array(state["loads"]["force"]), np.array(state["loads"]["torque"]),
                                 np.array(state["loads"]["stresslet"]))
         self._virtual.load_state(state.get("virtual_mass"))
+        if self.params.forcing == "converged":
+            carried = state.get("carried_force")
+            for c in range(3):
+                self._force[c][...] = 0.0 if carried is None else np.asarray(carried[c])
         self.time, self.iteration = self.fluid.time, self.fluid.iteration
         self.place_markers()
 

@@ -229,6 +229,12 @@ class FluidModel:
         self._projection.correct(u_star, self.pressure, phi, sub_dt)  # ghosts filled too
         K.subtract_gradient(rhs[0], rhs[1], rhs[2], phi, self._cells, sub_dt / self.grid.dx)
 
+    def set_mass_source_cells(self, cells: np.ndarray | None) -> None:
+        """Cells (``grid.cells`` shape, bool) the projections leave with the divergence u* has
+        there, less its mean over them, instead of zero (a mass source: the converged IBM
+        forcing's cells enclosed by forced faces); None restores the plain projection."""
+        self._projection.mass_source_cells = cells
+
     def project(self, u_star: Field3, k: int, dt: float) -> None:
         """Make ``u_star`` divergence-free, update the pressure; it becomes ``model.velocity``."""
         self.correct(u_star, self.solve_pressure(u_star, k, dt), k, dt)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bedload.grid import Grid
 from bedload.ibm import _kernels
 from bedload.ibm.nodes import MarkerBuilder, Markers, NodeSet, overlap_images, solid_fraction
 
@@ -76,15 +77,16 @@ class ImmersedBoundary:
         self.positions = np.zeros((0, 3))
         self._scratch = [np.zeros(int(np.prod(s))) for s in self.shapes[:3]]
 
-    def place(self, positions: np.ndarray, radii: np.ndarray) -> None:
-        """Markers of the velocity node sets for spheres at ``positions`` (copied).
+    def place(self, positions: np.ndarray, radii: np.ndarray) -> bool:
+        """Markers of the velocity node sets for spheres at ``positions`` (copied); True if
+        they were rebuilt.
 
         Spheres exactly where the last call put them (a fixed bed, a fixed array) keep their
         markers: the build is deterministic, so skipping it changes no bit.
         """
         if (self.markers and positions.shape == self.positions.shape
                 and np.array_equal(positions, self.positions) and np.array_equal(radii, self.radii)):
-            return
+            return False
         self.count = int(positions.shape[0])
         self.positions = np.array(positions, dtype=np.float64)
         self.radii = np.array(radii, dtype=np.float64)
@@ -92,6 +94,7 @@ class ImmersedBoundary:
         self.markers = [b.build(self.positions, self.radii, self._images) for b in self._builders[:3]]
         self._centre_markers = None
         self._alpha = None
+        return True
 
     @property
     def centre_markers(self) -> Markers:
@@ -115,11 +118,13 @@ class ImmersedBoundary:
         dt: float,
         force: Sequence[np.ndarray],
         sums: ForcingSums,
+        weighted: bool = True,
     ) -> None:
         """Add f of eq. (3) for predictor ``predictor`` (u, v, w) into ``force``; sum it in ``sums``.
 
         Particles listed with ``velocity``/``omega`` (P, 3) in the order of ``place``; ``dt`` is the
-        RK substep length α_k Δt. All arrays C-contiguous.
+        RK substep length α_k Δt. ``weighted`` False leaves out eq. (3)'s leading α (the
+        converged forcing's increment, ``_kernels.ibm_forcing``). All arrays C-contiguous.
         """
         velocity = np.ascontiguousarray(velocity, dtype=np.float64)
         omega = np.ascontiguousarray(omega, dtype=np.float64)
@@ -130,9 +135,47 @@ class ImmersedBoundary:
                 n.count_array, n.periodic_array, n.ghost_array, m.shape_array, m.chunks, m.rows,
                 m.row_entry, m.row_shell, m.row_range, m.row_shared, m.shell, m.code, m.kind,
                 sh.part, sh.node, sh.r, sh.interp,
-                sh.neighbour, sh.share, sh.total, velocity, omega, float(dt), n.h ** 3,
+                sh.neighbour, sh.share, sh.total, velocity, omega, float(dt), weighted, n.h ** 3,
                 self._scratch[c],
                 _flat(force[c]), sums.force, sums.torque, sums.moment,
+            )
+
+    def keep_inside(self, force: Sequence[np.ndarray]) -> None:
+        """Zero ``force`` (u, v, w arrays) at every node no marker of the last ``place`` lists."""
+        for c, m in enumerate(self.markers):
+            flat = _flat(force[c])
+            kept = flat[m.node]
+            flat.fill(0.0)
+            flat[m.node] = kept
+
+    def enclosed_cells(self, grid: Grid) -> np.ndarray:
+        """Cells (the grid's ``cells`` shape) all six of whose faces are forced (α_IBM > 0) by
+        the markers of the last ``place``: their divergence is fixed by the forcing's targets,
+        so the projection must not also ask it to vanish (the converged forcing's mass source)."""
+        cells = grid.cells
+        inner = tuple(slice(1, n + 1) for n in cells)
+        enclosed = np.ones(cells, dtype=bool)
+        for c in range(3):
+            low = self.alpha[c][inner] > 0.0
+            if grid.periodic[c]:
+                high = np.roll(low, -1, axis=c)  # the last cell's upper face is the first's lower
+            else:
+                upper = list(inner)
+                upper[c] = slice(2, cells[c] + 2)
+                high = self.alpha[c][tuple(upper)] > 0.0
+            enclosed &= low & high
+        return enclosed
+
+    def force_sums(self, force: Sequence[np.ndarray], sums: ForcingSums) -> None:
+        """Add each grain's share of the body force ``force`` (u, v, w arrays) to ``sums``: ∫f,
+        ∫r×f, ∫f⊗r over its marker nodes, a node shared by several grains split α_p/Σα as the
+        forcing splits it (``add_forcing``)."""
+        for c, m in enumerate(self.markers):
+            n = m.nodes
+            _kernels.add_field_moments(
+                _flat(force[c]), c, m.centres, float(n.h), n.offset_array, n.ghost_array,
+                m.shape_array, m.chunks, *m.chords, m.force_share, n.h ** 3, sums.force,
+                sums.torque, sums.moment,
             )
 
     def field_moments(self, fields: Sequence[np.ndarray]) -> FieldMoments:

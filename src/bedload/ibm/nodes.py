@@ -117,6 +117,14 @@ class Markers:
         return _kernels.expand_entries(self.centres, float(n.h), n.offset_array, n.ghost_array,
                                        self.shape_array, *self.chords, self.weight)
 
+    @cached_property
+    def force_share(self) -> np.ndarray:
+        """Per entry, the grain's share of its node's body force: 1 on SINGLE entries, α_p/Σα on
+        SHARED ones (``SharedEntries.share``, listed in entry order)."""
+        share = np.empty(self.weight.shape[0])
+        _kernels.force_shares(*self.chords, self.kind, self.shared.share, share)
+        return share
+
     @property
     def idx(self) -> np.ndarray:
         """(M, 3) wrapped node index of every entry."""

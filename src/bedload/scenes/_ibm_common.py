@@ -12,7 +12,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bedload.coupling import VIRTUAL_MASS_COEFFICIENT, CoupledModel, CouplingParameters, reduced_gravity
+from bedload.coupling import (
+    FORCING_SCHEMES,
+    VIRTUAL_MASS_COEFFICIENT,
+    CoupledModel,
+    CouplingParameters,
+    reduced_gravity,
+)
 from bedload.dem.contacts import ContactLaw
 from bedload.dem.particles import KINDS, Particles
 from bedload.dem.system import DemSystem
@@ -51,6 +57,10 @@ IBM_SECTION = Section(
             "C_v of the virtual-mass stabilisation (docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
         Key("subloop_projection", bool, False, "", "end each forcing subloop but the last with "
             "a projection (docs/coupling.md \"Stability\"; false = the paper's subloop)"),
+        Key("forcing", str, "subloops", "", "IBM forcing: 'subloops' (eq. 3 rebuilt from zero "
+            "each substep; forcing_subloops, subloop_projection) or 'converged' (the force carried "
+            "between substeps and corrected by one increment; docs/ibm.md)",
+            choices=FORCING_SCHEMES),
     ),
     doc="Immersed boundary (Sec. II A) and the optional lubrication of Appendix D.",
 )
@@ -62,7 +72,7 @@ def coupling_parameters(config: Config) -> CouplingParameters:
         radius_shift=ibm["radius_shift"],
         thickness=ibm["transition_width"], forcing_subloops=ibm["forcing_subloops"],
         lubrication=ibm["lubrication"], virtual_mass=ibm["virtual_mass"],
-        subloop_projection=ibm["subloop_projection"],
+        subloop_projection=ibm["subloop_projection"], forcing=ibm["forcing"],
     )
 
 

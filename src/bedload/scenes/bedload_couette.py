@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload import scaling
+from bedload.coupling import FORCING_SCHEMES
 from bedload.errors import ConfigError
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
@@ -133,6 +134,10 @@ IBM = Section(
             "(docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
         Key("subloop_projection", bool, True, "", "end each forcing subloop but the last with "
             "a projection (docs/coupling.md \"Stability\"; false = the paper's subloop)"),
+        Key("forcing", str, "subloops", "", "IBM forcing: 'subloops' (eq. 3 rebuilt from zero "
+            "each substep; forcing_subloops, subloop_projection) or 'converged' (the force carried "
+            "between substeps and corrected by one increment; docs/ibm.md)",
+            choices=FORCING_SCHEMES),
         Key("markers_every_substep", bool, True, "", "rebuild the markers at every RK substep; "
             "false: once per fluid step, lagging the grains by their displacement over the step "
             "(validation case ibm_markers_once_per_step)"),
@@ -426,7 +431,7 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
     upper bound: that phase usually meets its tolerance sooner, and holds the grains)."""
     ibm = config["ibm"]
     scheme = {"forcing_subloops": ibm["forcing_subloops"],
-              "subloop_projection": ibm["subloop_projection"],
+              "subloop_projection": ibm["subloop_projection"], "forcing": ibm["forcing"],
               "markers_every_substep": ibm["markers_every_substep"]}
     entries = [
         e for e in benchmarks.get("coupled", {}).get("scenes", [])
@@ -507,6 +512,7 @@ def build_bedload_simulation(config: Any) -> Any:
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
                                 virtual_mass=config["ibm"]["virtual_mass"],
                                 subloop_projection=config["ibm"]["subloop_projection"],
+                                forcing=config["ibm"]["forcing"],
                                 markers_every_substep=config["ibm"]["markers_every_substep"],
                                 lubrication=dem_cfg["lubrication"])
     model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))

@@ -79,22 +79,31 @@ def array_geometry(solid_fraction: float, cells_per_d: float) -> tuple[int, floa
     return max(4, round(cells_per_d / diameter)), diameter
 
 
-def array_model(solid_fraction: float, cells_per_d: float, params: CouplingParameters):
-    """The coupled model of the module docstring at rest."""
+OFFSET_DIRECTION = np.array([1.0, 0.7, 0.3])
+"""Direction of the sphere's displacement off the cell centre (``array_model``'s ``offset``):
+oblique, so that the node rows of all three axes cross the surface at new places."""
+
+
+def array_model(solid_fraction: float, cells_per_d: float, params: CouplingParameters,
+                offset: float = 0.0):
+    """The coupled model of the module docstring at rest; the sphere sits ``offset`` Δx along
+    ``OFFSET_DIRECTION`` off the centre of the cell (0: centred on a cell corner's node)."""
     from bedload.grid import Grid
 
     n, diameter = array_geometry(solid_fraction, cells_per_d)
     grid = Grid((n, n, n), 1.0 / n, (True, True, True))
-    return coupled_model(grid, 1.0, params, [diameter], np.full((1, 3), 0.5), ["fixed"],
+    centre = 0.5 + offset / n * OFFSET_DIRECTION
+    return coupled_model(grid, 1.0, params, [diameter], centre[None, :], ["fixed"],
                          body_force=(1.0, 0.0, 0.0))
 
 
 def drag_coefficient(solid_fraction: float, cells_per_d: float, params: CouplingParameters,
                      viscous_number: float = 0.5, tolerance: float = 1e-4,
-                     max_time: float = 2.0) -> DragResult:
+                     max_time: float = 2.0, offset: float = 0.0) -> DragResult:
     """Run the array to steady state (U changing by at most ``tolerance``, relative, per check
-    of every 0.01 L²/ν) and return K = F/(6π η a U) (module docstring)."""
-    model = array_model(solid_fraction, cells_per_d, params)
+    of every 0.01 L²/ν) and return K = F/(6π η a U) (module docstring); ``offset`` as in
+    ``array_model``."""
+    model = array_model(solid_fraction, cells_per_d, params, offset)
     n = model.fluid.grid.cells[0]
     dt = viscous_number / n**2
     check_every = check_steps(dt, CHECK_INTERVAL)

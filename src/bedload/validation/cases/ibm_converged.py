@@ -1,0 +1,89 @@
+"""Validation of the converged IBM forcing (``[ibm] forcing = "converged"``; issue 14, docs/ibm.md).
+
+The gates of issue 14, each with its tolerance written before the runs and not changed after:
+
+1. ``ibm_converged_time_step``: Δt independence. K of Zick & Homsy's array at φ = 0.125,
+   d/Δx = 10 may vary by less than 0.5 % (max/min − 1) over Δt ν/Δx² = 0.5, 0.25, 0.125.
+2. ``ibm_converged_periodic_array``: one retraction c_r (``CONVERGED_RETRACTION``, calibrated
+   once at φ = 0.125, d/Δx = 10 and frozen), K reported with it and without it: within 5 % of
+   Zick & Homsy for φ <= 0.216 and 8 % for φ = 0.343 at d/Δx = 10; within 3 % for φ <= 0.216 at
+   d/Δx = 20.
+
+Quantities without the retraction carry the suffix ``_no_retraction``.
+"""
+
+from __future__ import annotations
+
+from bedload.coupling import CONVERGED_RETRACTION, CouplingParameters
+from bedload.validation import Record, compare, validation_case
+from bedload.validation.cases.ibm import ZICK_HOMSY, zick_homsy_table
+
+TIME_STEP_CASE = "ibm_converged_time_step"
+ARRAY_CASE = "ibm_converged_periodic_array"
+TIME_STEP_SPREAD = 0.005
+ARRAY_TOLERANCE = {10: {"dilute": 0.05, "dense": 0.08}, 20: {"dilute": 0.03}}
+STEADY = 1e-6
+"""Steady-state tolerance of ``drag_coefficient`` (relative change of U per check)."""
+
+
+def converged(retraction: float = CONVERGED_RETRACTION) -> CouplingParameters:
+    """The converged forcing with the α profile retracted by ``retraction`` cells."""
+    return CouplingParameters(forcing="converged", radius_shift=-retraction)
+
+
+@validation_case(
+    TIME_STEP_CASE,
+    title="Converged forcing: the steady drag of a periodic array does not depend on Δt",
+    reference_source="Δt independence of the steady state (issue 14, gate 1); K itself: " + ZICK_HOMSY,
+    tolerance_note=f"max/min − 1 of K over the time steps < {TIME_STEP_SPREAD:.1%}",
+    topic="ibm",
+    quick={"cells_per_d": 5, "viscous_numbers": [0.5, 0.25]},
+    full={"cells_per_d": 10, "viscous_numbers": [0.5, 0.25, 0.125]},
+)
+def time_step_independence(quick: bool) -> list[Record]:
+    from bedload.scenes.periodic_array import drag_coefficient
+
+    cells, numbers = (5, (0.5, 0.25)) if quick else (10, (0.5, 0.25, 0.125))
+    results = [drag_coefficient(0.125, cells, converged(), viscous_number=s, tolerance=STEADY)
+               for s in numbers]
+    values = [r.K for r in results]
+    spread = max(values) / min(values) - 1.0
+    return [compare(TIME_STEP_CASE, "K(phi=0.125) spread over dt", "bound", spread, 0.0,
+                    TIME_STEP_SPREAD, "Δt independence (issue 14, gate 1)",
+                    resolution=round(results[0].cells_per_d, 3),
+                    wall_s=sum(r.wall_s for r in results),
+                    parameters={"viscous_numbers": list(numbers), "K": values,
+                                "retraction": CONVERGED_RETRACTION})]
+
+
+@validation_case(
+    ARRAY_CASE,
+    title="Converged forcing: Stokes drag of a simple-cubic array (Zick & Homsy)",
+    reference_source=ZICK_HOMSY,
+    tolerance_note="5 % (φ <= 0.216) and 8 % (φ = 0.343) at d/Δx = 10, 3 % (φ <= 0.216) at "
+    "d/Δx = 20 (issue 14, gate 2)",
+    topic="ibm",
+    quick={"solid_fractions": [0.125], "cells_per_d": [10]},
+    full={"solid_fractions": [0.064, 0.125, 0.216, 0.343], "cells_per_d": [10, 20],
+          "d/dx=20 only for": "φ <= 0.216", "retraction": "with and without"},
+)
+def periodic_array(quick: bool) -> list[Record]:
+    from bedload.scenes.periodic_array import drag_coefficient
+
+    table = zick_homsy_table()
+    runs = [(0.125, 10)] if quick else (
+        [(phi, 10) for phi in (0.064, 0.125, 0.216, 0.343)] + [(phi, 20) for phi in (0.064, 0.125, 0.216)])
+    records = []
+    for phi, cells in runs:
+        for suffix, retraction in (("", CONVERGED_RETRACTION), ("_no_retraction", 0.0)):
+            if quick and suffix:
+                continue
+            result = drag_coefficient(phi, cells, converged(retraction), tolerance=STEADY)
+            tol = ARRAY_TOLERANCE[cells]["dilute" if phi <= 0.216 else "dense"]
+            records.append(compare(
+                ARRAY_CASE, f"K(phi={phi:g}){suffix}", "relative", result.K, table[phi], tol,
+                ZICK_HOMSY, resolution=round(result.cells_per_d, 3), wall_s=result.wall_s,
+                parameters={"solid_fraction": phi, "d_over_dx": result.cells_per_d,
+                            "retraction": retraction, "steps": result.steps,
+                            "converged": result.converged}))
+    return records

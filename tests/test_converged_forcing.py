@@ -1,0 +1,77 @@
+"""The converged IBM forcing (``[ibm] forcing = "converged"``, docs/ibm.md): a carried force
+whose steady state does not depend on Δt, its load sums, and its exact restart."""
+
+import numpy as np
+import pytest
+
+from bedload.coupling import CouplingParameters
+from bedload.errors import ConfigError
+from bedload.grid import Grid
+from bedload.scenes._ibm_common import coupled_model
+from bedload.scenes.periodic_array import drag_coefficient
+from tests.test_coupling import advance, restarted_state_matches
+
+CONVERGED = CouplingParameters(forcing="converged")
+
+
+def two_settling_spheres(params=CONVERGED):
+    grid = Grid((12, 16, 12), 1.0 / 4, (True, False, True))
+    positions = np.array([[1.5, 2.6, 1.5], [1.45, 1.3, 1.6]])
+    return coupled_model(grid, 0.5, params, [1.0, 0.9], positions, ["free", "free"],
+                         density_ratio=2.0, gravity=(0.0, -1.0, 0.0), walls_y=True)
+
+
+def test_unknown_forcing_scheme_is_refused():
+    with pytest.raises(ConfigError, match="ibm.forcing"):
+        CouplingParameters(forcing="magic")
+
+
+def test_restart_with_the_carried_force_is_bit_for_bit(tmp_path):
+    _, saved = restarted_state_matches(two_settling_spheres, tmp_path / "c.h5")
+    assert any(np.abs(f).max() > 0 for f in saved["carried_force"])
+
+
+def test_carried_force_lives_only_on_the_grains_nodes_and_its_sums_are_the_grains_shares():
+    """After grains moved, the carried force is zero off their marker nodes, and the grains'
+    shares of it (``force_sums``, overlapping shells split α_p/Σα) add up to the whole field."""
+    model = two_settling_spheres()
+    advance(model, 4)
+    ibm, force = model.ibm, model._force
+    for c, m in enumerate(ibm.markers):
+        mask = np.zeros(force[c].size, bool)
+        mask[m.node] = True
+        assert not np.any(force[c].reshape(-1)[~mask])
+    from bedload.ibm import ForcingSums
+
+    sums = ForcingSums.zeros(2)
+    ibm.force_sums(force, sums)
+    h3 = model.fluid.grid.dx ** 3
+    for c in range(3):
+        assert sums.force[:, c].sum() == pytest.approx(force[c].sum() * h3, rel=1e-12, abs=1e-12)
+
+
+def test_steady_drag_does_not_depend_on_the_time_step():
+    """The fixed point of the carried force holds ũ = U_d at every forced node, with the
+    pressure increment zero: nothing in it depends on Δt (the paper's forcing leaves a slip
+    ∝ Δt: K = 3.665 / 4.016 at Δt ν/Δx² = 0.5 / 0.25, docs/ibm.md)."""
+    k_large = drag_coefficient(0.125, 5, CONVERGED, viscous_number=0.5, tolerance=1e-7).K
+    k_small = drag_coefficient(0.125, 5, CONVERGED, viscous_number=0.25, tolerance=1e-7).K
+    paper = drag_coefficient(0.125, 5, CouplingParameters(), viscous_number=0.5, tolerance=1e-7).K
+    assert k_small == pytest.approx(k_large, rel=1e-4)
+    assert abs(paper - k_large) > 0.05 * k_large
+
+
+def test_carried_force_of_a_sphere_in_shear_does_not_wind_up():
+    """Without the mass source in the cells enclosed by forced faces, the shell's blended
+    targets ask those cells for a divergence the projection removes again each substep, and
+    the carried force grows without bound (by ~17 per step here) while ω stays put."""
+    from bedload.scenes.shear_sphere import shear_model, viscous_dt
+
+    model = shear_model((4.0, 5.0, 4.0), 5, 1.0, CONVERGED)
+    dt = viscous_dt(model, 0.5)
+    peaks = []
+    for _ in range(3):
+        advance(model, 20, dt)
+        peaks.append(max(np.abs(f).max() for f in model._force))
+    assert peaks[2] == pytest.approx(peaks[1], rel=0.03)
+    assert -2.0 * model.dem.particles.omega[0, 2] == pytest.approx(1.0, rel=0.08)
