@@ -168,23 +168,6 @@ def test_substep_api_reproduces_time_step_bitwise():
     assert a.time == b.time and a.iteration == b.iteration
 
 
-def test_forcing_callback_runs_subloops_and_enters_the_solve():
-    calls = []
-
-    def forcing(model, velocity, substep, sub_dt, subloop):
-        calls.append((substep, subloop))
-        force = [model.grid.zeros() for _ in range(3)]
-        force[0][...] = 2.0 if subloop == 0 else 0.0
-        return force
-
-    g = Grid((4, 4, 4), 0.25, (True, True, True))
-    model = FluidModel(g, 0.1, scheme="all", forcing=forcing, forcing_subloops=2)
-    model.time_step(0.1)
-    assert calls == [(k, s) for k in range(3) for s in range(2)]
-    # a uniform force accelerates a periodic box at rest uniformly: u = 2 t
-    np.testing.assert_allclose(model.velocity[0][g.interior_slices(0)], 0.2, rtol=1e-12)
-
-
 def test_state_round_trip_restarts_bit_for_bit():
     def make():
         m = FluidModel(_couette_grid(), 0.2, scheme="all", cfl=0.5)

@@ -165,7 +165,7 @@ def staggered_node_sets(grid: Grid) -> tuple[tuple[NodeSet, NodeSet, NodeSet], N
 class CoupledModel:
     """Fluid + immersed grains + DEM advanced in one loop (implements ``bedload.simulation.Model``).
 
-    ``fluid`` must be built without gravity and without its own forcing callback; ``dem`` with
+    ``fluid`` must be built without gravity; ``dem`` with
     the reduced gravity (``reduced_gravity``). ``gravity`` (the true g) only serves the
     hydrostatic part of the stresslet, referred to ``hydrostatic_reference`` (a point where the
     hydrostatic pressure is zero, e.g. on the top wall). Configurations in a known-unstable
@@ -182,8 +182,6 @@ class CoupledModel:
         hydrostatic_reference: tuple[float, float, float] = (0.0, 0.0, 0.0),
         refuse_unstable: bool = True,
     ):
-        if fluid.forcing is not None:
-            raise ConfigError("the coupled fluid model must not carry its own forcing callback")
         self.fluid, self.dem, self.params = fluid, dem, params
         if refuse_unstable:
             p = dem.particles

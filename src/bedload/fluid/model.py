@@ -11,15 +11,15 @@ Substep API (used as is by ``time_step`` and by the IBM coupling, docs/fluid.md)
     u_star = model.viscous_solve(rhs, k, dt, force) # implicit solve with α_kΔt·force added
     model.project(u_star, k, dt)                    # divergence-free u^k, p^k; model.velocity = u_star
 
-``time_step(dt)`` runs the three substeps; with a ``forcing`` callback it runs the forcing
-subloops of Sec. II A between predictor and projection (``substep``).
+``time_step(dt)`` runs the three substeps of the fluid alone; the IBM coupling
+(``bedload.coupling``) assembles its own substep from these pieces.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, Protocol
+from typing import Any
 
 import numba
 import numpy as np
@@ -49,20 +49,6 @@ CFL_STOP = 1.7
 """Advective CFL number above which ``health`` stops a run: just below the RK3 limit √3."""
 
 
-class Forcing(Protocol):
-    """IBM forcing callback, called in every forcing subloop of every substep.
-
-    ``velocity`` is the current predictor ũ (three full field arrays, ghosts filled; do not
-    modify); ``sub_dt = α_kΔt``. Return the force *increment* per unit mass (three arrays of the
-    field shape; only the unknowns are read) that the model adds to the force of this
-    substep, e.g. ``α_IBM (U_d − ũ)/sub_dt`` (eq. 3), or ``None`` for no change.
-    """
-
-    def __call__(
-        self, model: FluidModel, velocity: Field3, substep: int, sub_dt: float, subloop: int
-    ) -> Field3 | None: ...
-
-
 class FluidModel:
     """Incompressible fluid on a ``Grid`` (implements ``bedload.simulation.Model``).
 
@@ -71,7 +57,7 @@ class FluidModel:
     acceleration returning three per-component values (scalars or field-shaped arrays),
     evaluated at the middle of every substep; ``scheme`` the implicit directions
     (``bedload.fluid.stepper``); ``cfl`` the advective CFL target of ``stable_dt``, ``dt_max``
-    its hard maximum; ``forcing``/``forcing_subloops`` the IBM hook; ``workers`` the threads of
+    its hard maximum; ``workers`` the threads of
     the transforms (default: numba's thread count, i.e. ``[run] threads``).
     """
 
@@ -86,8 +72,6 @@ class FluidModel:
         dt_max: float = math.inf,
         body_force: Sequence[float] = (0.0, 0.0, 0.0),
         body_force_hook: BodyForceHook | None = None,
-        forcing: Forcing | None = None,
-        forcing_subloops: int = 2,
         workers: int | None = None,
     ):
         if not (viscosity >= 0 and density > 0):
@@ -104,14 +88,11 @@ class FluidModel:
         self._body_force = np.array(self.body_force)
         self._cells = np.array(grid.cells, np.int64)
         self.body_force_hook = body_force_hook
-        self.forcing = forcing
-        self.forcing_subloops = int(forcing_subloops)
         self.time = 0.0
         self.iteration = 0
         self.last_dt = math.nan
         self.velocity: Field3 = [grid.zeros() for _ in range(3)]
         self.pressure = grid.zeros()
-        self.ibm_force: Field3 | None = None
         self._h = [grid.zeros() for _ in range(3)]
         self._h_old = [grid.zeros() for _ in range(3)]
         self._rhs = [grid.zeros() for _ in range(3)]
@@ -240,23 +221,9 @@ class FluidModel:
         self.correct(u_star, self.solve_pressure(u_star, k, dt), k, dt)
 
     def substep(self, k: int, dt: float) -> None:
-        """One RK3 substep: explicit terms, forcing subloops (if any), implicit solve, projection."""
-        rhs = self.explicit_rhs(k, dt)
-        if self.forcing is None:
-            u_star = self.viscous_solve(rhs, k, dt)
-        else:
-            sub_dt = ALPHA[k] * dt
-            u_star = self.predict(rhs, k, dt)
-            total = [self.grid.zeros() for _ in range(3)]
-            for loop in range(self.forcing_subloops):
-                increment = self.forcing(self, u_star, k, sub_dt, loop)
-                if increment is not None:
-                    for c in range(3):
-                        total[c] += increment[c]
-                u_star = self.viscous_solve(rhs, k, dt, total)
-                ops.fill_velocity_ghosts(self.grid, u_star)
-            self.ibm_force = total
-        self.project(u_star, k, dt)
+        """One RK3 substep: explicit terms, implicit solve, projection (the IBM coupling runs
+        its own substep around these pieces, ``bedload.coupling``)."""
+        self.project(self.viscous_solve(self.explicit_rhs(k, dt), k, dt), k, dt)
 
     # ----------------------------------------------------------------- Model protocol
     def time_step(self, dt: float) -> None:
