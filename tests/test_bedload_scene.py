@@ -193,3 +193,20 @@ def test_wall_limit_stops_with_a_checkpoint_and_the_resume_finishes_the_same_run
     whole, resumed = run_file_datasets(tmp_path / "whole.h5"), run_file_datasets(tmp_path / "cut.h5")
     for key in ("particles/position", "particles/velocity", "snapshots/t"):
         np.testing.assert_array_equal(resumed[key], whole[key], err_msg=key)
+
+
+def test_inclined_bed_tilts_gravity_into_a_fluid_body_force_and_the_grains_reduced_weight(tmp_path):
+    """[geometry] slope_deg = α: the fluid is driven by g sin α along x, the grains carry the
+    reduced gravity (1 − 1/r) g (sin α, −cos α, 0), and only −g cos α ŷ is hydrostatic."""
+    import math
+
+    path = tiny_config(tmp_path, "slope")
+    path.write_text(path.read_text().replace("box = [3.0, 4.0, 3.0]", "box = [3.0, 4.0, 3.0]\nslope_deg = 10.0"))
+    config = load_config(path)
+    model, derived = build_simulation(config).model, config.derived
+    g, r, a = derived["g"], derived["density_ratio"], math.radians(10.0)
+    np.testing.assert_allclose(model.fluid.body_force, (g * math.sin(a), 0.0, 0.0), rtol=1e-14)
+    np.testing.assert_allclose(model.dem.gravity, (1 - 1 / r) * g * np.array([math.sin(a), -math.cos(a), 0.0]),
+                               rtol=1e-14)
+    np.testing.assert_allclose(model.gravity, (0.0, -g * math.cos(a), 0.0), rtol=1e-14)
+    assert main(["info", str(path)]) == 0  # rung 0 says it has no solution for a slope, no traceback

@@ -82,9 +82,20 @@ GEOMETRY = Section(
         Key("fluid_thickness", float, None, "d",
             "clear-fluid thickness h_f over the bed; top wall moves at Γ̇ h_f; unset: L_y/2",
             low=0, open_low=True),
+        Key("slope_deg", float, 0.0, "deg", "inclination α of the bed: gravity g tilted toward "
+            "+x, the fluid driven by g sin α and the grains by their reduced weight's "
+            "downslope part (0: the paper's horizontal bed)", low=0, high=90, open_high=True),
     ),
     doc="Domain, periodic in x and z, rough bottom wall of fixed half-grains, moving top wall.",
 )
+
+
+def gravity_components(g: float, slope_deg: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(g⃗, its hydrostatic part) of a bed inclined by ``slope_deg``: g⃗ = g (sin α, −cos α, 0);
+    only the bed-normal part −g cos α ŷ is hydrostatic, since the x axis is periodic and the
+    downslope part g sin α x̂ drives the fluid as a body force instead of building a pressure."""
+    slope = math.radians(slope_deg)
+    return (g * math.sin(slope), -g * math.cos(slope), 0.0), (0.0, -g * math.cos(slope), 0.0)
 
 PARTICLES = Section(
     "particles",
@@ -389,7 +400,7 @@ def run_scales(config: Config) -> dict[str, Any]:
         "eta_f": derived["eta_f"],
         "density_ratio": derived["density_ratio"],
         "d": 1.0,
-        "g": (0.0, -derived["g"], 0.0),
+        "g": gravity_components(derived["g"], config["geometry"]["slope_deg"])[0],
         "shear_rate": 1.0,
     }
 
@@ -500,14 +511,17 @@ def build_bedload_simulation(config: Any) -> Any:
     dem = packing.loose_bed(config["particles"]["count"], box[0], box[2], law,
                             derived["density_ratio"], rng, width=config["particles"]["dispersion"],
                             gravity=g, steps_per_contact=dem_cfg["steps_per_collision"])
-    gravity = (0.0, -g, 0.0)
+    # the fluid's equations carry no hydrostatic gravity (docs/coupling.md); the grains get
+    # the reduced gravity, the buoyancy of the whole vector added explicitly
+    gravity, hydrostatic = gravity_components(g, config["geometry"]["slope_deg"])
     dem.gravity[:] = reduced_gravity(gravity, derived["density_ratio"])
     cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
     top = (derived["top_wall_speed"], 0.0, 0.0)
     zero = (0.0, 0.0, 0.0)
     grid = Grid(cells, derived["dx"], (True, False, True), ((zero, zero), (zero, top), (zero, zero)))
     scheme = choose_scheme(grid, derived["eta_f"], top[0], run["cfl"], run["dt_max"])
-    fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=scheme, cfl=run["cfl"], dt_max=run["dt_max"])
+    fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=scheme, cfl=run["cfl"], dt_max=run["dt_max"],
+                       body_force=(gravity[0], 0.0, 0.0))
     params = CouplingParameters(thickness=config["ibm"]["transition_width"],
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
                                 virtual_mass=config["ibm"]["virtual_mass"],
@@ -515,7 +529,10 @@ def build_bedload_simulation(config: Any) -> Any:
                                 forcing=config["ibm"]["forcing"],
                                 markers_every_substep=config["ibm"]["markers_every_substep"],
                                 lubrication=dem_cfg["lubrication"])
-    model = CoupledModel(fluid, dem, params, gravity, hydrostatic_reference=(0.0, box[1], 0.0))
+    # referred to the lid above the box's centre, so that the planes' hydrostatic part (taken at
+    # the centre, bedload.upscaling.source) and the grains' agree for a tilted gravity too
+    model = CoupledModel(fluid, dem, params, hydrostatic,
+                         hydrostatic_reference=(0.5 * box[0], box[1], 0.5 * box[2]))
     sim = Simulation(model, run["t_end"], run["dt_max"], **checkpointing(config),
                      prepare=lambda: initialise_bedload(model, config))
     sim.time_unit = "1/Γ̇"
@@ -531,10 +548,11 @@ def initialise_bedload(model: Any, config: Any) -> None:
     fluid, dem, derived, init = model.fluid, model.dem, config.derived, config["init"]
     g = derived["g"]
     reduced, virtual = dem.gravity.copy(), dem.virtual_mass.copy()
-    dem.gravity[:] = (0.0, -g, 0.0)
+    normal = gravity_components(g, config["geometry"]["slope_deg"])[1]
+    dem.gravity[:] = normal  # the bed settles under the bed-normal part of gravity
     dem.set_virtual_mass(np.zeros_like(virtual))  # dry settling: no fluid, no added inertia
     clock = time.monotonic()
-    settled = packing.settle(dem, g, init["settle_tolerance"],
+    settled = packing.settle(dem, -normal[1], init["settle_tolerance"],
                              max_time=init["settle_max_time"] / math.sqrt(g))
     LOGGER.info(f"dry settling: {settled * math.sqrt(g):.4g} sqrt(d/g) in "
                 f"{format_duration(time.monotonic() - clock)}")

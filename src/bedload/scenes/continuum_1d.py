@@ -65,6 +65,9 @@ def cell_and_laws(config: Config) -> tuple[Any, Any]:
     ``[rheology]`` (a ``bedload_couette`` one) gets the section's defaults."""
     from bedload.continuum import Cell, MixtureLaws
 
+    if config["geometry"]["slope_deg"] != 0.0:
+        raise ConfigError(f"geometry.slope_deg = {config['geometry']['slope_deg']:g}: rung 0 "
+                          "models a horizontal bed (slope_deg = 0)")
     numbers, _ = dimensionless(config)
     box = config["geometry"]["box"]
     particles = config["particles"]
