@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 
-from bedload.dem._kernels import FREE
 from bedload.dem.system import DemSystem
 
 
@@ -65,15 +64,12 @@ class DemModel:
     def diagnostics(self) -> dict[str, float]:
         """Kinetic energies, granular flux q = sum V_p u_px / (Lx Lz), overlap, contacts."""
         system = self.system
-        p = system.particles
         kt, kr = system.kinetic_energy()
-        free = p.kind == FREE
-        area = (system.period_x or 1.0) * (system.period_z or 1.0)
         counts = system.contact_counts()
         return {
             "kinetic_energy": kt,
             "rotational_energy": kr,
-            "q": float(np.sum(p.volume()[free] * p.velocity[free, 0]) / area),
+            "q": system.grain_flux(),
             "max_overlap": system.max_overlap(),
             "contacts": float(counts["sticking"] + counts["sliding"]),
             "sliding_contacts": float(counts["sliding"]),

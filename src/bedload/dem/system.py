@@ -258,6 +258,14 @@ class DemSystem:
         kr = 0.5 * float(np.sum(p.inertia[free] * np.sum(p.omega[free] ** 2, axis=1)))
         return kt, kr
 
+    def grain_flux(self) -> float:
+        """q = Σ V_p u_px over the free grains per unit area of the periodic x–z plane (a
+        non-periodic axis counts 1): the paper's Fig. 2 flux."""
+        p = self.particles
+        free = p.kind == K.FREE
+        area = (self.period_x or 1.0) * (self.period_z or 1.0)
+        return float(np.sum(p.volume()[free] * p.velocity[free, 0]) / area)
+
     def max_overlap(self) -> float:
         """Largest overlap over all listed pairs and walls, in units of the mean diameter."""
         _, contacts = self.contact_moment()

@@ -248,6 +248,36 @@ def fluid_thickness(config: Config) -> float:
 
 def check(config: Config) -> None:
     """Cross-key checks; each failure is one line naming the key, its value and what is allowed."""
+    check_bed(config)
+    box = config["geometry"]["box"]
+    cells_per_d = config["grid"]["cells_per_d"]
+    for axis, length in zip("xyz", box, strict=False):
+        check_whole_cells(config, axis, length)
+    width = config["ibm"]["transition_width"]
+    if width / cells_per_d >= 0.5:
+        raise ConfigError(
+            f"ibm.transition_width = {width:g}: Δ_α = {width:g} Δx = {width / cells_per_d:g} d "
+            f"is not smaller than a grain radius at grid.cells_per_d = {cells_per_d}; allowed: "
+            f"< {cells_per_d / 2:g}"
+        )
+
+
+def check_whole_cells(config: Config, axis: str, length: float) -> None:
+    """``length`` (a side of the box along ``axis``) is a whole number of cells d/cells_per_d."""
+    cells_per_d = config["grid"]["cells_per_d"]
+    cells = length * cells_per_d
+    if abs(cells - round(cells)) > 1e-9 * max(1.0, cells):
+        raise ConfigError(
+            f"geometry.box = {_fmt_box(config['geometry']['box'])}: L_{axis} = {length:g} d is "
+            f"not a whole number of cells Δx = d/{cells_per_d} (grid.cells_per_d); allowed: "
+            f"multiples of {1 / cells_per_d:g}"
+        )
+
+
+def check_bed(config: Config) -> None:
+    """The checks of the cell and its grains that every bedload rung shares: the physics given
+    one way, every side larger than a grain, the fluid layer below the lid, the grains below
+    random close packing under it."""
     phys, dim = _given(config["physics"]), _given(config["dimensional"])
     if phys and dim:
         raise ConfigError(
@@ -257,20 +287,12 @@ def check(config: Config) -> None:
     if dim:
         _check_dimensional(config)
     box = config["geometry"]["box"]
-    cells_per_d = config["grid"]["cells_per_d"]
     largest = 1.0 + config["particles"]["dispersion"]
     for axis, length in zip("xyz", box, strict=False):
         if length <= largest:
             raise ConfigError(
                 f"geometry.box = {_fmt_box(box)}: L_{axis} = {length:g} d is not larger than "
                 f"the largest grain ({largest:g} d); allowed: every side > {largest:g}"
-            )
-        cells = length * cells_per_d
-        if abs(cells - round(cells)) > 1e-9 * max(1.0, cells):
-            raise ConfigError(
-                f"geometry.box = {_fmt_box(box)}: L_{axis} = {length:g} d is not a whole number "
-                f"of cells Δx = d/{cells_per_d} (grid.cells_per_d); allowed: multiples of "
-                f"{1 / cells_per_d:g}"
             )
     h_f = fluid_thickness(config)
     if h_f >= box[1]:
@@ -283,13 +305,6 @@ def check(config: Config) -> None:
         raise ConfigError(
             f"particles.count = {count}: the grains need a solid fraction {phi:.3g} below the "
             f"fluid layer (L_y − h_f = {box[1] - h_f:g} d); allowed: <= {RANDOM_CLOSE_PACKING}"
-        )
-    width = config["ibm"]["transition_width"]
-    if width / cells_per_d >= 0.5:
-        raise ConfigError(
-            f"ibm.transition_width = {width:g}: Δ_α = {width:g} Δx = {width / cells_per_d:g} d "
-            f"is not smaller than a grain radius at grid.cells_per_d = {cells_per_d}; allowed: "
-            f"< {cells_per_d / 2:g}"
         )
 
 
@@ -323,9 +338,32 @@ def bed_solid_fraction(config: Config) -> float:
 
 def derive(config: Config) -> dict[str, float]:
     """Every derived number of the scene, in units d, 1/Γ̇, ρ_f (see ``DERIVED_DOC``)."""
-    numbers, shear_rate = dimensionless(config)
+    out = derive_bed(config)
     box = config["geometry"]["box"]
     cells_per_d = config["grid"]["cells_per_d"]
+    cells = [round(length * cells_per_d) for length in box]
+    out.update({
+        "dx": 1.0 / cells_per_d,
+        "cells_x": float(cells[0]),
+        "cells_y": float(cells[1]),
+        "cells_z": float(cells[2]),
+        "cells": float(cells[0] * cells[1] * cells[2]),
+        "transition_width": config["ibm"]["transition_width"] / cells_per_d,
+    })
+    from bedload.fluid.stepper import implicit_axes
+
+    dt, scheme = scene_time_step(config, out)
+    out["dt"] = dt
+    out["viscous_number"] = out["eta_f"] * dt * cells_per_d**2
+    out["implicit_directions"] = float(sum(implicit_axes(scheme)))
+    out.update(dimensional_scales(config))
+    return out
+
+
+def derive_bed(config: Config) -> dict[str, float]:
+    """The derived numbers of the cell, its grains and their contacts that every bedload rung
+    with a DEM shares (``DERIVED_DOC``): the physics, the Couette flow, the DEM step."""
+    numbers, _ = dimensionless(config)
     dem = config["dem"]
     h_f = fluid_thickness(config)
     eta_f, g = numbers.viscosity, numbers.gravity
@@ -335,8 +373,7 @@ def derive(config: Config) -> dict[str, float]:
     k_n, gamma_n = scaling.contact_parameters(dem["restitution"], t_col, pair_mass)
     t_visc = scaling.viscous_time(h_f, eta_f)
     couette_max = config["init"]["couette_max_time"]
-    cells = [round(length * cells_per_d) for length in box]
-    out = {
+    return {
         "density_ratio": numbers.density_ratio,
         "Re_p": numbers.reynolds,
         "theta": numbers.shields,
@@ -357,28 +394,20 @@ def derive(config: Config) -> dict[str, float]:
         "k_n": k_n,
         "gamma_n": gamma_n,
         "k_t": dem["stiffness_ratio"] * k_n,
-        "dx": 1.0 / cells_per_d,
-        "cells_x": float(cells[0]),
-        "cells_y": float(cells[1]),
-        "cells_z": float(cells[2]),
-        "cells": float(cells[0] * cells[1] * cells[2]),
-        "transition_width": config["ibm"]["transition_width"] / cells_per_d,
         "particles": float(config["particles"]["count"]),
         "bed_solid_fraction": bed_solid_fraction(config),
     }
-    from bedload.fluid.stepper import implicit_axes
 
-    dt, scheme = scene_time_step(config, out)
-    out["dt"] = dt
-    out["viscous_number"] = eta_f * dt * cells_per_d**2
-    out["implicit_directions"] = float(sum(implicit_axes(scheme)))
-    if _given(config["dimensional"]):
-        dim = config["dimensional"]
-        out["length_scale_m"] = dim["d"]
-        out["time_scale_s"] = 1.0 / shear_rate
-        out["velocity_scale_m_s"] = shear_rate * dim["d"]
-        out["stress_scale_pa"] = dim["rho_f"] * (shear_rate * dim["d"]) ** 2
-    return out
+
+def dimensional_scales(config: Config) -> dict[str, float]:
+    """The units in SI of a config with ``[dimensional]`` input (none otherwise)."""
+    if not _given(config["dimensional"]):
+        return {}
+    _, shear_rate = dimensionless(config)
+    dim = config["dimensional"]
+    return {"length_scale_m": dim["d"], "time_scale_s": 1.0 / shear_rate,
+            "velocity_scale_m_s": shear_rate * dim["d"],
+            "stress_scale_pa": dim["rho_f"] * (shear_rate * dim["d"]) ** 2}
 
 
 def run_scales(config: Config) -> dict[str, Any]:
@@ -481,9 +510,7 @@ def build_bedload_simulation(config: Any) -> Any:
     checkpoints (``[run] checkpoint_interval``).
     """
     # the solver stack (numba kernels) is imported when a run is built, not for `bedload info`
-    from bedload.coupling import CoupledModel, CouplingParameters, reduced_gravity
-    from bedload.dem import packing
-    from bedload.dem.contacts import ContactLaw
+    from bedload.coupling import CoupledModel, CouplingParameters
     from bedload.fluid.model import FluidModel
     from bedload.fluid.stepper import choose_scheme
     from bedload.grid import Grid
@@ -492,16 +519,9 @@ def build_bedload_simulation(config: Any) -> Any:
     derived, run = config.derived, config["run"]
     apply_thread_count(run)
     dem_cfg = config["dem"]
-    g = derived["g"]
     box = tuple(config["geometry"]["box"])
-    rng = np.random.default_rng(run["seed"])
-    law = ContactLaw(dem_cfg["restitution"], derived["t_col"], dem_cfg["stiffness_ratio"],
-                     dem_cfg["friction"])
-    dem = packing.loose_bed(config["particles"]["count"], box[0], box[2], law,
-                            derived["density_ratio"], rng, width=config["particles"]["dispersion"],
-                            gravity=g, steps_per_contact=dem_cfg["steps_per_collision"])
-    gravity = (0.0, -g, 0.0)
-    dem.gravity[:] = reduced_gravity(gravity, derived["density_ratio"])
+    dem = loose_bed(config)
+    gravity = (0.0, -derived["g"], 0.0)
     cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
     top = (derived["top_wall_speed"], 0.0, 0.0)
     zero = (0.0, 0.0, 0.0)
@@ -523,13 +543,46 @@ def build_bedload_simulation(config: Any) -> Any:
     return sim
 
 
+def loose_bed(config: Config) -> Any:
+    """The ``DemSystem`` of the scene before settling (``bedload.dem.packing.loose_bed``: the
+    rough wall of fixed half-grains and the grains in a loose random state, ``[run] seed``),
+    integrating the reduced gravity (1 − ρ_f/ρ_p) g: the fluid's buoyancy is explicit."""
+    from bedload.coupling import reduced_gravity
+    from bedload.dem import packing
+    from bedload.dem.contacts import ContactLaw
+
+    derived, dem_cfg, particles = config.derived, config["dem"], config["particles"]
+    box = config["geometry"]["box"]
+    law = ContactLaw(dem_cfg["restitution"], derived["t_col"], dem_cfg["stiffness_ratio"],
+                     dem_cfg["friction"])
+    dem = packing.loose_bed(particles["count"], box[0], box[2], law, derived["density_ratio"],
+                            np.random.default_rng(config["run"]["seed"]),
+                            width=particles["dispersion"], gravity=derived["g"],
+                            steps_per_contact=dem_cfg["steps_per_collision"])
+    dem.gravity[:] = reduced_gravity((0.0, -derived["g"], 0.0), derived["density_ratio"])
+    return dem
+
+
 def initialise_bedload(model: Any, config: Any) -> None:
     """Phases 1–3 of ``build_bedload_simulation`` on a freshly built model; clocks end at 0."""
-    from bedload.dem import packing
-    from bedload.dem.particles import FIXED, FREE
+    settle_dry(model.dem, config)
+    model.place_markers()
+    fluid = model.fluid
+    box, top = fluid.grid.box, fluid.grid.wall_velocity[1][1][0]
+    surface = bed_top(model.dem.particles)
+    fluid.set_velocity((
+        lambda x, y, z: linear_start_profile(y, surface, box[1], top),
+        lambda x, y, z: 0.0 * y, lambda x, y, z: 0.0 * y,
+    ))
+    hold_until_steady_then_release(model, config)
 
-    fluid, dem, derived, init = model.fluid, model.dem, config.derived, config["init"]
-    g = derived["g"]
+
+def settle_dry(dem: Any, config: Any) -> None:
+    """Phase 1: the grains settle on the rough wall under full g, without fluid (no buoyancy,
+    no added inertia); the DEM's reduced gravity and virtual mass are restored after."""
+    from bedload.dem import packing
+
+    g, init = config.derived["g"], config["init"]
     reduced, virtual = dem.gravity.copy(), dem.virtual_mass.copy()
     dem.gravity[:] = (0.0, -g, 0.0)
     dem.set_virtual_mass(np.zeros_like(virtual))  # dry settling: no fluid, no added inertia
@@ -540,15 +593,34 @@ def initialise_bedload(model: Any, config: Any) -> None:
                 f"{format_duration(time.monotonic() - clock)}")
     dem.set_virtual_mass(virtual)
     dem.gravity[:] = reduced
-    model.place_markers()
+
+
+def bed_top(particles: Any) -> float:
+    """Height of the highest point of a free grain (0 without free grains)."""
+    from bedload.dem.particles import FREE
+
+    free = particles.kind == FREE
+    if not free.any():
+        return 0.0
+    return float(np.max(particles.position[free, 1] + particles.radius[free]))
+
+
+def linear_start_profile(y: np.ndarray, surface: float, height: float, top: float) -> np.ndarray:
+    """The fixed-bed phase's starting velocity: 0 below the bed top ``surface``, linear up to
+    the lid speed ``top`` at ``height``."""
+    return top * np.clip((y - surface) / (height - surface), 0.0, 1.0)
+
+
+def hold_until_steady_then_release(model: Any, config: Any) -> None:
+    """Phases 2–3: the grains held fixed while the flow becomes steady (``steady_couette``),
+    then released with their DEM history restarted from the current forces; every clock is
+    set to 0. ``model`` has ``dem``, ``fluid`` (``time``, ``iteration``, ``velocity``,
+    ``stable_dt()``), ``grains_held``, ``time``, ``iteration`` and ``time_step``."""
+    from bedload.dem.particles import FIXED, FREE
+
+    fluid, dem, derived, init = model.fluid, model.dem, config.derived, config["init"]
     p = dem.particles
     free = p.kind == FREE
-    box, top = fluid.grid.box, fluid.grid.wall_velocity[1][1][0]
-    bed_top = float(np.max(p.position[free, 1] + p.radius[free])) if free.any() else 0.0
-    fluid.set_velocity((
-        lambda x, y, z: top * np.clip((y - bed_top) / (box[1] - bed_top), 0.0, 1.0),
-        lambda x, y, z: 0.0 * y, lambda x, y, z: 0.0 * y,
-    ))
     p.kind[free] = FIXED
     model.grains_held = not np.any(p.kind != FIXED)
     steady_couette(model, init["couette_tolerance"], derived["couette_max_time"])

@@ -1,0 +1,196 @@
+"""The unresolved rung (``bedload_unresolved``, docs/unresolved.md): a settling grain at its
+drag-law terminal velocity, the grain–fluid exchange conserving momentum, the grain-free
+Couette profile, a resumed run equal bit for bit to the uninterrupted one, `bedload upscale`
+reading the run file, and one-line errors for bad keys."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import run_file_datasets
+
+import bedload.scenes.bedload_unresolved
+from bedload import build_simulation, load_config
+from bedload.cli import main
+from bedload.coupling import reduced_gravity
+from bedload.dem.contacts import ContactLaw
+from bedload.dem.particles import Particles
+from bedload.dem.system import DemSystem
+from bedload.dem.walls import FlatWall
+from bedload.simulation import Schedule, Simulation
+from bedload.unresolved.column import FluidColumn
+from bedload.unresolved.drag import PAPER_EXPONENT, DragLaw
+from bedload.unresolved.model import UnresolvedModel
+from bedload.upscaling import open_profiles
+
+TINY = """
+[scene]
+kind = "bedload_unresolved"
+[run]
+t_end = 0.6
+output = "{output}"
+snapshot_interval = 0.1
+series_interval = 0.05
+checkpoint_interval = 0.25
+threads = 1
+[geometry]
+box = [3.0, 4.0, 3.0]
+fluid_thickness = 2.0
+[particles]
+count = 12
+[init]
+couette_max_time = 1.0
+"""
+"""The demo's physics (Re_p = 1, θ = 0.67, r = 2.5) on a 3 × 4 × 3 d box (the resolved scene's
+tiny test case, tests/test_bedload_scene.py, with the kind switched)."""
+
+
+def tiny_config(tmp_path: Path, name: str) -> Path:
+    path = tmp_path / f"{name}.toml"
+    path.write_text(TINY.format(output=tmp_path / f"{name}.h5"))
+    return path
+
+
+def column_model(positions: np.ndarray, density_ratio: float, gravity: float, area_side: float,
+                 height: float, kernel_width: float, lid: float = 0.0,
+                 t_col: float = 1e-3) -> UnresolvedModel:
+    """Unit grains at ``positions`` in a column of cells d/10, η_f = ρ_f = 1, no rough wall."""
+    particles = Particles(np.ones(len(positions)), positions, density_ratio)
+    g = (0.0, -gravity, 0.0)
+    dem = DemSystem(particles, ContactLaw(0.7, t_col, 0.2857, 0.25),
+                    gravity=reduced_gravity(g, density_ratio), period_x=area_side,
+                    period_z=area_side, walls=(FlatWall(0.0, "bottom"),))
+    column = FluidColumn(round(10 * height), 0.1, 1.0, 1.0, (lid, 0.0, 0.0))
+    return UnresolvedModel(column, dem, DragLaw(1.0), area_side**2, kernel_width, gravity=g,
+                           hydrostatic_reference=(0.0, height, 0.0))
+
+
+def test_a_settling_grain_reaches_the_drag_law_terminal_velocity():
+    r, g, side = 2.5, 1.0, 4.0
+    model = column_model(np.array([[2.0, 10.0, 2.0]]), r, g, side, 20.0, kernel_width=0.0,
+                         t_col=1e-2)  # no contact: a long t_col only sets the DEM step
+    # without smoothing, the grain's φ at itself is its volume-weighted mean of its own
+    # cross-section π(R² − s²)/A: (4/5) π R²/A in the limit Δy → 0
+    phi_own = 0.8 * math.pi * 0.25 / side**2
+    v_s = (r - 1.0) * g / 18.0
+    v_t = v_s * (1.0 - phi_own) ** (PAPER_EXPONENT - 2.0)
+    tau_p = r / 18.0 * (1.0 - phi_own) ** (PAPER_EXPONENT - 2.0)
+    sim = Simulation(model, 20.0 * tau_p, 1.0)
+    sim.show_progress = False
+    sim.run()
+    # Tolerance 2e-3, fixed before the run: the approach leaves e^−20 ≈ 2e-9 of the start; the
+    # held-drag scheme's fixed point is the exact balance; the grain's φ at Δy = d/10 is below
+    # (4/5)πR²/A by Δy²/12 ∫(∂_s v)²/∫v² ≈ 0.8 % of φ_own (v = its cross-section), which moves
+    # (1 − φ)^2.65 by 2.65 × 0.008 × 0.039 ≈ 8e-4
+    velocity = model.dem.particles.velocity[0]
+    assert abs(-velocity[1] - v_t) / v_t < 2e-3, (velocity, v_t)
+    assert velocity[0] == 0.0 and velocity[2] == 0.0 and not model.fluid.velocity.any()
+
+
+def test_the_grain_fluid_exchange_conserves_momentum():
+    rng = np.random.default_rng(3)
+    positions = np.column_stack([np.full(6, 2.0), [1.0, 2.5, 4.0, 5.5, 7.0, 8.5],
+                                 np.full(6, 2.0)])
+    model = column_model(positions, 2.5, 0.0, 4.0, 10.0, kernel_width=1.0, lid=3.0)
+    model.fluid.velocity[0] = 0.3 * np.arange(100) / 100.0
+    model.fluid.velocity[2] = 0.1 * np.sin(np.arange(100) / 10.0)
+    p = model.dem.particles
+    p.velocity[:] = rng.normal(size=(6, 3))
+    model.dem.initialise_accelerations()
+    cell = 16.0 * model.fluid.dy
+
+    def momenta() -> tuple[np.ndarray, np.ndarray]:
+        eps = 1.0 - model.coupling()[0]
+        fluid = cell * np.sum(eps * model.fluid.velocity, axis=1)
+        return fluid, np.sum(p.mass[:, None] * p.velocity, axis=0)
+
+    dt = 0.02
+    fluid_before, grains_before = momenta()
+    eps = 1.0 - model.coupling()[0]  # the column's inertia is the start-of-step ε
+    model.time_step(dt)
+    fluid_after = cell * np.sum(eps * model.fluid.velocity, axis=1)
+    grains_after = np.sum(p.mass[:, None] * p.velocity, axis=0)
+    walls = model.fluid.face_stress()
+    impulse = dt * 16.0 * (walls[:, -1] - walls[:, 0])
+    exchanged = dt * model.force.sum(axis=0)
+    for c in (0, 2):  # the column carries x and z momentum
+        scale = abs(impulse[c]) + abs(exchanged[c])
+        assert abs(fluid_after[c] - fluid_before[c] - (impulse[c] - exchanged[c])) < 1e-12 * scale
+        assert abs(grains_after[c] - grains_before[c] - exchanged[c]) < 1e-12 * scale
+        assert abs(exchanged[c]) > 1e-3 * scale  # the grains did exchange momentum
+
+
+def test_couette_flow_without_grains_is_linear():
+    column = FluidColumn(40, 0.1, 1.0, 1.0, (2.0, 0.0, 0.0))
+    for _ in range(100):  # backward Euler at Δt = L²/(16ν): each step shrinks the slowest mode
+        column.step(1.0, np.ones(40), np.zeros(40), np.zeros((40, 3)))  # by 1 + π²/16
+    np.testing.assert_allclose(column.velocity[0], 2.0 * column.y / column.height, rtol=0,
+                               atol=1e-12)
+    np.testing.assert_allclose(column.cell_stress()[0], 2.0 / column.height, rtol=1e-12)
+    assert not column.velocity[1:].any()
+
+
+class Interrupted(Exception):
+    """Stands for a killed process: raised by a callback after the first checkpoint."""
+
+
+@pytest.fixture(scope="module")
+def whole_run(tmp_path_factory) -> Path:
+    tmp = tmp_path_factory.mktemp("unresolved")
+    assert main(["run", str(tiny_config(tmp, "whole"))]) == 0
+    return tmp / "whole.h5"
+
+
+def test_resumed_run_equals_the_uninterrupted_one(whole_run, tmp_path, monkeypatch):
+    simulation = build_simulation(load_config(tiny_config(tmp_path, "cut")))
+
+    def interrupt(sim) -> None:
+        if sim.last_good_checkpoint is not None and sim.model.time > 0.3:
+            raise Interrupted
+
+    simulation.add_callback("interrupt", Schedule(every=1), interrupt)
+    with pytest.raises(Interrupted):
+        simulation.run()
+    checkpoint = simulation.last_good_checkpoint
+    assert simulation.model.time < 0.5  # stopped between the first and the second checkpoint
+
+    def no_second_initialisation(*args) -> None:
+        raise AssertionError("a resumed run repeated the initialisation")
+
+    monkeypatch.setattr(bedload.scenes.bedload_unresolved, "initialise_unresolved",
+                        no_second_initialisation)
+    assert main(["run", str(tiny_config(tmp_path, "cut")), "--resume", str(checkpoint)]) == 0
+    whole, cut = run_file_datasets(whole_run), run_file_datasets(tmp_path / "cut.h5")
+    assert sorted(whole) == sorted(cut)
+    assert len(whole["snapshots/t"]) == 7
+    for key in whole:
+        np.testing.assert_array_equal(cut[key], whole[key], err_msg=key)
+
+
+def test_bedload_upscale_reads_the_run_file(whole_run, tmp_path, capsys):
+    out = tmp_path / "profiles.h5"
+    assert main(["upscale", str(whole_run), "--hg", "1.0", "--window", "0", "0.6",
+                 "-o", str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    ds = open_profiles(out)
+    inner = (ds.y.values > 1.0) & (ds.y.values < 3.0)  # h_g from either wall
+    # φ from the grains and ε from the run file's planes are two readings of one bed
+    np.testing.assert_allclose(ds.phi.values[inner] + ds.eps_ibm.values[inner], 1.0, atol=1e-3)
+    assert np.all(np.isfinite(ds.u_f.values)) and ds.u_f.values[-1] > ds.u_f.values[0]
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("[unresolved]\nkernel_widht = 1.0",
+     "unknown key unresolved.kernel_widht (did you mean 'kernel_width'?)"),
+    ("[unresolved]\nkernel_width = 0.01", "unresolved.kernel_width = 0.01: allowed 0"),
+    ("[unresolved]\nrichardson_zaki = 1.0", "unresolved.richardson_zaki"),
+])
+def test_a_bad_key_is_one_line(write_config, capsys, setting, message):
+    path = write_config('[scene]\nkind = "bedload_unresolved"\n[run]\nt_end = 1.0\n'
+                        + setting + "\n")
+    assert main(["info", str(path)]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"bedload: error: {path}: ") and message in line, line
