@@ -43,3 +43,59 @@ def run_file_datasets(path: Path) -> dict[str, np.ndarray]:
     with h5py.File(path, "r") as f:
         f.visititems(keep)
     return out
+
+
+TINY_BEDLOAD = """
+[scene]
+kind = "bedload_couette"
+[run]
+t_end = 0.6
+output = "{output}"
+snapshot_interval = 0.1
+series_interval = 0.05
+checkpoint_interval = 0.25
+threads = 1
+[geometry]
+box = [3.0, 4.0, 3.0]
+fluid_thickness = 2.0
+[particles]
+count = 12
+[grid]
+cells_per_d = 4
+[init]
+couette_max_time = 1.0
+"""
+"""The demo's physics (Re_p = 1, θ = 0.67, r = 2.5) on a 3 × 4 × 3 d box at d/Δx = 4: the
+bedload scenes' end-to-end case (tests/test_bedload_scene.py, tests/test_bedload_unresolved.py)."""
+
+
+
+def tiny_config(tmp_path: Path, name: str, kind: str = "bedload_couette") -> Path:
+    """``TINY_BEDLOAD`` of scene ``kind`` writing ``<name>.h5``, as ``<name>.toml`` in ``tmp_path``."""
+    path = tmp_path / f"{name}.toml"
+    path.write_text(TINY_BEDLOAD.format(output=tmp_path / f"{name}.h5")
+                    .replace('"bedload_couette"', f'"{kind}"'))
+    return path
+
+
+class Interrupted(Exception):
+    """Stands for a killed process: raised by a callback after the first checkpoint."""
+
+
+def interrupted_run(config: Path) -> Path:
+    """Run ``config`` (``TINY_BEDLOAD``) until a step past t = 0.3 after its first checkpoint,
+    as a killed process would stop, and return that checkpoint."""
+    from bedload import build_simulation, load_config
+    from bedload.simulation import Schedule
+
+    simulation = build_simulation(load_config(config))
+
+    def interrupt(sim) -> None:
+        if sim.last_good_checkpoint is not None and sim.model.time > 0.3:
+            raise Interrupted
+
+    simulation.add_callback("interrupt", Schedule(every=1), interrupt)
+    with pytest.raises(Interrupted):
+        simulation.run()
+    assert simulation.model.time < 0.5  # stopped between the first and the second checkpoint
+    return simulation.last_good_checkpoint

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import run_file_datasets
+from conftest import interrupted_run, run_file_datasets, tiny_config
 
 import bedload.scenes.bedload_unresolved
 from bedload import build_simulation, load_config
@@ -20,39 +20,14 @@ from bedload.dem.contacts import ContactLaw
 from bedload.dem.particles import Particles
 from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
-from bedload.simulation import Schedule, Simulation
+from bedload.simulation import Simulation
 from bedload.unresolved.column import FluidColumn
 from bedload.unresolved.drag import PAPER_EXPONENT, DragLaw
 from bedload.unresolved.model import UnresolvedModel
 from bedload.upscaling import open_profiles
 
-TINY = """
-[scene]
-kind = "bedload_unresolved"
-[run]
-t_end = 0.6
-output = "{output}"
-snapshot_interval = 0.1
-series_interval = 0.05
-checkpoint_interval = 0.25
-threads = 1
-[geometry]
-box = [3.0, 4.0, 3.0]
-fluid_thickness = 2.0
-[particles]
-count = 12
-[init]
-couette_max_time = 1.0
-"""
-"""The demo's physics (Re_p = 1, θ = 0.67, r = 2.5) on a 3 × 4 × 3 d box (the resolved scene's
-tiny test case, tests/test_bedload_scene.py, with the kind switched)."""
-
-
-def tiny_config(tmp_path: Path, name: str) -> Path:
-    path = tmp_path / f"{name}.toml"
-    path.write_text(TINY.format(output=tmp_path / f"{name}.h5"))
-    return path
-
+KIND = "bedload_unresolved"
+"""The scene of ``tiny_config`` (conftest: the resolved scene's tiny end-to-end case)."""
 
 def column_model(positions: np.ndarray, density_ratio: float, gravity: float, area_side: float,
                  height: float, kernel_width: float, lid: float = 0.0,
@@ -133,36 +108,22 @@ def test_couette_flow_without_grains_is_linear():
     assert not column.velocity[1:].any()
 
 
-class Interrupted(Exception):
-    """Stands for a killed process: raised by a callback after the first checkpoint."""
-
-
 @pytest.fixture(scope="module")
 def whole_run(tmp_path_factory) -> Path:
     tmp = tmp_path_factory.mktemp("unresolved")
-    assert main(["run", str(tiny_config(tmp, "whole"))]) == 0
+    assert main(["run", str(tiny_config(tmp, "whole", KIND))]) == 0
     return tmp / "whole.h5"
 
 
 def test_resumed_run_equals_the_uninterrupted_one(whole_run, tmp_path, monkeypatch):
-    simulation = build_simulation(load_config(tiny_config(tmp_path, "cut")))
-
-    def interrupt(sim) -> None:
-        if sim.last_good_checkpoint is not None and sim.model.time > 0.3:
-            raise Interrupted
-
-    simulation.add_callback("interrupt", Schedule(every=1), interrupt)
-    with pytest.raises(Interrupted):
-        simulation.run()
-    checkpoint = simulation.last_good_checkpoint
-    assert simulation.model.time < 0.5  # stopped between the first and the second checkpoint
+    checkpoint = interrupted_run(tiny_config(tmp_path, "cut", KIND))
 
     def no_second_initialisation(*args) -> None:
         raise AssertionError("a resumed run repeated the initialisation")
 
     monkeypatch.setattr(bedload.scenes.bedload_unresolved, "initialise_unresolved",
                         no_second_initialisation)
-    assert main(["run", str(tiny_config(tmp_path, "cut")), "--resume", str(checkpoint)]) == 0
+    assert main(["run", str(tiny_config(tmp_path, "cut", KIND)), "--resume", str(checkpoint)]) == 0
     whole, cut = run_file_datasets(whole_run), run_file_datasets(tmp_path / "cut.h5")
     assert sorted(whole) == sorted(cut)
     assert len(whole["snapshots/t"]) == 7
@@ -177,8 +138,11 @@ def test_bedload_upscale_reads_the_run_file(whole_run, tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
     ds = open_profiles(out)
     inner = (ds.y.values > 1.0) & (ds.y.values < 3.0)  # h_g from either wall
-    # φ from the grains and ε from the run file's planes are two readings of one bed
-    np.testing.assert_allclose(ds.phi.values[inner] + ds.eps_ibm.values[inner], 1.0, atol=1e-3)
+    # φ from the grains and ε from the run file's planes are two readings of one bed; the planes
+    # hold cell means, which the upscaling's kernel takes as uniform over each cell: a
+    # difference of order (Δy/h_g)²/12 ≈ 1e-3 of φ's variation over h_g (0.15 % of a single
+    # sphere's φ at Δy = d/10, h_g = d), hence 3e-3
+    np.testing.assert_allclose(ds.phi.values[inner] + ds.eps_ibm.values[inner], 1.0, atol=3e-3)
     assert np.all(np.isfinite(ds.u_f.values)) and ds.u_f.values[-1] > ds.u_f.values[0]
 
 
@@ -194,3 +158,14 @@ def test_a_bad_key_is_one_line(write_config, capsys, setting, message):
     assert main(["info", str(path)]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith(f"bedload: error: {path}: ") and message in line, line
+
+
+def test_the_bed_is_the_resolved_scenes(tmp_path):
+    """The same config and seed give the resolved scene's rough wall and loose bed, so both
+    rungs settle the same bed (``settle_dry`` is the same DEM run)."""
+    unresolved = build_simulation(load_config(tiny_config(tmp_path, "rung1", KIND))).model.dem
+    resolved = build_simulation(load_config(tiny_config(tmp_path, "resolved"))).model.dem
+    for name in ("position", "radius", "mass", "kind"):
+        np.testing.assert_array_equal(getattr(unresolved.particles, name),
+                                      getattr(resolved.particles, name), err_msg=name)
+    np.testing.assert_array_equal(unresolved.gravity, resolved.gravity)

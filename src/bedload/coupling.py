@@ -441,18 +441,7 @@ class CoupledModel:
 
     def snapshot_layout(self) -> tuple[dict[str, Any], dict[str, Any]]:
         """(per-snapshot datasets, ragged contact columns) of the run file (docs/hdf5.md)."""
-        n, ny = self.dem.particles.n, self.fluid.grid.cells[1]
-        vec = ((n, 3), "f8")
-        snapshots = {
-            "particles/position": vec, "particles/velocity": vec, "particles/omega": vec,
-            "particles/force_hydro": vec, "particles/torque_hydro": vec,
-            "particles/stresslet": ((n, 3, 3), "f8"), "particles/contact_moment": ((n, 3, 3), "f8"),
-            "planes/eps": ((ny,), "f8"), "planes/eps_u": ((ny, 3), "f8"),
-            "planes/eps_uu": ((ny, 3, 3), "f8"), "planes/eps_p": ((ny,), "f8"),
-            "planes/eps_tau": ((ny, 3, 3), "f8"),
-        }
-        ragged = {"contacts": {"pairs": ((2,), "i8"), "force": ((3,), "f8"), "branch": ((3,), "f8")}}
-        return snapshots, ragged
+        return grain_and_plane_layout(self.dem.particles.n, self.fluid.grid.cells[1])
 
     def static(self) -> dict[str, np.ndarray]:
         p, grid = self.dem.particles, self.fluid.grid
@@ -574,6 +563,23 @@ class VirtualMass:
         else:
             self.velocity_change = np.array(state["velocity_change"], dtype=np.float64)
             self.omega_change = np.array(state["omega_change"], dtype=np.float64)
+
+
+def grain_and_plane_layout(grains: int, planes: int) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(per-snapshot datasets, ragged contact columns) of a run file of ``grains`` grains in a
+    fluid of ``planes`` x–z planes: what ``bedload upscale`` reads (docs/hdf5.md)."""
+    n, ny = grains, planes
+    vec = ((n, 3), "f8")
+    snapshots = {
+        "particles/position": vec, "particles/velocity": vec, "particles/omega": vec,
+        "particles/force_hydro": vec, "particles/torque_hydro": vec,
+        "particles/stresslet": ((n, 3, 3), "f8"), "particles/contact_moment": ((n, 3, 3), "f8"),
+        "planes/eps": ((ny,), "f8"), "planes/eps_u": ((ny, 3), "f8"),
+        "planes/eps_uu": ((ny, 3, 3), "f8"), "planes/eps_p": ((ny,), "f8"),
+        "planes/eps_tau": ((ny, 3, 3), "f8"),
+    }
+    ragged = {"contacts": {"pairs": ((2,), "i8"), "force": ((3,), "f8"), "branch": ((3,), "f8")}}
+    return snapshots, ragged
 
 
 def reduced_gravity(gravity: tuple[float, float, float], density_ratio: float) -> tuple[float, ...]:

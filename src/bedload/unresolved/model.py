@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from bedload.coupling import CouplingParameters
+from bedload.coupling import CouplingParameters, grain_and_plane_layout
 from bedload.dem.particles import FREE
 from bedload.dem.system import DemSystem
 from bedload.unresolved.column import FluidColumn
@@ -66,17 +66,21 @@ class UnresolvedModel:
         """True while every grain is held fixed (the fixed-bed phase of the initialisation):
         the DEM then only advances its clock."""
         self.last_dt = math.nan
+        self._placed: tuple[np.ndarray, np.ndarray] | None = None  # ``coupling`` until grains move
         self.time = fluid.time
         self.iteration = fluid.iteration
 
     # ------------------------------------------------------------------ the time loop
     def coupling(self) -> tuple[np.ndarray, np.ndarray]:
-        """(φ on the cells, drag coefficient c_p of every grain) at the grains' positions now."""
-        p = self.dem.particles
-        self.projection.update(p.position[:, 1])
-        phi = self.projection.solid_fraction()
-        phi_p = self.projection.gather(phi[:, None])[:, 0]
-        return phi, self.drag.coefficients(p.diameter, phi_p)
+        """(φ on the cells, drag coefficient c_p of every grain) at the grains' positions now,
+        the projection placed there; kept until a step or ``load_state`` moves the grains."""
+        if self._placed is None:
+            p = self.dem.particles
+            self.projection.update(p.position[:, 1])
+            phi = self.projection.solid_fraction()
+            phi_p = self.projection.gather(phi[:, None])[:, 0]
+            self._placed = phi, self.drag.coefficients(p.diameter, phi_p)
+        return self._placed
 
     def time_step(self, dt: float) -> None:
         p = self.dem.particles
@@ -89,6 +93,7 @@ class UnresolvedModel:
             self.dem.time = self.dem.time + dt
         else:
             self.dem.advance(dt, self.force)
+            self._placed = None
         self.last_dt = dt
         self.time, self.iteration = self.fluid.time, self.fluid.iteration
 
@@ -134,6 +139,7 @@ class UnresolvedModel:
         self.dem.load_state(state["dem"])
         self.force[...] = np.asarray(state["force"], dtype=np.float64)
         self.last_dt = float(state["last_dt"])
+        self._placed = None
         self.time, self.iteration = self.fluid.time, self.fluid.iteration
 
     def diagnostics(self) -> dict[str, float]:
@@ -156,19 +162,8 @@ class UnresolvedModel:
     # ------------------------------------------------------------------ run files
     def snapshot_layout(self) -> tuple[dict[str, Any], dict[str, Any]]:
         """(per-snapshot datasets, ragged contact columns): the resolved model's layout
-        (``bedload.coupling.CoupledModel.snapshot_layout``, docs/hdf5.md)."""
-        n, ny = self.dem.particles.n, self.fluid.cells
-        vec = ((n, 3), "f8")
-        snapshots = {
-            "particles/position": vec, "particles/velocity": vec, "particles/omega": vec,
-            "particles/force_hydro": vec, "particles/torque_hydro": vec,
-            "particles/stresslet": ((n, 3, 3), "f8"), "particles/contact_moment": ((n, 3, 3), "f8"),
-            "planes/eps": ((ny,), "f8"), "planes/eps_u": ((ny, 3), "f8"),
-            "planes/eps_uu": ((ny, 3, 3), "f8"), "planes/eps_p": ((ny,), "f8"),
-            "planes/eps_tau": ((ny, 3, 3), "f8"),
-        }
-        ragged = {"contacts": {"pairs": ((2,), "i8"), "force": ((3,), "f8"), "branch": ((3,), "f8")}}
-        return snapshots, ragged
+        (``bedload.coupling.grain_and_plane_layout``, docs/hdf5.md)."""
+        return grain_and_plane_layout(self.dem.particles.n, self.fluid.cells)
 
     def static(self) -> dict[str, np.ndarray]:
         p = self.dem.particles
@@ -190,7 +185,7 @@ class UnresolvedModel:
         (eq. 45) is then the column's σ (docs/unresolved.md)."""
         p, fluid = self.dem.particles, self.fluid
         moment, contacts = self.dem.contact_moment()
-        self.projection.update(p.position[:, 1])
+        self.coupling()  # places the projection at the grains
         eps = 1.0 - self.projection.solid_fraction(smooth=False)
         u, tau = fluid.velocity.T, fluid.cell_stress().T
         grain_stress = _stress_tensor(self.hydrostatic_pressure(p.position[:, 1]),
