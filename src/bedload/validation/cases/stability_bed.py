@@ -50,11 +50,16 @@ SCHEMES: dict[str, dict[str, Any]] = {
     "subloop projection, 3": {"forcing_subloops": BEDLOAD_SCHEME.forcing_subloops,
                               "subloop_projection": BEDLOAD_SCHEME.subloop_projection,
                               "virtual_mass": BEDLOAD_SCHEME.virtual_mass},
+    "subloop projection, 3, markers once per step": {
+        "forcing_subloops": BEDLOAD_SCHEME.forcing_subloops,
+        "subloop_projection": BEDLOAD_SCHEME.subloop_projection,
+        "virtual_mass": BEDLOAD_SCHEME.virtual_mass, "markers_every_substep": False},
     "converged": {"forcing": "converged", "forcing_subloops": 1, "subloop_projection": False,
                   "virtual_mass": 0.0},
 }
 """The schemes compared; "subloop projection, 3" is the bedload scene's (``BEDLOAD_SCHEME``),
-"converged" the forcing of docs/ibm.md "The converged forcing" (one increment per substep)."""
+its "markers once per step" form the faster option of ``[ibm] markers_every_substep = false``
+(decision 34), "converged" the forcing of docs/ibm.md "The converged forcing"."""
 TIME_STEPS = (0.01, 0.005, 0.0025)
 QUICK = (("subloop projection, 3", 0.005), ("subloop projection, 3", 0.0025))
 SOURCE = ("criterion: healthy and the kicked layer's alternating response decays over "
