@@ -45,6 +45,13 @@ is wall_hist (N, nw, 6) and wall_state (N, nw).
 
 Periodic x (Lx > 0) and z (Lz > 0) use the minimum image (the box must be at least twice the
 list cut-off, checked by the caller); y is never periodic.
+
+Arguments. The kernels take the arrays above under these names, plus ``lx``, ``lz`` (the
+periods), ``skin``, the contact law ``kn_per_mass``, ``cn_per_mass``, ``kt_ratio``, ``mu``
+(``contacts.ContactLaw``) and ``dt``; ``mass`` and ``inertia`` are the integration mass and
+inertia (the grains' own plus any virtual mass). Python calls them by keyword
+(``system.DemSystem``, ``neighbours``), so two swapped arrays cannot pass silently; so do the
+calls between kernels here.
 """
 
 from __future__ import annotations
@@ -93,7 +100,8 @@ def _min_image(d: float, length: float) -> float:
 
 @njit(cache=True)
 def predict(pos, vel, acc, jrk, omg, omg1, omg2, kind, dt):
-    """Gear predictor: Taylor (Pascal-matrix) extrapolation of the stored history by dt."""
+    """Gear predictor: Taylor (Pascal-matrix) extrapolation of the stored history by dt
+    (pos ... omg2 updated in place; only FREE grains, and PRESCRIBED ones' positions)."""
     h2 = 0.5 * dt * dt
     h3 = dt * dt * dt / 6.0
     for i in range(pos.shape[0]):
@@ -115,6 +123,8 @@ def correct(pos, vel, acc, jrk, omg, omg1, omg2, force, torque, mass, inertia, k
 
     x += c0 dt^2/2 da, v += c1 dt/2 da, a += da (c2 = 1), j += 3 c3/dt da;
     w += r0 dt dw, w' += dw (r1 = 1), w'' += 2 r2/dt dw, with dw = T/I - w'_pred.
+    pos ... omg2 updated in place from ``force``, ``torque`` (of the predicted state), ``mass``,
+    ``inertia``; only FREE grains.
     """
     h2 = 0.5 * dt * dt
     for i in range(pos.shape[0]):
@@ -303,6 +313,8 @@ def contact_forces(pos, vel, omg, radius, mass, inertia, kind, force, torque, ex
     -damping I w; at 0 the branch is skipped and the forces are those of eqs. (4)-(5) exactly.
     Advances every contact's spring history by dt (dt = 0 evaluates without advancing).
     An OPEN pair that does not overlap is skipped at once: its history is already zero.
+    Reads the grains (pos, vel, omg, radius, mass, inertia, kind), ext_force, ext_torque and
+    ``gravity`` (3,); writes force, torque; advances nb_hist, nb_state, wall_hist, wall_state.
     """
     n = pos.shape[0]
     for i in range(n):
@@ -366,7 +378,8 @@ def contact_forces(pos, vel, omg, radius, mass, inertia, kind, force, torque, ex
 
 @njit(cache=True)
 def pair_mass(i, j, mass, kind):
-    """m* = m_i m_j / (m_i + m_j), or the free grain's mass against a fixed/prescribed one."""
+    """m* = m_i m_j / (m_i + m_j) of grains ``i``, ``j``, or the free grain's mass against a
+    fixed/prescribed one."""
     if kind[i] == FREE and kind[j] == FREE:
         return mass[i] * mass[j] / (mass[i] + mass[j])
     if kind[i] == FREE:
@@ -413,6 +426,8 @@ def build_neighbour_list(pos, radius, mass, kind, ref_pos, nb_i, nb_j, nb_mstar,
     Periodic coordinates are wrapped into [0, L) first. Cells are at least 2 R_max + skin
     wide, so every pair with surface gap < skin lies in the same or an adjacent cell.
     Returns STATUS_LIST_FULL (list unchanged) if the pairs do not fit in the arrays.
+    Reads pos (wrapped in place), radius, mass, kind; writes the list nb_i ... nb_count and
+    ref_pos.
     """
     n = pos.shape[0]
     for i in range(n):
@@ -551,21 +566,30 @@ def advance(pos, vel, acc, jrk, omg, omg1, omg2, radius, mass, inertia, kind,
     STATUS_LIST_FULL means the pairs no longer fit in the list arrays: the step that found it
     has been predicted but not corrected; grow the arrays and call again with
     ``predicted=True`` so that its prediction is not repeated.
+    Takes every array of the layout (module docstring) and updates the state, the list and the
+    wall histories in place; ``nsteps`` the steps to take.
     """
     for s in range(nsteps):
         if not (predicted and s == 0):
-            predict(pos, vel, acc, jrk, omg, omg1, omg2, kind, dt)
+            predict(pos=pos, vel=vel, acc=acc, jrk=jrk, omg=omg, omg1=omg1, omg2=omg2, kind=kind,
+                    dt=dt)
         if _needs_rebuild(pos, ref_pos, kind, skin):
-            status = build_neighbour_list(pos, radius, mass, kind, ref_pos, nb_i, nb_j, nb_mstar,
-                                          nb_hist, nb_state, nb_count, lx, lz, skin)
+            status = build_neighbour_list(pos=pos, radius=radius, mass=mass, kind=kind,
+                                          ref_pos=ref_pos, nb_i=nb_i, nb_j=nb_j, nb_mstar=nb_mstar,
+                                          nb_hist=nb_hist, nb_state=nb_state, nb_count=nb_count,
+                                          lx=lx, lz=lz, skin=skin)
             if status != STATUS_OK:
                 return s, status
             counters[1] += 1
-        contact_forces(pos, vel, omg, radius, mass, inertia, kind, force, torque, ext_force,
-                       ext_torque, gravity, nb_i, nb_j, nb_mstar, nb_hist, nb_state, nb_count,
-                       wall_y, wall_dir, wall_vel, wall_hist, wall_state, lx, lz,
-                       kn_per_mass, cn_per_mass, kt_ratio, mu, damping, dt)
-        correct(pos, vel, acc, jrk, omg, omg1, omg2, force, torque, mass, inertia, kind, dt)
+        contact_forces(pos=pos, vel=vel, omg=omg, radius=radius, mass=mass, inertia=inertia,
+                       kind=kind, force=force, torque=torque, ext_force=ext_force,
+                       ext_torque=ext_torque, gravity=gravity, nb_i=nb_i, nb_j=nb_j,
+                       nb_mstar=nb_mstar, nb_hist=nb_hist, nb_state=nb_state, nb_count=nb_count,
+                       wall_y=wall_y, wall_dir=wall_dir, wall_vel=wall_vel, wall_hist=wall_hist,
+                       wall_state=wall_state, lx=lx, lz=lz, kn_per_mass=kn_per_mass,
+                       cn_per_mass=cn_per_mass, kt_ratio=kt_ratio, mu=mu, damping=damping, dt=dt)
+        correct(pos=pos, vel=vel, acc=acc, jrk=jrk, omg=omg, omg1=omg1, omg2=omg2, force=force,
+                torque=torque, mass=mass, inertia=inertia, kind=kind, dt=dt)
         clock[0] += dt
         counters[0] += 1
     return nsteps, STATUS_OK
@@ -584,6 +608,8 @@ def contact_moments(pos, vel, omg, radius, mass, kind, nb_i, nb_j, nb_mstar, nb_
     Also fills the contact list and returns its length: ``pairs`` (i, j), j = -1 - w for wall
     w; ``pair_force``: force on i; ``pair_branch``: x_j - x_i (minimum image), for a wall the
     vector from the centre to the contact point. Nothing is advanced (dt = 0).
+    Reads the grains, the list and the wall histories; ``moment`` (N, 3, 3) is overwritten,
+    ``pairs``, ``pair_force``, ``pair_branch`` (rows of at least the contact count) filled.
     """
     moment[:] = 0.0
     m = 0

@@ -55,9 +55,10 @@ class NeighbourList:
     def build(self, pos: np.ndarray, radius: np.ndarray, mass: np.ndarray, kind: np.ndarray,
               lx: float, lz: float) -> None:
         """Rebuild now (wraps periodic coordinates into the box)."""
-        while build_neighbour_list(pos, radius, mass, kind, self.ref_pos, self.i, self.j,
-                                   self.mstar, self.hist, self.state, self.count, lx, lz,
-                                   self.skin) != STATUS_OK:
+        while build_neighbour_list(pos=pos, radius=radius, mass=mass, kind=kind,
+                                   ref_pos=self.ref_pos, nb_i=self.i, nb_j=self.j,
+                                   nb_mstar=self.mstar, nb_hist=self.hist, nb_state=self.state,
+                                   nb_count=self.count, lx=lx, lz=lz, skin=self.skin) != STATUS_OK:
             self.grow()
 
     def state_dict(self) -> dict[str, np.ndarray]:

@@ -144,14 +144,26 @@ class DemSystem:
         p.kind[:] = kind
         self.initialise_accelerations()
 
+    def _contact_arguments(self) -> dict[str, Any]:
+        """The keyword arguments every contact kernel takes (``_kernels`` layout): the grains'
+        state, the neighbour list, the walls, the periods and the contact law. Built per call:
+        ``load_state`` and ``set_virtual_mass`` replace some of these arrays."""
+        p, nb, law = self.particles, self.neighbours, self.law
+        return dict(
+            pos=p.position, vel=p.velocity, omg=p.omega, radius=p.radius,
+            mass=self.integration_mass, kind=p.kind, nb_i=nb.i, nb_j=nb.j, nb_mstar=nb.mstar,
+            nb_hist=nb.hist, nb_state=nb.state, nb_count=nb.count, wall_y=self.wall_y,
+            wall_dir=self.wall_dir, wall_vel=self.wall_vel, wall_hist=self.wall_hist,
+            wall_state=self.wall_state, lx=self.period_x, lz=self.period_z,
+            kn_per_mass=law.kn_per_mass, cn_per_mass=law.cn_per_mass, kt_ratio=law.kt_ratio,
+            mu=law.friction,
+        )
+
     def _forces(self, dt: float, ext_force: np.ndarray, ext_torque: np.ndarray) -> None:
-        p, nb = self.particles, self.neighbours
         K.contact_forces(
-            p.position, p.velocity, p.omega, p.radius, self.integration_mass,
-            self.integration_inertia, p.kind, self.force, self.torque, ext_force, ext_torque,
-            self.gravity, nb.i, nb.j, nb.mstar, nb.hist, nb.state, nb.count, self.wall_y, self.wall_dir, self.wall_vel, self.wall_hist,
-            self.wall_state, self.period_x, self.period_z, self.law.kn_per_mass,
-            self.law.cn_per_mass, self.law.kt_ratio, self.law.friction, self.damping, dt,
+            **self._contact_arguments(), inertia=self.integration_inertia, force=self.force,
+            torque=self.torque, ext_force=ext_force, ext_torque=ext_torque, gravity=self.gravity,
+            damping=self.damping, dt=dt,
         )
 
     def _set_external(self, force: np.ndarray | None, torque: np.ndarray | None) -> None:
@@ -189,15 +201,12 @@ class DemSystem:
         remaining = int(nsteps)
         while remaining > 0:
             done, status = K.advance(
-                p.position, p.velocity, p.acceleration, p.jerk, p.omega, p.omega_dot,
-                p.omega_ddot, p.radius, self.integration_mass, self.integration_inertia, p.kind,
-                self.force, self.torque, external_force, self.external_torque, self.gravity,
-                nb.i, nb.j, nb.mstar, nb.hist, nb.state, nb.count, nb.ref_pos,
-                self.wall_y, self.wall_dir, self.wall_vel, self.wall_hist, self.wall_state,
-                self.period_x, self.period_z, nb.skin, self.law.kn_per_mass,
-                self.law.cn_per_mass, self.law.kt_ratio, self.law.friction, self.damping, dt,
-                remaining,
-                predicted, self._clock, self.counters,
+                **self._contact_arguments(), acc=p.acceleration, jrk=p.jerk, omg1=p.omega_dot,
+                omg2=p.omega_ddot, inertia=self.integration_inertia, force=self.force,
+                torque=self.torque, ext_force=external_force, ext_torque=self.external_torque,
+                gravity=self.gravity, ref_pos=nb.ref_pos, skin=nb.skin, damping=self.damping,
+                dt=dt, nsteps=remaining, predicted=predicted, clock=self._clock,
+                counters=self.counters,
             )
             remaining -= done
             predicted = status == K.STATUS_LIST_FULL
@@ -241,12 +250,8 @@ class DemSystem:
         force = np.zeros((cap, 3))
         branch = np.zeros((cap, 3))
         m = K.contact_moments(
-            p.position, p.velocity, p.omega, p.radius, self.integration_mass, p.kind, nb.i,
-            nb.j, nb.mstar,
-            nb.hist, nb.state, nb.count, self.wall_y, self.wall_dir, self.wall_vel,
-            self.wall_hist, self.wall_state,
-            self.period_x, self.period_z, self.law.kn_per_mass, self.law.cn_per_mass,
-            self.law.kt_ratio, self.law.friction, moment, pairs, force, branch,
+            **self._contact_arguments(), moment=moment, pairs=pairs, pair_force=force,
+            pair_branch=branch,
         )
         return moment, {"pairs": pairs[:m], "force": force[:m], "branch": branch[:m]}
 

@@ -23,6 +23,11 @@ Stencils (one axis shown; ``e_a`` is the unit index step along axis ``a``, ``P``
     divergence at cell centre      D(P) = Σ_c [u_c(P + e_c) − u_c(P)] / Δx
     gradient at the u_c face       G_c p(P) = [p(P) − p(P − e_c)] / Δx
 
+Arguments. The kernels with many arrays are called from Python by keyword (``model``,
+``stepper``, ``operators``, ``direct``), so two swapped arrays cannot pass silently. ``u, v, w``
+are always the full velocity arrays (ghosts included) on the x, y, z faces; ``cells`` (3,) the
+cell counts; every other 3-D array is named with its location in the kernel's docstring.
+
 No ``fastmath`` (NaN checks and bit-exact restarts); ``prange`` only over the outer index and
 never for reduction variables (``max_abs`` keeps one maximum per slab and combines them
 serially), so results do not depend on the thread count.
@@ -70,6 +75,13 @@ def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_d
     ``adt_dx = α_kΔt/Δx``; ``adt_force[c] = α_kΔt f_c`` (uniform body force).
     Runs over every cell index 1..n per axis; at a wall this includes the wall face of the
     normal component, whose value is meaningless and reset to 0 by the ghost filling.
+
+    u, v, w      the velocity u^{k−1} on the x, y, z faces, ghosts filled
+    p            the pressure p^{k−1} at the cell centres, ghosts filled
+    h_old, h     (u, v, w)-face arrays: H of the previous substep (read), of this one (written)
+    out, pred    (u, v, w)-face arrays written over the cells: the right-hand side, the predictor
+    cells (3,); q, nu_dx2 (3,), dt_gamma = Δtγ_k, dt_zeta = Δtζ_k, adt_dx, adt_force (3,), cn (3,)
+    with_pred    also write ``pred``
     """
     hu, hv, hw = h
     ou, ov, ow = out
@@ -133,7 +145,11 @@ def project_velocity(u, v, w, p, phi, cells, coef, modes, lower, upper):  # prag
     below, never its ghosts, so the slabs do not race. The x layers need other slabs: φ's
     before the loop, the results' after it (``_fill_x_layers``). Each ghost gets the same
     expression of the same values as with the separate passes (x, then y, then z): the same
-    bits."""
+    bits.
+
+    u, v, w: the velocity on the x, y, z faces; p, phi: at the cell centres (3-D, ghosts
+    included, all updated in place); cells (3,); coef = α_kΔt/Δx.
+    """
     _fill_x_layers(phi, cells, modes[3], lower[3], upper[3])
     for i in prange(1, cells[0] + 1):
         _fill_slab(phi, i, cells, modes[3], lower[3], upper[3])
@@ -153,7 +169,8 @@ def project_velocity(u, v, w, p, phi, cells, coef, modes, lower, upper):  # prag
 @njit(cache=True, parallel=True)
 def subtract_gradient(u, v, w, phi, cells, coef):  # pragma: no cover - numba
     """``project_velocity``'s correction without the pressure update and the ghosts (a
-    right-hand side's pressure term; ``phi`` with ghosts filled)."""
+    right-hand side's pressure term): u, v, w on the x, y, z faces (or the right-hand side
+    there) lose coef · G φ over the cells; ``phi`` at the cell centres, ghosts filled."""
     for i in prange(1, cells[0] + 1):
         for j in range(1, cells[1] + 1):
             for k in range(1, cells[2] + 1):
@@ -163,7 +180,11 @@ def subtract_gradient(u, v, w, phi, cells, coef):  # pragma: no cover - numba
 @njit(cache=True, parallel=True)
 def add_laplacian(r, uc, lo, hi, coef, out):  # pragma: no cover - numba
     """``out = r + Σ_a coef[a] δ²_a uc`` over the unknowns (the explicit predictor: the
-    right-hand side plus the explicit half of Crank–Nicolson once more). ``out`` may be ``r``."""
+    right-hand side plus the explicit half of Crank–Nicolson once more). ``out`` may be ``r``.
+
+    r, uc, out: one velocity component's arrays (its faces, ghosts included; ``uc`` with ghosts
+    filled); lo, hi (3,): its unknowns ``[lo, hi)`` (``Grid.interior``); coef (3,) per axis.
+    """
     c0, c1, c2 = coef[0], coef[1], coef[2]
     for i in prange(lo[0], hi[0]):
         for j in range(lo[1], hi[1]):
@@ -189,7 +210,11 @@ def divergence(u, v, w, scale, out, top):  # pragma: no cover - numba
     The upper face of the last cell along axis a is read at index ``top[a]``: 1 on a periodic
     axis (the value its ghost copy would hold, so that ghost need not be filled), n + 1 (the
     wall face, which must be 0) on a walled one. No other ghost is read; the last z cell is
-    its own statement so that the k loop stays branch-free."""
+    its own statement so that the k loop stays branch-free.
+
+    u, v, w: on the x, y, z faces (ghosts included; the wall faces filled); ``out``: at the cell
+    centres, compact (no ghosts); ``top`` (3,) int.
+    """
     nx, ny, nz = out.shape
     for i in prange(1, nx + 1):
         i_up = i + 1 if i < nx else top[0]
@@ -210,6 +235,9 @@ def tridiagonal_factor(lam0, lam2, s, c, n_rows, end_lo, end_hi, pin_singular, c
     excluded). With ``pin_singular`` a singular mode (s = 0, λ = 0, Neumann both ends) gets
     x = 0 on its first row, which fixes the free constant of a compatible system.
     Fills ``cp`` (modified super-diagonal) and ``inv_den`` (1/pivot), shape (n0, n_rows, n2).
+
+    lam0 (n0,), lam2 (n2,): the eigenvalues of the transformed x and z axes (one zero each in
+    physical space); s, c the operator's coefficients; n_rows the unknowns along y.
     """
     off = -c
     for i in prange(lam0.shape[0]):
@@ -247,6 +275,10 @@ def tridiagonal_solve(r, force, force_coef, x, cp, inv_den, off, lo, hi, per_mod
     ``x_j −= cp_j x_{j+1}``; k is innermost, so both sweeps vectorise over the modes. In
     physical space each row's pivot and ``cp`` are read once per row, outside the k loop
     (with an index that varies with k the loop does not vectorise).
+
+    r, force, x: 3-D arrays of one component's layout (its faces, ghosts included, in physical
+    space; the compact spectra in spectral space), solved over the box lo, hi (3,); cp, inv_den
+    from ``tridiagonal_factor``; off = −c.
     """
     j0, j1 = lo[1], hi[1]
     for i in prange(lo[0], hi[0]):

@@ -76,7 +76,8 @@ class TridiagonalY:
             shape = (len(self.lam0), self.rows, len(self.lam2))
             cp, inv = np.empty(shape), np.empty(shape)
             K.tridiagonal_factor(
-                self.lam0, self.lam2, s, c, self.rows, self.end, self.end, self.pin and s == 0.0, cp, inv
+                lam0=self.lam0, lam2=self.lam2, s=s, c=c, n_rows=self.rows, end_lo=self.end,
+                end_hi=self.end, pin_singular=self.pin and s == 0.0, cp=cp, inv_den=inv,
             )
             self._cache[key] = (cp, inv)
         return self._cache[key]
@@ -92,8 +93,9 @@ class TridiagonalY:
         cp, inv = self.factors(float(s), float(c))
         if force is None:
             force, force_coef, clear_force = r, 0.0, False
-        K.tridiagonal_solve(r, force, float(force_coef), x, cp, inv, -float(c), lo, hi, self.per_mode,
-                            float(b_lo), float(b_hi), bool(clear_force))
+        K.tridiagonal_solve(r=r, force=force, force_coef=float(force_coef), x=x, cp=cp, inv_den=inv,
+                            off=-float(c), lo=lo, hi=hi, per_mode=self.per_mode, b_lo=float(b_lo),
+                            b_hi=float(b_hi), clear_force=bool(clear_force))
 
 
 class TransformSolver:

@@ -147,9 +147,10 @@ class FluidModel:
             extra = self.body_force_hook(self, self._substep_start + 0.5 * sub_dt)
         h_old = self._h_old if k > 0 else self._h  # ζ_1 = 0: any finite array will do
         K.explicit_terms(
-            u[0], u[1], u[2], tuple(h_old), self.pressure, self._cells, 0.25 / g.dx, self._nu_explicit,
-            dt * GAMMA[k], dt * ZETA[k], sub_dt / g.dx, sub_dt * self._body_force, cn,
-            tuple(self._h), tuple(self._rhs), tuple(self._predictor), with_predictor,
+            u=u[0], v=u[1], w=u[2], h_old=tuple(h_old), p=self.pressure, cells=self._cells,
+            q=0.25 / g.dx, nu_dx2=self._nu_explicit, dt_gamma=dt * GAMMA[k], dt_zeta=dt * ZETA[k],
+            adt_dx=sub_dt / g.dx, adt_force=sub_dt * self._body_force, cn=cn, h=tuple(self._h),
+            out=tuple(self._rhs), pred=tuple(self._predictor), with_pred=with_predictor,
         )
         if extra is not None:
             for c in range(3):
@@ -165,7 +166,7 @@ class FluidModel:
         out = self._predictor
         for c in range(3):
             lo, hi = self._bounds[c]
-            K.add_laplacian(rhs[c], self.velocity[c], lo, hi, cn, out[c])
+            K.add_laplacian(r=rhs[c], uc=self.velocity[c], lo=lo, hi=hi, coef=cn, out=out[c])
         ops.fill_velocity_ghosts(self.grid, out)
         return list(out)
 
@@ -208,7 +209,8 @@ class FluidModel:
         sub_dt = ALPHA[k] * dt
         phi = self.solve_pressure(u_star, k, dt)
         self._projection.correct(u_star, self.pressure, phi, sub_dt)  # ghosts filled too
-        K.subtract_gradient(rhs[0], rhs[1], rhs[2], phi, self._cells, sub_dt / self.grid.dx)
+        K.subtract_gradient(u=rhs[0], v=rhs[1], w=rhs[2], phi=phi, cells=self._cells,
+                            coef=sub_dt / self.grid.dx)
 
     def set_mass_source_cells(self, cells: np.ndarray | None) -> None:
         """Cells (``grid.cells`` shape, bool) the projections leave with the divergence u* has

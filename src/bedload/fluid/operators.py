@@ -76,7 +76,8 @@ def divergence(grid: Grid, velocity: list[np.ndarray], scale: float = 1.0) -> np
     """``scale · ∇_h·u`` at every cell centre, as a compact ``cells``-shaped array (the wall
     faces of ``velocity`` must be filled: ``fill_wall_faces``)."""
     out = np.empty(grid.cells)
-    K.divergence(velocity[0], velocity[1], velocity[2], scale / grid.dx, out, divergence_top(grid))
+    K.divergence(u=velocity[0], v=velocity[1], w=velocity[2], scale=scale / grid.dx, out=out,
+                 top=divergence_top(grid))
     return out
 
 

@@ -225,7 +225,8 @@ class Projection:
         filled, ``operators.fill_wall_faces``)."""
         g = self.grid
         # −δ²φ = −Δx² D u*/(α_kΔt): the solver's (s − c δ²) form with s = 0, c = 1.
-        K.divergence(velocity[0], velocity[1], velocity[2], -g.dx / sub_dt, self._div, self._top)
+        K.divergence(u=velocity[0], v=velocity[1], w=velocity[2], scale=-g.dx / sub_dt,
+                     out=self._div, top=self._top)
         if self.mass_source_cells is not None and self.mass_source_cells.any():
             # those cells keep their divergence less its mean: the sum over the box stays zero,
             # as the periodic/walled Poisson problem needs
@@ -237,5 +238,7 @@ class Projection:
     def correct(self, velocity: list[np.ndarray], pressure: np.ndarray, phi: np.ndarray, sub_dt: float) -> None:
         """u −= α_kΔt G φ and p += φ; fills the ghosts of φ (first), u and p inside the kernel
         (the values of ``operators.fill_velocity_ghosts`` and ``fill_scalar_ghosts``)."""
-        K.project_velocity(velocity[0], velocity[1], velocity[2], pressure, phi, self._cells, sub_dt / self.grid.dx,
-                           *self._ghosts)
+        modes, lower, upper = self._ghosts
+        K.project_velocity(u=velocity[0], v=velocity[1], w=velocity[2], p=pressure, phi=phi,
+                           cells=self._cells, coef=sub_dt / self.grid.dx, modes=modes, lower=lower,
+                           upper=upper)

@@ -48,6 +48,21 @@ Solid-fraction profile (sinusoidal transition of thickness Δ_α around the sphe
                    α_p = ½ (1 − sin(π s / Δ_α))     |s| <  Δ_α/2
                    α_p = 0                         s >=  Δ_α/2
 
+Arguments. Called from Python by keyword (``boundary``, ``nodes``, ``lubrication``), so two swapped
+arrays cannot pass silently. The groups that recur:
+
+    centres (P, 3), radii (P,)        the particles (in the order of their markers)
+    h, offset (3,), n (3,), periodic  the node set: spacing, position offset (cells), node counts,
+                                      periodic flag per axis (``nodes.NodeSet``)
+    ghost (3,), shape (3,)            the ghost offset and the shape of the set's arrays
+    field, force (flat)               one array of the set (``shape``, ghosts included), flattened:
+                                      u on the x faces, v on the y faces, w on the z faces, or a
+                                      cell-centre quantity for the centre set
+    chunks (T + 1,)                   the particle range of each thread (``nodes.balanced_chunks``)
+    rows, row_entry, row_shell, row_range, row_shared, weight, shell, code, kind
+                                      the markers of the set (the chord layout above,
+                                      ``nodes.Markers``)
+
 No fastmath; every per-particle sum is taken by one thread in entry order, so results do not
 depend on the thread count (bit-for-bit restarts). The kernels whose loops must vectorise or
 lose no time on numba's division-by-zero test use ``error_model="numpy"`` (IEEE results, the
@@ -167,6 +182,9 @@ def marker_capacity(centres, radii, thickness, h, offset, n, periodic):
     A slot holds at most the nodes of the particle's bounding box, and at most the lattice points
     within the ball of radius R + Δ_α/2 grown by half a cell diagonal (in cell volumes); a chord
     has at least one entry, so the same slots serve the chords.
+
+    centres, radii, h, offset, n, periodic: the particles and the node set (module docstring);
+    ``thickness`` Δ_α.
     """
     P = centres.shape[0]
     out = np.zeros(P + 1, np.int64)
@@ -187,7 +205,11 @@ def overlap_images(centres, cut, box, periodic):
     own) whose centre lies closer than cut_p + cut_q: CSR ``start`` (P + 1), ``shift`` (Q, 3) =
     x_q + image − x_p, ``reach`` (Q,) = cut_q. Each pair q >= p is tested once and listed for
     both grains; O(P²) pairs (fine for the few hundred grains of a box; a cell list would be the
-    next step for thousands)."""
+    next step for thousands).
+
+    ``centres`` (P, 3); ``cut`` (P,) each grain's reach R + Δ_α/2 (+ margin); ``box`` (3,) the
+    period per axis and ``periodic`` (3,) which axes are periodic.
+    """
     P = centres.shape[0]
     count = np.zeros(P, np.int64)
     lo = np.zeros(3, np.int64)
@@ -379,6 +401,11 @@ def fill_markers(centres, radii, thickness, h, offset, n, periodic, shape, image
     within reach of one of the particle's ``overlap_images`` (plus ``OVERLAP_MARGIN``) is
     marked CANDIDATE, and its chord in ``row_shared``. ``chunks``: the particle range of each
     thread (``nodes.balanced_chunks``).
+
+    In: centres, radii, ``thickness`` Δ_α, the node set h, offset, n, periodic and the array
+    ``shape``; ``image_start``, ``image_shift``, ``image_reach`` (``overlap_images``); ``slot``
+    (P + 1) the slot offsets (``marker_capacity``); chunks. Out (filled): the markers rows,
+    row_entry, row_shell, row_range, row_shared, weight, shell, code, kind.
     """
     half_t = 0.5 * thickness
     pi_t = math.pi / thickness
@@ -527,6 +554,10 @@ def resolve_shared(centres, radii, h, offset, n, periodic, ghost, shape, rows, r
     interpolation factors (R/|r|, β_0, β_1, β_2) and neighbour offsets (zero where α_p = 1),
     ``share`` = α_p / Σ_q α_q and ``total`` = min(1, Σ_q α_q). ``row_shared`` ends up 1
     exactly for the chords holding SHARED entries.
+
+    In: centres, radii, the node set h, offset, n, periodic, ghost, shape and its markers
+    (rows, row_entry, row_shell, row_range, row_shared, weight, shell, code, kind; ``kind`` and
+    ``row_shared`` are updated); ``count`` (int32) and ``raw`` (float) flat arrays of ``shape``.
     """
     P = row_range.shape[0]
     candidates = 0
@@ -593,7 +624,7 @@ def resolve_shared(centres, radii, h, offset, n, periodic, ghost, shape, rows, r
 def force_shares(rows, row_entry, row_range, kind, share, out):
     """Per entry, the grain's share of its node's body force into ``out`` (indexed like
     ``weight``): 1 on SINGLE entries, the SHARED list's α_p/Σα (``share``, entry order) on
-    SHARED ones."""
+    SHARED ones. ``rows``, ``row_entry``, ``row_range``, ``kind``: the markers."""
     s = 0
     for p in range(row_range.shape[0]):
         for c in range(row_range[p, 0], row_range[p, 1]):
@@ -608,7 +639,7 @@ def force_shares(rows, row_entry, row_range, kind, share, out):
 
 @njit(cache=True)
 def particle_entries(rows, row_entry, row_range):
-    """Number of entries of each particle."""
+    """Number of entries of each particle (``rows``, ``row_entry``, ``row_range``: the markers)."""
     P = row_range.shape[0]
     out = np.zeros(P, np.int64)
     for p in range(P):
@@ -621,7 +652,9 @@ def particle_entries(rows, row_entry, row_range):
 @njit(cache=True)
 def expand_entries(centres, h, offset, ghost, shape, rows, row_entry, row_range, weight):
     """Every entry as flat arrays in entry order: wrapped ``idx`` (M, 3), ``node`` (flat),
-    ``part``, ``alpha`` (α_p), ``r`` (M, 3) (for inspection, tests and the solid fraction)."""
+    ``part``, ``alpha`` (α_p), ``r`` (M, 3) (for inspection, tests and the solid fraction).
+    In: centres, the node set's h, offset, ghost, shape and its markers rows, row_entry,
+    row_range, weight."""
     P = row_range.shape[0]
     M = 0
     for p in range(P):
@@ -650,7 +683,8 @@ def expand_entries(centres, h, offset, ghost, shape, rows, row_entry, row_range,
 
 @njit(cache=True)
 def add_fraction(node, alpha, out):
-    """Σ_p α_p at the listed nodes of the flat array ``out`` (serial: nodes may repeat)."""
+    """Σ_p α_p at the listed nodes of the flat array ``out`` (serial: nodes may repeat):
+    ``node`` the flat node and ``alpha`` the α_p of each entry (``expand_entries``)."""
     for m in range(node.shape[0]):
         out[node[m]] += alpha[m]
 
@@ -742,6 +776,16 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
     share-weighted (α_p/Σα) mean of the grains' targets, built in ``scratch`` (a zeroed flat
     array of the field's size, left zeroed), and f is shared among the grains in the same
     proportions.
+
+    field       the predictor ũ of velocity component ``component`` (0: u on the x faces, 1: v
+                on the y faces, 2: w on the z faces), flat, ghosts included; ``force`` likewise
+    centres, radii, h, offset, n, periodic, ghost, shape, chunks and the markers rows ... kind
+                of that component's node set (module docstring)
+    sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total
+                the shared list (``resolve_shared``, ``nodes.SharedEntries``)
+    velocity, omega (P, 3)   u_p and ω_p;  ``dt`` Δt_k;  ``weighted`` keep eq. (3)'s leading α
+    cell_volume h³;  scratch  a zeroed flat array of the field's size
+    sum_force (P, 3), sum_torque (P, 3), sum_moment (P, 3, 3)   added into
     """
     inv_dt = 1.0 / dt  # a product per entry instead of a division
     for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
@@ -827,6 +871,13 @@ def add_field_moments(field, component, centres, h, offset, ghost, shape, chunks
     moment[p, c, j] += Σ α_p u_c r_j h³ — applied to (u^k − u^{k−1})/Δt_k they give the rate of
     change of the fluid momentum inside the particle (eqs. 6–7, Kempe & Fröhlich 2012).
     In parallel over particles (each sums its own entries, SINGLE and SHARED, in entry order).
+
+    field      velocity component ``component`` (u on the x faces, v on the y faces, w on the
+               z faces; or a force on them), flat, ghosts included
+    centres, h, offset, ghost, shape, chunks, rows, row_entry, row_range: its node set and
+               markers (module docstring); ``weight`` the per-entry factor (α_p, or a force
+               share); cell_volume h³
+    integral (P, 3), angular (P, 3), moment (P, 3, 3): added into
     """
     for chunk in prange(chunks.shape[0] - 1):  # one per thread, about equal work
         for p in range(chunks[chunk], chunks[chunk + 1]):
@@ -872,6 +923,9 @@ def lubrication_forces(positions, velocities, radii, pairs, viscosity, roughness
     ``cutoff`` > 0 is an absolute δ_c; ``subtract`` (s = 1) removes the law's value at δ_c, the
     part a grid resolves above δ_c (docs/ibm.md). Equal and opposite on j. ``pairs`` (M, 2) lists
     the candidate pairs (e.g. the DEM neighbour list); periodic axes use the minimum image.
+
+    positions, velocities (P, 3), radii (P,): the grains; viscosity η; box (3,) the period and
+    periodic (3,) the periodic axes; force (P, 3) added into.
     """
     for m in range(pairs.shape[0]):
         i, j = pairs[m, 0], pairs[m, 1]
@@ -907,6 +961,9 @@ def wall_lubrication_forces(positions, velocities, radii, axis, wall, side, visc
     f = −6π η (u·n) [1/(δ_n + η_e) − s/(δ_c + η_e)] R² n, n = −side e_axis the unit vector
     towards the wall, η_e = ``roughness`` · R, active for 0 <= δ_n <= δ_c; ``cutoff`` and
     ``subtract`` as in ``lubrication_forces`` (the paper: δ_c = R/2, s = 0).
+
+    positions, velocities (P, 3), radii (P,): the grains; ``axis`` the wall normal; viscosity η;
+    force (P, 3) added into.
     """
     for p in range(positions.shape[0]):
         gap = side * (positions[p, axis] - wall) - radii[p]
@@ -989,6 +1046,13 @@ def add_stress_integral(u, v, w, ghosts, counts, periodic, pressure, pressure_gh
     MAC layout: u_c on the faces normal to axis c (``counts[c]``, ``ghosts[c]`` per axis), p at
     the cell centres; the gradients at a centre come from ``_gradient_at_centre``. Serial: it
     runs once per snapshot, and a parallel kernel would cost more compile time than it saves.
+
+    u, v, w     the velocity on the x, y, z faces: 3-D arrays, ghosts included; ``ghosts``
+                (3, 3) and ``counts`` (3, 3) the ghost offset and node counts of each
+                component's set (row c), ``periodic`` (3,) the periodic axes
+    pressure    at the cell centres, 3-D, ghosts included (offset ``pressure_ghost``)
+    h, viscosity η;  rows, row_entry, row_range, weight: the cell-centre markers
+    out (P, 3, 3)  added into
     """
     cell_volume = h * h * h
     grad = np.empty((3, 3))

@@ -131,13 +131,16 @@ class ImmersedBoundary:
         for c, m in enumerate(self.markers):
             n, sh = m.nodes, m.shared
             _kernels.ibm_forcing(
-                _flat(predictor[c]), c, m.centres, m.radii, float(n.h), n.offset_array,
-                n.count_array, n.periodic_array, n.ghost_array, m.shape_array, m.chunks, m.rows,
-                m.row_entry, m.row_shell, m.row_range, m.row_shared, m.shell, m.code, m.kind,
-                sh.part, sh.node, sh.r, sh.interp,
-                sh.neighbour, sh.share, sh.total, velocity, omega, float(dt), weighted, n.h ** 3,
-                self._scratch[c],
-                _flat(force[c]), sums.force, sums.torque, sums.moment,
+                field=_flat(predictor[c]), component=c, centres=m.centres, radii=m.radii,
+                h=float(n.h), offset=n.offset_array, n=n.count_array, periodic=n.periodic_array,
+                ghost=n.ghost_array, shape=m.shape_array, chunks=m.chunks, rows=m.rows,
+                row_entry=m.row_entry, row_shell=m.row_shell, row_range=m.row_range,
+                row_shared=m.row_shared, shell=m.shell, code=m.code, kind=m.kind,
+                sh_part=sh.part, sh_node=sh.node, sh_r=sh.r, sh_interp=sh.interp,
+                sh_neighbour=sh.neighbour, sh_share=sh.share, sh_total=sh.total,
+                velocity=velocity, omega=omega, dt=float(dt), weighted=weighted,
+                cell_volume=n.h ** 3, scratch=self._scratch[c], force=_flat(force[c]),
+                sum_force=sums.force, sum_torque=sums.torque, sum_moment=sums.moment,
             )
 
     def keep_inside(self, force: Sequence[np.ndarray]) -> None:
@@ -170,26 +173,28 @@ class ImmersedBoundary:
         """Add each grain's share of the body force ``force`` (u, v, w arrays) to ``sums``: ∫f,
         ∫r×f, ∫f⊗r over its marker nodes, a node shared by several grains split α_p/Σα as the
         forcing splits it (``add_forcing``)."""
-        for c, m in enumerate(self.markers):
-            n = m.nodes
-            _kernels.add_field_moments(
-                _flat(force[c]), c, m.centres, float(n.h), n.offset_array, n.ghost_array,
-                m.shape_array, m.chunks, *m.chords, m.force_share, n.h ** 3, sums.force,
-                sums.torque, sums.moment,
-            )
+        self._add_moments(force, [m.force_share for m in self.markers], sums.force, sums.torque, sums.moment)
 
     def field_moments(self, fields: Sequence[np.ndarray]) -> FieldMoments:
         """∫α_p u dv, ∫α_p r×u dv and ∫α_p u⊗r dv per particle of the velocity ``fields``."""
         out = FieldMoments(np.zeros((self.count, 3)), np.zeros((self.count, 3)),
                            np.zeros((self.count, 3, 3)))
+        self._add_moments(fields, [m.weight for m in self.markers], out.integral, out.angular, out.moment)
+        return out
+
+    def _add_moments(self, fields: Sequence[np.ndarray], weights: Sequence[np.ndarray],
+                     integral: np.ndarray, angular: np.ndarray, moment: np.ndarray) -> None:
+        """``_kernels.add_field_moments`` of the u, v, w ``fields`` on their markers, each entry
+        weighted by ``weights[c]`` (per entry: α_p, or the grain's force share)."""
         for c, m in enumerate(self.markers):
             n = m.nodes
             _kernels.add_field_moments(
-                _flat(fields[c]), c, m.centres, float(n.h), n.offset_array, n.ghost_array,
-                m.shape_array, m.chunks, *m.chords, m.weight, n.h ** 3, out.integral, out.angular,
-                out.moment,
+                field=_flat(fields[c]), component=c, centres=m.centres, h=float(n.h),
+                offset=n.offset_array, ghost=n.ghost_array, shape=m.shape_array, chunks=m.chunks,
+                rows=m.rows, row_entry=m.row_entry, row_range=m.row_range,
+                weight=weights[c], cell_volume=n.h ** 3, integral=integral,
+                angular=angular, moment=moment,
             )
-        return out
 
     def stress_integral(self, fields: Sequence[np.ndarray], pressure: np.ndarray,
                         viscosity: float, pressure_scale: float = 1.0) -> np.ndarray:
@@ -204,8 +209,9 @@ class ImmersedBoundary:
         counts = np.array([n.count for n in self.velocity_nodes], dtype=np.int64)
         centres = self.centre_nodes
         _kernels.add_stress_integral(
-            fields[0], fields[1], fields[2], ghosts, counts, centres.periodic_array,
-            pressure, centres.ghost_array, float(pressure_scale), centres.h, float(viscosity),
-            *m.chords, m.weight, out,
+            u=fields[0], v=fields[1], w=fields[2], ghosts=ghosts, counts=counts,
+            periodic=centres.periodic_array, pressure=pressure, pressure_ghost=centres.ghost_array,
+            pressure_scale=float(pressure_scale), h=centres.h, viscosity=float(viscosity),
+            rows=m.rows, row_entry=m.row_entry, row_range=m.row_range, weight=m.weight, out=out,
         )
         return out

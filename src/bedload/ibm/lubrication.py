@@ -48,14 +48,17 @@ class Lubrication:
         cutoff, subtract = (0.0, False) if self.cutoff is None else (float(self.cutoff), True)
         out = np.zeros((count, 3))
         _kernels.lubrication_forces(
-            positions, velocities, radii, np.ascontiguousarray(pairs, dtype=np.int64),
-            self.viscosity, self.roughness, np.asarray(self.box, float),
-            np.asarray(self.periodic, np.bool_), cutoff, subtract, out,
+            positions=positions, velocities=velocities, radii=radii,
+            pairs=np.ascontiguousarray(pairs, dtype=np.int64), viscosity=self.viscosity,
+            roughness=self.roughness, box=np.asarray(self.box, float),
+            periodic=np.asarray(self.periodic, np.bool_), cutoff=cutoff, subtract=subtract,
+            force=out,
         )
         if self.walls is not None:
             for wall, side in zip(self.walls, (1, -1), strict=False):
                 _kernels.wall_lubrication_forces(
-                    positions, velocities, radii, 1, float(wall), side, self.viscosity,
-                    self.roughness, cutoff, subtract, out,
+                    positions=positions, velocities=velocities, radii=radii, axis=1,
+                    wall=float(wall), side=side, viscosity=self.viscosity,
+                    roughness=self.roughness, cutoff=cutoff, subtract=subtract, force=out,
                 )
         return out

@@ -106,23 +106,21 @@ class Markers:
     def shape_array(self) -> np.ndarray:
         return np.asarray(self.shape, dtype=np.int64)
 
-    @property
-    def chords(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(rows, row_entry, row_range): the chord arguments of the kernels."""
-        return self.rows, self.row_entry, self.row_range
-
     @cached_property
     def _expanded(self) -> tuple[np.ndarray, ...]:
         n = self.nodes
-        return _kernels.expand_entries(self.centres, float(n.h), n.offset_array, n.ghost_array,
-                                       self.shape_array, *self.chords, self.weight)
+        return _kernels.expand_entries(
+            centres=self.centres, h=float(n.h), offset=n.offset_array, ghost=n.ghost_array,
+            shape=self.shape_array, rows=self.rows, row_entry=self.row_entry,
+            row_range=self.row_range, weight=self.weight)
 
     @cached_property
     def force_share(self) -> np.ndarray:
         """Per entry, the grain's share of its node's body force: 1 on SINGLE entries, α_p/Σα on
         SHARED ones (``SharedEntries.share``, listed in entry order)."""
         share = np.empty(self.weight.shape[0])
-        _kernels.force_shares(*self.chords, self.kind, self.shared.share, share)
+        _kernels.force_shares(rows=self.rows, row_entry=self.row_entry, row_range=self.row_range,
+                              kind=self.kind, share=self.shared.share, out=share)
         return share
 
     @property
@@ -215,20 +213,25 @@ class MarkerBuilder:
             images = overlap_images(nodes, centres, radii, t)
         h, offset, n, periodic = float(nodes.h), nodes.offset_array, nodes.count_array, nodes.periodic_array
         ghost, shape = nodes.ghost_array, np.asarray(self.shape, dtype=np.int64)
-        slot = _kernels.marker_capacity(centres, radii, t, h, offset, n, periodic)
+        slot = _kernels.marker_capacity(centres=centres, radii=radii, thickness=t, h=h,
+                                        offset=offset, n=n, periodic=periodic)
         if slot[-1] >= np.iinfo(np.int32).max:
             raise ValueError("too many IBM marker entries for one node set (int32 chord indices)")
         self._allocate(int(slot[-1]))
         row_range = np.empty((centres.shape[0], 2), np.int64)
         threads = numba.get_num_threads()
-        _kernels.fill_markers(centres, radii, t, h, offset, n, periodic, shape, *images, slot,
-                              balanced_chunks(np.diff(slot), threads), self._rows,
-                              self._row_entry, self._row_shell, row_range, self._row_shared,
-                              self._weight, self._shell, self._code, self._kind)
+        image_start, image_shift, image_reach = images
+        markers = dict(rows=self._rows, row_entry=self._row_entry, row_shell=self._row_shell,
+                       row_range=row_range, row_shared=self._row_shared, weight=self._weight,
+                       shell=self._shell, code=self._code, kind=self._kind)
+        _kernels.fill_markers(
+            centres=centres, radii=radii, thickness=t, h=h, offset=offset, n=n,
+            periodic=periodic, shape=shape, image_start=image_start, image_shift=image_shift,
+            image_reach=image_reach, slot=slot, chunks=balanced_chunks(np.diff(slot), threads),
+            **markers)
         shared = _kernels.resolve_shared(
-            centres, radii, h, offset, n, periodic, ghost, shape, self._rows, self._row_entry,
-            self._row_shell, row_range, self._row_shared, self._weight, self._shell, self._code,
-            self._kind, self._count, self._raw)
+            centres=centres, radii=radii, h=h, offset=offset, n=n, periodic=periodic,
+            ghost=ghost, shape=shape, **markers, count=self._count, raw=self._raw)
         entries = _kernels.particle_entries(self._rows, self._row_entry, row_range)
         return Markers(nodes, self.shape, centres, radii, balanced_chunks(entries, threads),
                        self._rows, self._row_entry,
