@@ -1,10 +1,12 @@
 """The one registry of validation cases.
 
-A case is a function ``run(quick: bool) -> list[Record]`` registered with ``@validation_case``;
+A case is a function ``run(form) -> list[Record]`` registered with ``@validation_case``;
 it declares its config, its quick and full parameters, its reference with the source, and its
 tolerance, which is fixed (from measured convergence) before the comparison and never widened
 after a failure. Cases live in ``bedload/validation/cases/<topic>.py`` (one module per topic,
-imported automatically), so adding a case never means editing a shared list.
+imported automatically), so adding a case never means editing a shared list. The quick and
+full parameters are the case's own: ``run`` is given the mapping of the form being run and
+reads its numbers there, so each is written once.
 
 ``bedload validate`` runs the full forms and writes ``docs/validation/records/<case>.json``;
 CI's pytest runs every quick form and asserts every record passed; ``bedload validate
@@ -15,6 +17,7 @@ the record files (``bedload.validation.report``).
 from __future__ import annotations
 
 import importlib
+import inspect
 import json
 import math
 import pkgutil
@@ -58,6 +61,10 @@ class Record:
         out = asdict(self)
         out["parameters"] = dict(self.parameters)
         return out
+
+
+CaseRun = Callable[[Mapping[str, Any]], list[Record]]
+"""A case: the records of one form, from that form's parameters."""
 
 
 def compare(
@@ -109,11 +116,15 @@ class ValidationCase:
     title: str
     reference_source: str
     tolerance_note: str
-    run: Callable[[bool], list[Record]]
+    run: CaseRun
     config: str | None = None
     topic: str = ""
     quick: Mapping[str, Any] = field(default_factory=dict)
     full: Mapping[str, Any] = field(default_factory=dict)
+
+    def records(self, quick: bool) -> list[Record]:
+        """The records of the quick or the full form: ``run`` given that form's parameters."""
+        return self.run(self.quick if quick else self.full)
 
 
 _CASES: dict[str, ValidationCase] = {}
@@ -130,19 +141,31 @@ def validation_case(
     topic: str = "",
     quick: Mapping[str, Any] | None = None,
     full: Mapping[str, Any] | None = None,
-) -> Callable[[Callable[[bool], list[Record]]], Callable[[bool], list[Record]]]:
-    """Decorator registering ``run(quick: bool) -> list[Record]`` as a validation case."""
+) -> Callable[[CaseRun], CaseRun]:
+    """Decorator registering ``run(form) -> list[Record]`` as a validation case; ``form`` is
+    ``quick`` or ``full``, the parameters of the form being run."""
 
-    def register(run: Callable[[bool], list[Record]]) -> Callable[[bool], list[Record]]:
+    def register(run: CaseRun) -> CaseRun:
         if name in _CASES:
             raise RuntimeError(f"validation case {name!r} registered twice")
+        quick_params, full_params = dict(quick or {}), dict(full or {})
+        call = run
+        if list(inspect.signature(run).parameters) == ["quick"]:
+            call = _from_form_flag(run, quick_params)
         _CASES[name] = ValidationCase(
-            name, title, reference_source, tolerance_note, run, config, topic,
-            dict(quick or {}), dict(full or {}),
+            name, title, reference_source, tolerance_note, call, config, topic,
+            quick_params, full_params,
         )
         return run
 
     return register
+
+
+def _from_form_flag(run: Callable[[bool], list[Record]], quick: Mapping[str, Any]) -> CaseRun:
+    """A case still written as ``run(quick: bool)`` (those of ``ibm_converged`` and
+    ``stability_bed``, which repeat their parameters in code) as a ``CaseRun``: the form is
+    told by which of its two mappings it is given. Goes when they read their parameters."""
+    return lambda form: run(form is quick)
 
 
 def all_cases() -> dict[str, ValidationCase]:
@@ -170,7 +193,7 @@ def run_case(name: str, quick: bool) -> list[Record]:
     if name not in cases:
         raise BedloadError(f"unknown validation case {name!r}; `bedload validate --list` lists them")
     start = time.perf_counter()
-    records = cases[name].run(quick)
+    records = cases[name].records(quick)
     elapsed = time.perf_counter() - start
     form = "quick" if quick else "full"
     out = []

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,8 +46,8 @@ def _angular_momentum(system) -> np.ndarray:
     quick={"speeds": [0.1, 1.0]},
     full={"speeds": [0.01, 0.1, 1.0, 10.0]},
 )
-def run_head_on(quick: bool) -> list[Record]:
-    speeds = [0.1, 1.0] if quick else [0.01, 0.1, 1.0, 10.0]
+def run_head_on(form: Mapping[str, Any]) -> list[Record]:
+    speeds = form["speeds"]
     law = ContactLaw(restitution=0.7, t_col=1e-3, kt_ratio=0.2857, friction=0.25)
     out = []
     pairs = [("grain-grain equal", 1.0, 1.0, False), ("grain-grain unequal", 1.0, 0.5, False),
@@ -95,11 +97,11 @@ def _elastic_restitution(steps_per_contact: float, d2: float = 1.0, speed: float
     full={"steps_per_contact": [25, 50, 100, 200], "speeds": [0.01, 0.1, 1.0, 10.0],
           "d2": [1.0, 0.5]},
 )
-def run_elastic(quick: bool) -> list[Record]:
-    spcs = [25, 50, 100, 200]
+def run_elastic(form: Mapping[str, Any]) -> list[Record]:
+    spcs = form["steps_per_contact"]
     out = []
-    for d2 in (1.0, 0.5):
-        for speed in ([0.1, 10.0] if quick else [0.01, 0.1, 1.0, 10.0]):
+    for d2 in form["d2"]:
+        for speed in form["speeds"]:
             e = _elastic_restitution(50, d2, speed)
             out.append(compare("dem_elastic", f"|e_num - 1| at t_col/50 (1:{d2:g}, v={speed:g})",
                                "bound", abs(e - 1.0), 0.0, 1e-5, "energy conservation",
@@ -129,8 +131,8 @@ def run_elastic(quick: bool) -> list[Record]:
     quick={"angles_deg": [10, 30, 50, 70, 85]},
     full={"angles_deg": [5, 10, 20, 30, 40, 50, 60, 70, 80, 85]},
 )
-def run_oblique(quick: bool) -> list[Record]:
-    angles = [10, 30, 50, 70, 85] if quick else [5, 10, 20, 30, 40, 50, 60, 70, 80, 85]
+def run_oblique(form: Mapping[str, Any]) -> list[Record]:
+    angles = form["angles_deg"]
     law = ContactLaw(restitution=0.7, t_col=1e-3, kt_ratio=0.2857, friction=0.25)
     rad = np.radians(angles)
     v_n, v_t = np.cos(rad), np.sin(rad)
@@ -175,8 +177,8 @@ def run_oblique(quick: bool) -> list[Record]:
     quick={"angles_deg": [20, 60]},
     full={"angles_deg": [10, 20, 40, 60, 80]},
 )
-def run_momentum(quick: bool) -> list[Record]:
-    angles = [20, 60] if quick else [10, 20, 40, 60, 80]
+def run_momentum(form: Mapping[str, Any]) -> list[Record]:
+    angles = form["angles_deg"]
     law = ContactLaw(restitution=0.7, t_col=1e-3, kt_ratio=0.2857, friction=0.25)
     out = []
     for angle in angles:
@@ -205,8 +207,8 @@ def run_momentum(quick: bool) -> list[Record]:
     quick={"t_col": 1e-2},
     full={"t_col": 1e-3},
 )
-def run_rolling(quick: bool) -> list[Record]:
-    t_col = 1e-2 if quick else 1e-3
+def run_rolling(form: Mapping[str, Any]) -> list[Record]:
+    t_col = form["t_col"]
     law = ContactLaw(restitution=0.7, t_col=t_col, kt_ratio=0.2857, friction=0.25)
     speed, gravity = 1.0, 1.0
     t_roll, v_roll = reference.sliding_to_rolling(speed, law.friction, gravity)
@@ -259,8 +261,8 @@ def _oscillation_error(steps_per_contact: float) -> float:
     quick={"steps_per_contact": [25, 50, 100, 200]},
     full={"steps_per_contact": [25, 50, 100, 200, 400]},
 )
-def run_integrator_order(quick: bool) -> list[Record]:
-    spcs = [25, 50, 100, 200] if quick else [25, 50, 100, 200, 400]
+def run_integrator_order(form: Mapping[str, Any]) -> list[Record]:
+    spcs = form["steps_per_contact"]
     errors = [_oscillation_error(s) for s in spcs]
     slope = np.polyfit(np.log(spcs), np.log(errors), 1)[0]
     out = [compare("dem_integrator_order", f"overlap error / static overlap, t_col/dt = {s}",
@@ -284,17 +286,15 @@ def run_integrator_order(quick: bool) -> list[Record]:
     quick={"t_col": 1e-2},
     full={"t_col": 1e-3},
 )
-def run_bed(quick: bool) -> list[Record]:
+def run_bed(form: Mapping[str, Any]) -> list[Record]:
     import tempfile
 
     from bedload import build_simulation, load_config
 
     config = load_config(ROOT / "configs" / "validation" / "dem_bed.toml")
     with tempfile.TemporaryDirectory() as tmp:
-        changes: dict = {"run": {"output": str(Path(tmp) / "dem_bed.h5")}}
-        if quick:
-            changes["contact"] = {"t_col": 1e-2}
-        simulation = build_simulation(config.replace(**changes))
+        simulation = build_simulation(config.replace(
+            run={"output": str(Path(tmp) / "dem_bed.h5")}, contact={"t_col": form["t_col"]}))
         simulation.run()
     system = simulation.model.system
     phi, height = packing.bed_summary(system)
@@ -329,8 +329,8 @@ def _energy_per_grain(system) -> float:
     quick={"steps": 4000},
     full={"steps": 20000},
 )
-def run_restart(quick: bool) -> list[Record]:
-    steps = 4000 if quick else 20000
+def run_restart(form: Mapping[str, Any]) -> list[Record]:
+    steps = form["steps"]
     law = ContactLaw(restitution=0.7, t_col=1e-2, kt_ratio=0.2857, friction=0.25)
 
     def fresh():

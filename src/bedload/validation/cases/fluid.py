@@ -10,7 +10,7 @@ from __future__ import annotations
 import contextlib
 import math
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
 import numba
@@ -131,14 +131,14 @@ def _tg_exact(t: float) -> list[Callable]:
     quick={"grids": [16, 32, 64], "time_steps": [10, 20, 40]},
     full={"grids": [16, 32, 64, 128], "time_steps": [10, 20, 40, 80]},
 )
-def taylor_green(quick: bool) -> list[Record]:
+def taylor_green(form: Mapping[str, Any]) -> list[Record]:
     with one_thread():
-        return _taylor_green_records(quick)
+        return _taylor_green_records(form)
 
 
-def _taylor_green_records(quick: bool) -> list[Record]:
+def _taylor_green_records(form: Mapping[str, Any]) -> list[Record]:
     case = "fluid_taylor_green"
-    grids = [16, 32, 64] if quick else [16, 32, 64, 128]
+    grids = form["grids"]
     records, errors, walls, worst_div = [], [], [], 0.0
     advance(_taylor_green(grids[0], "all"), TG_T)  # untimed warm-up: numba loading is no run's cost
     for n in grids:
@@ -151,7 +151,7 @@ def _taylor_green_records(quick: bool) -> list[Record]:
                              {"nu": TG_NU, "t": TG_T, "cfl": 0.2, "viscous": "all"})
     records.append(divergence_record(case, worst_div, 1.0, grids[-1], sum(walls)))
     # Temporal order at a fixed grid against the same grid's solution with a 16x smaller step.
-    steps = [10, 20, 40] if quick else [10, 20, 40, 80]
+    steps = form["time_steps"]
     start = time.perf_counter()
     fine = _taylor_green(32, "all")
     advance(fine, TG_T, TG_T / (16 * steps[-1]))
@@ -204,12 +204,12 @@ def _couette_errors(cells: int, times: Sequence[float]) -> list[float]:
     quick={"cells": [20, 40, 80]},
     full={"cells": [20, 40, 80, 160]},
 )
-def couette_startup(quick: bool) -> list[Record]:
+def couette_startup(form: Mapping[str, Any]) -> list[Record]:
     with one_thread():
-        return _couette_startup_records(quick)
+        return _couette_startup_records(form)
 
 
-def _couette_startup_records(quick: bool) -> list[Record]:
+def _couette_startup_records(form: Mapping[str, Any]) -> list[Record]:
     case = "fluid_couette_startup"
     start = time.perf_counter()
     late = (0.1, 0.2, 0.5)
@@ -220,7 +220,7 @@ def _couette_startup_records(quick: bool) -> list[Record]:
         COUETTE_SOURCE, resolution=20, wall_s=wall,
         parameters={"times": list(late), "errors": err20[1:], "error_at_0.01": err20[0]},
     )]
-    cells = [20, 40, 80] if quick else [20, 40, 80, 160]
+    cells = form["cells"]
     runs = [timed(_couette_errors, n, (0.01,)) for n in cells]
     early, walls = [r[0][0] for r in runs], [r[1] for r in runs]
     records.append(compare(
@@ -255,14 +255,14 @@ def _poiseuille(cells: int) -> tuple[FluidModel, float]:
     quick={"cells": [8, 16, 32]},
     full={"cells": [8, 16, 32, 64]},
 )
-def poiseuille(quick: bool) -> list[Record]:
+def poiseuille(form: Mapping[str, Any]) -> list[Record]:
     with one_thread():
-        return _poiseuille_records(quick)
+        return _poiseuille_records(form)
 
 
-def _poiseuille_records(quick: bool) -> list[Record]:
+def _poiseuille_records(form: Mapping[str, Any]) -> list[Record]:
     case = "fluid_poiseuille"
-    cells = [8, 16, 32] if quick else [8, 16, 32, 64]
+    cells = form["cells"]
     errors, discrete, walls, worst = [], [], [], 0.0
     _poiseuille(cells[0])  # untimed warm-up: numba loading is no run's cost
     for n in cells:
@@ -338,14 +338,14 @@ def _mms_box(n: int) -> tuple[FluidModel, float, float]:
     quick={"cells": [8, 16]},
     full={"cells": [8, 16, 32]},
 )
-def box_manufactured(quick: bool) -> list[Record]:
+def box_manufactured(form: Mapping[str, Any]) -> list[Record]:
     with one_thread():
-        return _box_manufactured_records(quick)
+        return _box_manufactured_records(form)
 
 
-def _box_manufactured_records(quick: bool) -> list[Record]:
+def _box_manufactured_records(form: Mapping[str, Any]) -> list[Record]:
     case = "fluid_box_manufactured"
-    cells = [8, 16] if quick else [8, 16, 32]
+    cells = form["cells"]
     errors, walls, worst = [], [], 0.0
     _mms_box(cells[0])  # untimed warm-up: numba loading is no run's cost
     for n in cells:
@@ -368,17 +368,16 @@ def _box_manufactured_records(quick: bool) -> list[Record]:
     quick={"cells": [8, 40, 8], "steps": 10},
     full={"cells": [40, 200, 40], "steps": 20},
 )
-def restart(quick: bool) -> list[Record]:
+def restart(form: Mapping[str, Any]) -> list[Record]:
     with one_thread():
-        return _restart_records(quick)
+        return _restart_records(form)
 
 
-def _restart_records(quick: bool) -> list[Record]:
+def _restart_records(form: Mapping[str, Any]) -> list[Record]:
     from bedload.bench.fluid import reference_model
 
     case = "fluid_restart"
-    cells = (8, 40, 8) if quick else (40, 200, 40)
-    steps = 10 if quick else 20
+    cells, steps = tuple(form["cells"]), form["steps"]
     start = time.perf_counter()
     records = []
     for scheme in ("y", "all"):

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Mapping
 from typing import Any
 
 from bedload.coupling import CALIBRATED_RADIUS_SHIFT, CouplingParameters
@@ -41,9 +42,11 @@ def zick_homsy_table() -> dict[float, float]:
     return {float(r["phi"]): float(r["K"]) for r in csv.DictReader(rows)}
 
 
-def _variants() -> list[tuple[str, CouplingParameters]]:
-    return [("", CouplingParameters()),
-            ("_radius_corrected", CouplingParameters(radius_shift=CALIBRATED_RADIUS_SHIFT))]
+def _variants(cells: int, corrected_at: list[int]) -> list[tuple[str, CouplingParameters]]:
+    """The paper's scheme at d/Δx = ``cells`` and, where ``cells`` is in ``corrected_at``, the
+    radius-corrected one."""
+    corrected = [("_radius_corrected", CouplingParameters(radius_shift=CALIBRATED_RADIUS_SHIFT))]
+    return [("", CouplingParameters())] + (corrected if cells in corrected_at else [])
 
 
 @validation_case(
@@ -54,22 +57,26 @@ def _variants() -> list[tuple[str, CouplingParameters]]:
     "(dilute φ <= 0.216 from φ = 0.064, dense from φ = 0.343)",
     config="configs/validation/ibm_periodic_array.toml",
     topic="ibm",
-    quick={"solid_fractions": [0.064, 0.343], "cells_per_d": [5]},
-    full={"solid_fractions": "all", "cells_per_d": [5, 10, 20], "d/dx=20 only for": "φ >= 0.125"},
+    quick={"solid_fractions": [0.064, 0.343], "cells_per_d": [5], "smallest_phi_at": {},
+           "radius_corrected_at": []},
+    full={"solid_fractions": "all", "cells_per_d": [5, 10, 20], "smallest_phi_at": {20: 0.125},
+          "radius_corrected_at": [10]},
 )
-def periodic_array(quick: bool) -> list[Record]:
+def periodic_array(form: Mapping[str, Any]) -> list[Record]:
+    """``solid_fractions``: those of the table to run ("all": every one); ``smallest_phi_at``:
+    per d/Δx, the smallest φ run there (d/Δx = 20 costs eight times d/Δx = 10)."""
     from bedload.scenes.periodic_array import drag_coefficient
 
     table = zick_homsy_table()
+    wanted = form["solid_fractions"]
     records = []
     for phi, reference in sorted(table.items()):
-        if quick and phi not in (0.064, 0.343):
+        if wanted != "all" and phi not in wanted:
             continue
-        resolutions = [5] if quick else [5, 10] + ([20] if phi >= 0.125 else [])
-        for cells in resolutions:
-            for suffix, params in _variants():
-                if suffix and (quick or cells != 10):
-                    continue
+        for cells in form["cells_per_d"]:
+            if phi < form["smallest_phi_at"].get(cells, 0.0):
+                continue
+            for suffix, params in _variants(cells, form["radius_corrected_at"]):
                 result = drag_coefficient(phi, cells, params)
                 tol = ARRAY_TOLERANCE[cells]["dilute" if phi <= 0.216 else "dense"]
                 records.append(compare(
@@ -89,17 +96,15 @@ def periodic_array(quick: bool) -> list[Record]:
     tolerance_note="1.25 × the Richardson-estimated error at each d/Δx + 1 % periodic images (L = 4d)",
     config="configs/validation/ibm_rotating_sphere.toml",
     topic="ibm",
-    quick={"cells_per_d": [5]},
-    full={"cells_per_d": [5, 10]},
+    quick={"cells_per_d": [5], "radius_corrected_at": []},
+    full={"cells_per_d": [5, 10], "radius_corrected_at": [5, 10]},
 )
-def rotating_sphere(quick: bool) -> list[Record]:
+def rotating_sphere(form: Mapping[str, Any]) -> list[Record]:
     from bedload.scenes.rotating_sphere import rotating_torque
 
     records = []
-    for cells in [5] if quick else [5, 10]:
-        for suffix, params in _variants():
-            if quick and suffix:
-                continue
+    for cells in form["cells_per_d"]:
+        for suffix, params in _variants(cells, form["radius_corrected_at"]):
             ratio, result = rotating_torque(4.0, cells, params)
             records.append(compare(
                 "ibm_rotating_sphere", f"torque/(8 pi eta a^3 omega){suffix}", "relative", ratio, 1.0,
@@ -118,18 +123,16 @@ def rotating_sphere(quick: bool) -> list[Record]:
     tolerance_note="1.25 × the Richardson-estimated error at each d/Δx + 2 % walls (H = 5d) and images",
     config="configs/validation/ibm_shear_sphere.toml",
     topic="ibm",
-    quick={"cells_per_d": [5]},
-    full={"cells_per_d": [5, 10]},
+    quick={"cells_per_d": [5], "radius_corrected_at": []},
+    full={"cells_per_d": [5, 10], "radius_corrected_at": [5, 10]},
 )
-def shear_sphere(quick: bool) -> list[Record]:
+def shear_sphere(form: Mapping[str, Any]) -> list[Record]:
     from bedload.scenes.shear_sphere import shear_response
 
     source = "Stokes flow: ω = Γ̇/2 (Jeffery 1922), S = (20/3)π η a³ E (Batchelor & Green 1972)"
     records = []
-    for cells in [5] if quick else [5, 10]:
-        for suffix, params in _variants():
-            if quick and suffix:
-                continue
+    for cells in form["cells_per_d"]:
+        for suffix, params in _variants(cells, form["radius_corrected_at"]):
             omega, stresslet, result = shear_response((4.0, 5.0, 4.0), cells, params)
             tol = SHEAR_TOLERANCE[cells]
             common = dict(resolution=cells, wall_s=result.wall_s,
@@ -159,14 +162,16 @@ SETTLING_BOUNDS = (0.69, 1.0)
     "correction; the measured trajectories are not available); the run must stay stable to t_end",
     config="configs/validation/ibm_settling_sphere.toml",
     topic="ibm",
-    quick={"cases": ["E1"], "cells_per_d": [5], "t_end": 4.0},
-    full={"cases": ["E1", "E2", "E3", "E4"], "cells_per_d": [5, 10], "t_end": 6.0},
+    quick={"cases": ["E1"], "cells_per_d": [5], "t_end": 4.0, "write_histories": False},
+    full={"cases": ["E1", "E2", "E3", "E4"], "cells_per_d": [5, 10], "t_end": 6.0,
+          "write_histories": True},
 )
-def settling_sphere(quick: bool) -> list[Record]:
+def settling_sphere(form: Mapping[str, Any]) -> list[Record]:
+    """``write_histories``: the velocity histories go to docs/validation/ (``_write_history``)."""
     records = []
-    for case in ["E1"] if quick else ["E1", "E2", "E3", "E4"]:
-        for cells in [5] if quick else [5, 10]:
-            s, run = settling_run(case, cells, CouplingParameters(), 4.0 if quick else 6.0)
+    for case in form["cases"]:
+        for cells in form["cells_per_d"]:
+            s, run = settling_run(case, cells, CouplingParameters(), form["t_end"])
             common = dict(resolution=cells, wall_s=run.wall_s,
                           parameters={"case": case, "density_ratio": s.density_ratio,
                                       "reynolds": s.reynolds, "problem": run.problem or ""})
@@ -175,7 +180,7 @@ def settling_sphere(quick: bool) -> list[Record]:
             records.append(compare("ibm_settling_sphere", f"stable to t_end ({case})", "range",
                                    1.0 if run.problem is None else 0.0, [1.0, 1.0], None, TEN_CATE,
                                    **common))
-            if not quick:
+            if form["write_histories"]:
                 _write_history(case, cells, run)
     return records
 
@@ -212,7 +217,8 @@ BOUNCE_TOLERANCE = 0.1
 BOUNCE_CASES = {27.0: 30.0, 152.0: 164.0}  # St: Re (bedload/data/reference/gondret_2002_cases.csv)
 # Lubrication forms (bedload.ibm.lubrication): the paper's eq. (D1) for gaps <= R/2, and the
 # resolved-gap correction below δ_c = 1 Δx (the gap down to which the grid carries the film).
-BOUNCE_LUBRICATION = {"": 0.0, " resolved-gap lubrication": 1.0}
+BOUNCE_LUBRICATION = {"D1": ("", 0.0), "resolved-gap": (" resolved-gap lubrication", 1.0)}
+"""Form: (quantity suffix, cut-off δ_c in Δx; 0 = eq. D1 to R/2)."""
 BOUNCE_DT_MAX = 0.02  # d/u_in: the fluid step of every run (CFL 0.5 allows more at d/Δx <= 10)
 BOUNCE_T_COL = 0.02  # d/u_in: the contact duration (one fluid step)
 
@@ -229,15 +235,14 @@ BOUNCE_T_COL = 0.02  # d/u_in: the contact duration (one fluid step)
     quick={"stokes": [27], "cells_per_d": [5], "lubrication": ["D1"]},
     full={"stokes": [27, 152], "cells_per_d": [5, 8, 10], "lubrication": ["D1", "resolved-gap"]},
 )
-def bouncing_sphere(quick: bool) -> list[Record]:
+def bouncing_sphere(form: Mapping[str, Any]) -> list[Record]:
     records = []
     for stokes, reynolds in BOUNCE_CASES.items():
-        if quick and stokes != 27.0:
+        if stokes not in form["stokes"]:
             continue
-        for cells in [5] if quick else [5, 8, 10]:
-            for suffix, cutoff in BOUNCE_LUBRICATION.items():
-                if quick and suffix:
-                    continue
+        for cells in form["cells_per_d"]:
+            for lubrication in form["lubrication"]:
+                suffix, cutoff = BOUNCE_LUBRICATION[lubrication]
                 result = bounce_run(stokes, reynolds, cells, CouplingParameters(lubrication=True),
                                     cutoff)
                 records.append(compare(

@@ -22,6 +22,8 @@ d/Δx = 5 and Δt = 0.02.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 from bedload.coupling import CouplingParameters
 from bedload.validation import Record, compare, validation_case
@@ -37,10 +39,6 @@ CASE = "ibm_bounce_time_step"
 STOKES = 27.0
 STRETCHED_T_COL = 0.1
 """d/u_in: the contact stretched over several fluid steps (Kempe & Fröhlich 2012)."""
-FULL = {10: ((0.02, 0.01, 0.005, 0.0025, 0.00125), (BOUNCE_T_COL,)),
-        5: ((0.02, 0.01, 0.005), (BOUNCE_T_COL, STRETCHED_T_COL))}
-"""d/Δx: (fluid steps Δt, contact durations t_col), both in d/u_in."""
-QUICK = {5: ((0.02,), (BOUNCE_T_COL, STRETCHED_T_COL))}
 
 
 @validation_case(
@@ -49,16 +47,17 @@ QUICK = {5: ((0.02,), (BOUNCE_T_COL, STRETCHED_T_COL))}
     reference_source=BOUNCE_SOURCE,
     tolerance_note="absolute 0.1 in e_wet/e_dry, that of ibm_bouncing_sphere (not widened)",
     topic="ibm",
-    quick={"cells_per_d": [5], "dt": [0.02], "t_col": [BOUNCE_T_COL, STRETCHED_T_COL]},
-    full={"cells_per_d=10": {"dt": list(FULL[10][0]), "t_col": list(FULL[10][1])},
-          "cells_per_d=5": {"dt": list(FULL[5][0]), "t_col": list(FULL[5][1])}},
+    quick={"runs": {5: {"dt": [0.02], "t_col": [BOUNCE_T_COL, STRETCHED_T_COL]}}},
+    full={"runs": {10: {"dt": [0.02, 0.01, 0.005, 0.0025, 0.00125], "t_col": [BOUNCE_T_COL]},
+                   5: {"dt": [0.02, 0.01, 0.005], "t_col": [BOUNCE_T_COL, STRETCHED_T_COL]}}},
 )
-def bounce_time_step(quick: bool) -> list[Record]:
+def bounce_time_step(form: Mapping[str, Any]) -> list[Record]:
+    """``runs``: per d/Δx, the fluid steps Δt and the contact durations t_col, both in d/u_in."""
     reynolds = BOUNCE_CASES[STOKES]
     records = []
-    for cells, (steps, durations) in (QUICK if quick else FULL).items():
-        for t_col in durations:
-            for dt in steps:
+    for cells, run in form["runs"].items():
+        for t_col in run["t_col"]:
+            for dt in run["dt"]:
                 result = bounce_run(STOKES, reynolds, cells, CouplingParameters(lubrication=True),
                                     dt=dt, t_col=t_col)
                 records.append(compare(

@@ -13,7 +13,9 @@ with the paper's lubrication (D1). Quantities carry the suffix ``_bedload_scheme
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import replace
+from typing import Any
 
 from bedload.coupling import BEDLOAD_SCHEME, CouplingParameters
 from bedload.validation import Record, compare, validation_case
@@ -45,15 +47,18 @@ SHEAR_SOURCE = "Stokes flow: ω = Γ̇/2 (Jeffery 1922), S = (20/3)π η a³ E (
     reference_source=f"{ZICK_HOMSY}; Stokes flow; {TEN_CATE}; {BOUNCE_SOURCE}",
     tolerance_note="the tolerances of the paper-scheme cases (ibm_*) at d/Δx = 10, unchanged",
     topic="ibm",
-    quick={"solid_fractions": [0.064]},
+    quick={"solid_fractions": [0.064], "rotating": False, "shear": False, "ten Cate": [],
+           "bounce St": []},
     full={"solid_fractions": [0.064, 0.125, 0.216, 0.343], "rotating": True, "shear": True,
           "ten Cate": ["E1", "E4"], "bounce St": [27, 152]},
 )
-def bedload_scheme(quick: bool) -> list[Record]:
-    records = _arrays([0.064] if quick else [0.064, 0.125, 0.216, 0.343])
-    if not quick:
-        records += _rotating() + _shear() + _settling(["E1", "E4"]) + _bouncing()
-    return records
+def bedload_scheme(form: Mapping[str, Any]) -> list[Record]:
+    records = _arrays(form["solid_fractions"])
+    if form["rotating"]:
+        records += _rotating()
+    if form["shear"]:
+        records += _shear()
+    return records + _settling(form["ten Cate"]) + _bouncing(form["bounce St"])
 
 
 def _arrays(fractions: list[float]) -> list[Record]:
@@ -111,10 +116,12 @@ def _settling(cases: list[str], params: CouplingParameters = BEDLOAD_SCHEME, cas
     return records
 
 
-def _bouncing(params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
-              suffix: str = SUFFIX) -> list[Record]:
+def _bouncing(stokes_numbers: list[float], params: CouplingParameters = BEDLOAD_SCHEME,
+              case_name: str = CASE, suffix: str = SUFFIX) -> list[Record]:
     records = []
     for stokes, reynolds in BOUNCE_CASES.items():
+        if stokes not in stokes_numbers:
+            continue
         result = bounce_run(stokes, reynolds, CELLS, replace(params, lubrication=True))
         records.append(compare(
             case_name, f"e_wet/e_dry (St={stokes:g}){suffix}", "absolute", result.e_wet / 0.97,
@@ -139,11 +146,11 @@ MARKERS_SUFFIX = "_markers_once_per_step"
     "displacement over one step, which only moving grains see (fixed arrays and prescribed "
     "rotation keep their markers either way)",
     topic="ibm",
-    quick={"ten Cate": ["E1"], "cells_per_d": 5, "t_end": 4.0},
+    quick={"ten Cate": ["E1"], "cells_per_d": 5, "t_end": 4.0, "bounce St": []},
     full={"ten Cate": ["E1", "E4"], "cells_per_d": CELLS, "t_end": 6.0, "bounce St": [27, 152]},
 )
-def markers_once_per_step(quick: bool) -> list[Record]:
-    if quick:
-        return _settling(["E1"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX, cells=5, t_end=4.0)
-    return (_settling(["E1", "E4"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX)
-            + _bouncing(MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX))
+def markers_once_per_step(form: Mapping[str, Any]) -> list[Record]:
+    """The bounces run at d/Δx = 10 (``CELLS``), the full form's resolution."""
+    return (_settling(form["ten Cate"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX,
+                      cells=form["cells_per_d"], t_end=form["t_end"])
+            + _bouncing(form["bounce St"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX))

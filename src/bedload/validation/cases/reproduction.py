@@ -8,7 +8,9 @@ small box, in a temporary folder, with the plumbing records of ``plumbing_record
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 from bedload.reproduction.cases import CASES, PAPER, ReproductionCase, repository_root
 from bedload.reproduction.pipeline import reproduce
@@ -26,12 +28,15 @@ def _register(case: ReproductionCase) -> None:
         "flux within 5 % (kernel truncation at the box ends, trapezoid rule on the profile grid)",
         config=case.config,
         topic="reproduction",
-        quick={"box": case.quick_overrides["geometry"]["box"],
+        quick={"small_box": True, "box": case.quick_overrides["geometry"]["box"],
                "window": list(case.quick_window)},
-        full={"window": list(case.window), "samples": case.samples, "hg": list(case.hg)},
+        full={"small_box": False, "window": list(case.window), "samples": case.samples,
+              "hg": list(case.hg)},
     )
-    def run(quick: bool) -> list[Record]:
-        if quick:
+    def run(form: Mapping[str, Any]) -> list[Record]:
+        """``small_box``: the chain's own quick form (``reproduce``), in a temporary folder; the
+        other entries show what the case object holds, where the chain reads them."""
+        if form["small_box"]:
             with tempfile.TemporaryDirectory() as tmp:
                 records, _ = reproduce(case, True, Path(tmp), None)
             return records

@@ -7,6 +7,9 @@ the coverage ranges are binomial quantiles fixed before any draw.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 from scipy import stats
 
@@ -29,7 +32,7 @@ BETA_POINTS = [(0.1, 0.22, 0.83, 0.83), (1.0, 0.67, 1.76, 1.71), (10.0, 0.67, 3.
     "0.075 (r theta sqrt(Re_p))^(2/3), since the paper reads the data on the a = 0.85 line",
     topic="rheology",
 )
-def run_beta_scaling(quick: bool) -> list[Record]:
+def run_beta_scaling(form: Mapping[str, Any]) -> list[Record]:
     case = "rheology_beta_scaling"
     out = []
     for re_p, theta, printed, measured in BETA_POINTS:
@@ -52,7 +55,7 @@ def run_beta_scaling(quick: bool) -> list[Record]:
     "the factor-2 band drawn in Fig. 16",
     topic="rheology",
 )
-def run_published_values(quick: bool) -> list[Record]:
+def run_published_values(form: Mapping[str, Any]) -> list[Record]:
     case = "rheology_published_values"
     beta_a = float(laws.beta_from_re_theta(1.0, 0.67))
     flbc_eq = float(laws.model_flbc(0.3, beta_a))
@@ -84,7 +87,7 @@ def run_published_values(quick: bool) -> list[Record]:
     tolerance_note="round-off: 1e-12 relative",
     topic="rheology",
 )
-def run_identities(quick: bool) -> list[Record]:
+def run_identities(form: Mapping[str, Any]) -> list[Record]:
     case = "rheology_law_identities"
     phi = np.linspace(0.01, 0.614, 400)
     eq39 = laws.mu_of_phi(phi)
@@ -131,9 +134,9 @@ def _coverage_range(draws: int) -> list[float]:
     quick={"draws": 100},
     full={"draws": 400},
 )
-def run_parameter_recovery(quick: bool) -> list[Record]:
+def run_parameter_recovery(form: Mapping[str, Any]) -> list[Record]:
     case = "rheology_parameter_recovery"
-    draws = 100 if quick else 400
+    draws = form["draws"]
     truth = SyntheticTruth()
     true = {"beta": truth.beta_value, "phi_m": truth.phi_m, "phi_c": truth.phi_c, "b": truth.b,
             "mu1": truth.mu1, "mu2": truth.mu2, "sqrt_k0": truth.sqrt_k0,

@@ -21,6 +21,8 @@ too (with the check bypassed), recorded with ``parameters["refused"] = True``.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -63,9 +65,11 @@ def stability_run(point: dict[str, float], refused: bool = False) -> tuple[bool,
     return True, None, run.wall_s
 
 
-def _sweep(name: str, quick: bool) -> list[Record]:
+def _sweep(name: str, form: Mapping[str, Any]) -> list[Record]:
+    """The runs along ``form[name]``; the configurations the code refuses are run (with the
+    check bypassed) only with ``form["map_refused"]``."""
     records = []
-    for value in (QUICK if quick else SWEEPS)[name]:
+    for value in form[name]:
         point = dict(REFERENCE, **{name: value})
         refused = False
         try:
@@ -73,7 +77,7 @@ def _sweep(name: str, quick: bool) -> list[Record]:
                             point["ibm_thickness"])
         except ConfigError:
             refused = True
-            if quick:
+            if not form["map_refused"]:
                 continue
         stable, problem, wall = stability_run(point, refused)
         ordered = {name: value, **{k: v for k, v in point.items() if k != name}}
@@ -91,8 +95,9 @@ def _register(name: str, title: str) -> None:
         f"stability_{name}", title=title, reference_source=SOURCE,
         tolerance_note="stable (1) where the code accepts the configuration, unstable (0) where it "
         "refuses it; see the module docstring",
-        topic="stability", quick={name: QUICK[name]}, full={name: SWEEPS[name]},
-    )(lambda quick: _sweep(name, quick))
+        topic="stability", quick={name: QUICK[name], "map_refused": False},
+        full={name: SWEEPS[name], "map_refused": True},
+    )(lambda form: _sweep(name, form))
 
 
 _register("density_ratio", "Coupling stability against the density ratio r")

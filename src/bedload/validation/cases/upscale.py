@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import math
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.integrate import quad
@@ -47,10 +49,10 @@ def _phi_reference(y: float, heights, diameters, hg: float) -> float:
     tolerance_note="relative 1e-8: the quadrature is converged to 1e-12, the closed erf form "
     "is exact, so only rounding separates them",
     topic="upscale",
-    quick={"hg": [1.0]},
-    full={"hg": [1.0, 0.5, 0.25, 0.1]},
+    quick={"hg": [1.0], "compared_points": 21},
+    full={"hg": [1.0, 0.5, 0.25, 0.1], "compared_points": 81},
 )
-def run_phi_erf(quick: bool) -> list[Record]:
+def run_phi_erf(form: Mapping[str, Any]) -> list[Record]:
     case = "upscale_phi_erf"
     heights = [0.0, 3.0, 3.0, 7.3, 19.8]  # a fixed half-grain at the wall, one cut at the top
     diameters = [1.0, 0.9, 1.05, 1.1, 1.0]
@@ -66,10 +68,10 @@ def run_phi_erf(quick: bool) -> list[Record]:
             mobile=np.array([0, 1, 1, 1, 1]),
             particles={"position": pos, "velocity": np.zeros((2, n, 3)),
                        "contact_moment": np.zeros((2, n, 3, 3))})
-        for hg in ([1.0] if quick else [1.0, 0.5, 0.25, 0.1]):
+        for hg in form["hg"]:
             ds = upscale(path, hg=hg, window=(0.0, 1.0))
             y = ds.y.values
-            picks = np.linspace(0, len(y) - 1, 21 if quick else 81).astype(int)
+            picks = np.linspace(0, len(y) - 1, form["compared_points"]).astype(int)
             want = np.array([_phi_reference(y[j], heights, diameters, hg) for j in picks])
             got = ds.phi.values[picks]
             err = float(np.max(np.abs(got - want)) / np.max(want))
@@ -92,7 +94,7 @@ def run_phi_erf(quick: bool) -> list[Record]:
     quick={"hg": [1.0]},
     full={"hg": [1.0, 0.5, 0.1]},
 )
-def run_uniform_shear(quick: bool) -> list[Record]:
+def run_uniform_shear(form: Mapping[str, Any]) -> list[Record]:
     case = "upscale_uniform_shear"
     eta_f, shear, grav = 0.1, 1.0, 1.0
     y = (np.arange(NY) + 0.5) * (LY / NY)
@@ -111,7 +113,7 @@ def run_uniform_shear(quick: bool) -> list[Record]:
             "g": np.array([0.0, -grav, 0.0]), "shear_rate": shear},
             box=(LX, LY, LZ), ny=NY, times=np.array([0.0, 1.0]), diameter=None, mobile=None,
             particles={}, planes=planes)
-        for hg in ([1.0] if quick else [1.0, 0.5, 0.1]):
+        for hg in form["hg"]:
             ds = upscale(path, hg=hg, window=(0.0, 1.0))
             inside = ~ds.near_wall.values
             p = {"hg": hg}
@@ -154,13 +156,13 @@ def ripple_tolerance(stress_max: float, hg: float = 1.0) -> float:
     quick={"layers": 8},
     full={"layers": 8},
 )
-def run_hydrostatic_bed(quick: bool) -> list[Record]:
+def run_hydrostatic_bed(form: Mapping[str, Any]) -> list[Record]:
     case = "upscale_hydrostatic_bed"
     grav, rho_p, rho_f, phi_b, h_s = 1.0 / (1.5 * 0.67), 2.5, 1.0, math.pi / 6, 8.5
     records = []
     with tempfile.TemporaryDirectory() as tmp:
         for fluid in (True, False):
-            path = hydrostatic_bed(Path(tmp) / f"bed{fluid}.h5", layers=8, fluid=fluid,
+            path = hydrostatic_bed(Path(tmp) / f"bed{fluid}.h5", layers=form["layers"], fluid=fluid,
                                    p_top=-rho_f * grav * 10.0)
             ds = upscale(path, hg=1.0, window=(0.0, 1.0))
             y = ds.y.values
