@@ -313,6 +313,47 @@ def test_couette_scene_resumes_bit_for_bit(tmp_path):
             np.testing.assert_array_equal(one.series[name], two.series[name])
 
 
+def _held_open(path) -> bool:
+    """Whether this process holds ``path`` open through HDF5 (by inode: a run file is created
+    under a temporary name, which its open handle keeps)."""
+    import os
+
+    import h5py
+
+    inode = os.stat(path).st_ino
+    return any(os.fstat(f.get_vfd_handle()).st_ino == inode
+               for f in h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE))
+
+
+def test_a_blowup_leaves_a_closed_readable_run_file_and_its_checkpoint(tmp_path):
+    """The run file belongs to the loop: a run that ends by an exception has its file closed
+    with every entry written so far, and the last good checkpoint is kept."""
+    from bedload.errors import SimulationBlowup
+    from bedload.io.checkpoint import load_checkpoint
+    from bedload.io.runfile import open_run
+    from bedload.simulation import Schedule
+
+    sim = get_kind("couette").build_simulation(_scene(tmp_path, "\ncheckpoint_interval = 0.01"))
+    healthy = []
+
+    def spoil(s) -> None:  # a NaN in the fluid once past t = 0.013: the next step blows up
+        healthy.append(s.model.time)
+        if s.model.time > 0.013:
+            s.model.velocity[0][2, 3, 2] = math.nan
+
+    sim.add_callback("spoil", Schedule(every=1), spoil)
+    with pytest.raises(SimulationBlowup, match="last good checkpoint kept at"):
+        sim.run()
+    assert not _held_open(tmp_path / "run.h5")
+    with open_run(tmp_path / "run.h5") as run:
+        # every step's row, those still buffered at the blow-up (after the checkpoint) too
+        np.testing.assert_array_equal(run.series["t"], healthy)
+        assert len(run.snapshot_times) == 0  # no final snapshot: the run did not finish
+    checkpoint = load_checkpoint(sim.last_good_checkpoint)
+    assert checkpoint["simulation"]["time"] == pytest.approx(0.01)
+    assert checkpoint["simulation"]["time"] < healthy[-1]
+
+
 def test_non_uniform_grid_is_a_config_error():
     with pytest.raises(ConfigError, match="uniform"):
         loads_config(SCENE.replace("box = [0.5, 1.0, 0.5]", "box = [0.6, 1.0, 0.5]"))

@@ -2,7 +2,7 @@
 
 A *model* owns the physical state (fluid fields, particles) and knows how to advance it by one
 time step; a ``Simulation`` owns everything around that: stop criteria, time-step control,
-callbacks on schedules (output writers, diagnostics, health checks), checkpoints and restart.
+callbacks on schedules (diagnostics, health checks), output writers, checkpoints and restart.
 ``bedload run cfg.toml`` is ``build_simulation(load_config(path)).run()``; notebooks use the same
 calls.
 
@@ -87,6 +87,21 @@ class Schedule:
                 self.next_time += self.interval
 
 
+class OutputWriter(Protocol):
+    """An output the loop owns (``Simulation.add_writer``), e.g. one stream of a run file."""
+
+    def write(self, simulation: Simulation) -> None:
+        """Write what is due now (called on the writer's schedule)."""
+
+    def flush(self, simulation: Simulation) -> None:
+        """Make everything written so far durable: runs before every checkpoint, so that a
+        checkpoint never gets ahead of the output."""
+
+    def finalize(self, simulation: Simulation) -> None:
+        """Close the output, keeping everything written: runs once after the loop however it
+        ended (``stop_time``, ``max_iterations``, the wall limit, an exception)."""
+
+
 @dataclass
 class Callback:
     """A named action run on a schedule with the simulation as its argument."""
@@ -122,9 +137,11 @@ class Simulation:
         self.dt_max = float(dt_max)
         self.max_iterations = max_iterations
         self.callbacks: list[Callback] = []
+        self.writers: list[OutputWriter] = []
+        """Output writers (``add_writer``): flushed before every checkpoint, finalised after
+        the loop."""
         self.before_checkpoint: list[Callable[[Simulation], None]] = []
-        """Run by ``write_checkpoint`` before it saves (output writers flush their buffers here,
-        so that a checkpoint never gets ahead of the run file)."""
+        """Run by ``write_checkpoint`` before it saves, after the writers' ``flush``."""
         self.checkpoint_path = Path(checkpoint_path) if checkpoint_path else None
         self.last_good_checkpoint: Path | None = None
         self.dt = math.nan
@@ -146,8 +163,6 @@ class Simulation:
         """Stop, with a checkpoint, before this much wall time has passed in ``run`` (a batch
         system's limit; ``bedload run --wall-limit``); None: no limit."""
         self.stopped_at_wall_limit = False
-        self.after_early_stop: list[Callable[[Simulation], None]] = []
-        """Run when ``run`` stops at the wall limit (output writers close their files here)."""
         self.time_unit = "time unit"
         """Name of the scene's time unit in progress lines (e.g. ``1/Γ̇``)."""
         if self.checkpoint_path is not None and checkpoint_interval:
@@ -162,6 +177,12 @@ class Simulation:
         if any(c.name == name for c in self.callbacks):
             raise ValueError(f"callback {name!r} added twice")
         self.callbacks.append(Callback(name, schedule, func))
+
+    def add_writer(self, name: str, schedule: Schedule, writer: OutputWriter) -> None:
+        """``writer.write`` as the callback ``name`` on ``schedule``; the loop also flushes the
+        writer before every checkpoint and finalises it after ``run``."""
+        self.add_callback(name, schedule, writer.write)
+        self.writers.append(writer)
 
     def next_dt(self) -> float:
         """The next step: min(dt_max, stable Δt), then the interval up to the next landing time
@@ -209,7 +230,16 @@ class Simulation:
         a state that ``start_from(simulation)`` loads into the model (another run's state, e.g.
         on a finer grid): then the initialisation is skipped, the clock goes on from that
         state's time, and the outputs are written for that state and then at the multiples of
-        their intervals."""
+        their intervals. Every writer is finalised when it returns or raises (a blow-up leaves
+        a closed run file and the last good checkpoint)."""
+        try:
+            self._run(resume, start_from)
+        finally:
+            for writer in self.writers:
+                writer.finalize(self)
+
+    def _run(self, resume: str | Path | None,
+             start_from: Callable[[Simulation], None] | None) -> None:
         began = time.perf_counter()
         if self.wall_limit_s is not None and self.checkpoint_path is None:
             raise BedloadError("a wall limit needs checkpoints to stop at: set [run] "
@@ -263,8 +293,6 @@ class Simulation:
 
     def _stop_at_wall_limit(self) -> None:
         target = self.write_checkpoint()
-        for hook in self.after_early_stop:
-            hook(self)
         self.stopped_at_wall_limit = True
         LOGGER.info(f"wall limit: stopped at t = {self.model.time:.6g} (step "
                     f"{self.model.iteration}); resume with --resume {target}")
@@ -332,6 +360,8 @@ class Simulation:
         target = Path(path) if path is not None else self.checkpoint_path
         if target is None:
             raise BedloadError("no checkpoint path configured")
+        for writer in self.writers:
+            writer.flush(self)
         for hook in self.before_checkpoint:
             hook(self)
         save_checkpoint(target, self.state(), self.checkpoint_metadata)
