@@ -75,3 +75,9 @@ def test_carried_force_of_a_sphere_in_shear_does_not_wind_up():
         peaks.append(max(np.abs(f).max() for f in model._force))
     assert peaks[2] == pytest.approx(peaks[1], rel=0.03)
     assert -2.0 * model.dem.particles.omega[0, 2] == pytest.approx(1.0, rel=0.08)
+
+
+@pytest.mark.parametrize("relaxation", [0.0, 1.5])
+def test_relaxation_outside_its_range_is_refused(relaxation):
+    with pytest.raises(ConfigError, match="ibm.relaxation"):
+        CouplingParameters(forcing="converged", relaxation=relaxation)

@@ -59,6 +59,17 @@ on the grid, interpolated linearly between the scanned c_r = 0.07 and 0.08) and 
 (docs/ibm.md "The converged forcing")."""
 
 
+CONVERGED_RELAXATION = 1.0
+"""Default ω of the converged forcing (``CouplingParameters.relaxation``): each increment removes
+the whole slip. ω sets how fast the carried force approaches its fixed point, not the fixed
+point (the steady drag of an array is the same to 6 digits at ω = 1 and 0.5). A smaller ω damps
+the increment's 1/Δt_k feedback through the pore fluid that blows the dense free bed up within
+tens of steps at ω = 1, but then the inner fluid no longer follows a grain within one
+increment, Kempe's inner-fluid term no longer cancels the increment's reaction, and a light
+free grain goes unstable: the torque-free sphere in shear (r = 1) at ω = 0.25
+(docs/ibm.md "The converged forcing"; ``stability_kicked_bed``, ``stability_released_bed``)."""
+
+
 VIRTUAL_MASS_COEFFICIENT = 0.0
 """Default C_v of the virtual-mass stabilisation: 0, the paper's explicit scheme. C_v = 1 damps
 the bedload scene's top-layer instability without curing it (docs/coupling.md "Stability");
@@ -98,6 +109,8 @@ class CouplingParameters:
     C_v ρ_f V_p times the velocity change of the previous substep (``VirtualMass``).
     0 = the paper's explicit scheme."""
 
+    relaxation: float = CONVERGED_RELAXATION
+    """ω of the converged forcing: the fraction of the slip U_d − ũ one increment removes."""
     forcing: str = "subloops"
     """``subloops``: the force rebuilt from zero every substep (``forcing_subloops``,
     ``subloop_projection``); ``converged``: the force carried from substep to substep and
@@ -106,6 +119,8 @@ class CouplingParameters:
     def __post_init__(self) -> None:
         if self.forcing not in FORCING_SCHEMES:
             raise ConfigError(f"ibm.forcing = {self.forcing!r}: expected one of {', '.join(FORCING_SCHEMES)}")
+        if not 0.0 < self.relaxation <= 1.0:
+            raise ConfigError(f"ibm.relaxation = {self.relaxation!r}: expected 0 < ω <= 1")
         if not self.thickness > 0:
             raise ConfigError(f"ibm.thickness = {self.thickness!r}: expected a positive number of cells")
         if not self.lubrication_cutoff >= 0:
@@ -302,8 +317,9 @@ class CoupledModel:
                     fluid.project_subloop(u_tilde, rhs, k, dt)
             with timed("forcing"):
                 increment = self._increment
-                self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt, increment, sums,
-                                     weighted=False)
+                # f_inc = ω (U_d − ũ)/Δt_k: eq. (3) with Δt_k/ω, so that the sums match
+                self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt / self.params.relaxation,
+                                     increment, sums, weighted=False)
                 for c in range(3):
                     inner = fluid.grid.interior_slices(c)
                     u_tilde[c][inner] += sub_dt * increment[c][inner]

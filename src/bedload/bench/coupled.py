@@ -187,7 +187,7 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
                  f"{n} grains ({PARTICLES} mobile), {subloops}, {markers}, "
                  f"scheme {model.fluid.scheme}",
         "forcing_subloops": params.forcing_subloops, "subloop_projection": params.subloop_projection,
-        "markers_every_substep": params.markers_every_substep,
+        "markers_every_substep": params.markers_every_substep, "forcing": params.forcing,
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
         "threading_layer": numba.threading_layer(),
         "ms_per_step": ms, "ms_per_step_median": 1e3 * statistics.median(step_times),

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload.coupling import (
+    CONVERGED_RELAXATION,
     FORCING_SCHEMES,
     VIRTUAL_MASS_COEFFICIENT,
     CoupledModel,
@@ -61,6 +62,8 @@ IBM_SECTION = Section(
             "each substep; forcing_subloops, subloop_projection) or 'converged' (the force carried "
             "between substeps and corrected by one increment; docs/ibm.md)",
             choices=FORCING_SCHEMES),
+        Key("relaxation", float, CONVERGED_RELAXATION, "", "ω of the converged forcing: the "
+            "fraction of the slip one increment removes (docs/ibm.md)", low=0, open_low=True, high=1),
     ),
     doc="Immersed boundary (Sec. II A) and the optional lubrication of Appendix D.",
 )
@@ -73,6 +76,7 @@ def coupling_parameters(config: Config) -> CouplingParameters:
         thickness=ibm["transition_width"], forcing_subloops=ibm["forcing_subloops"],
         lubrication=ibm["lubrication"], virtual_mass=ibm["virtual_mass"],
         subloop_projection=ibm["subloop_projection"], forcing=ibm["forcing"],
+        relaxation=ibm["relaxation"],
     )
 
 

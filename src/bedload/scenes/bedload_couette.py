@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload import scaling
-from bedload.coupling import FORCING_SCHEMES
+from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES
 from bedload.errors import ConfigError
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
@@ -149,6 +149,8 @@ IBM = Section(
             "each substep; forcing_subloops, subloop_projection) or 'converged' (the force carried "
             "between substeps and corrected by one increment; docs/ibm.md)",
             choices=FORCING_SCHEMES),
+        Key("relaxation", float, CONVERGED_RELAXATION, "", "ω of the converged forcing: the "
+            "fraction of the slip one increment removes (docs/ibm.md)", low=0, open_low=True, high=1),
         Key("markers_every_substep", bool, True, "", "rebuild the markers at every RK substep; "
             "false: once per fluid step, lagging the grains by their displacement over the step "
             "(validation case ibm_markers_once_per_step)"),
@@ -463,6 +465,10 @@ def scene_time_step(config: Config, derived: Mapping[str, float] | None = None
     return dt, scheme
 
 
+UNRECORDED_SCHEME_KEYS = {"forcing": "subloops"}
+"""What a benchmark entry written before a scheme key existed ran with: that key's default."""
+
+
 def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[float, str] | None:
     """Wall time of the whole run, initialisation included, from the ``coupled`` benchmark entry
     of the run's coupling scheme nearest in cells: its fluid and IBM time per step scaled with
@@ -476,7 +482,7 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
     entries = [
         e for e in benchmarks.get("coupled", {}).get("scenes", [])
         if e.get("ms_per_step") and e.get("cells") and e.get("dem_steps_per_fluid_step")
-        and all(e.get(k) == v for k, v in scheme.items())
+        and all(e.get(k, UNRECORDED_SCHEME_KEYS.get(k)) == v for k, v in scheme.items())
     ]
     if not entries:
         return None
@@ -546,7 +552,7 @@ def build_bedload_simulation(config: Any) -> Any:
                                 forcing_subloops=config["ibm"]["forcing_subloops"],
                                 virtual_mass=config["ibm"]["virtual_mass"],
                                 subloop_projection=config["ibm"]["subloop_projection"],
-                                forcing=config["ibm"]["forcing"],
+                                forcing=config["ibm"]["forcing"], relaxation=config["ibm"]["relaxation"],
                                 markers_every_substep=config["ibm"]["markers_every_substep"],
                                 lubrication=dem_cfg["lubrication"])
     # referred to the lid above the box's centre, so that the planes' hydrostatic part (taken at

@@ -17,7 +17,6 @@ the record files (``bedload.validation.report``).
 from __future__ import annotations
 
 import importlib
-import inspect
 import json
 import math
 import pkgutil
@@ -149,23 +148,13 @@ def validation_case(
         if name in _CASES:
             raise RuntimeError(f"validation case {name!r} registered twice")
         quick_params, full_params = dict(quick or {}), dict(full or {})
-        call = run
-        if list(inspect.signature(run).parameters) == ["quick"]:
-            call = _from_form_flag(run, quick_params)
         _CASES[name] = ValidationCase(
-            name, title, reference_source, tolerance_note, call, config, topic,
+            name, title, reference_source, tolerance_note, run, config, topic,
             quick_params, full_params,
         )
         return run
 
     return register
-
-
-def _from_form_flag(run: Callable[[bool], list[Record]], quick: Mapping[str, Any]) -> CaseRun:
-    """A case still written as ``run(quick: bool)`` (those of ``ibm_converged`` and
-    ``stability_bed``, which repeat their parameters in code) as a ``CaseRun``: the form is
-    told by which of its two mappings it is given. Goes when they read their parameters."""
-    return lambda form: run(form is quick)
 
 
 def all_cases() -> dict[str, ValidationCase]:

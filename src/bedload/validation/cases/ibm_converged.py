@@ -14,6 +14,9 @@ Quantities without the retraction carry the suffix ``_no_retraction``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 from bedload.coupling import CONVERGED_RETRACTION, CouplingParameters
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import ZICK_HOMSY, zick_homsy_table
@@ -40,10 +43,10 @@ def converged(retraction: float = CONVERGED_RETRACTION) -> CouplingParameters:
     quick={"cells_per_d": 5, "viscous_numbers": [0.5, 0.25]},
     full={"cells_per_d": 10, "viscous_numbers": [0.5, 0.25, 0.125]},
 )
-def time_step_independence(quick: bool) -> list[Record]:
+def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
     from bedload.scenes.periodic_array import drag_coefficient
 
-    cells, numbers = (5, (0.5, 0.25)) if quick else (10, (0.5, 0.25, 0.125))
+    cells, numbers = form["cells_per_d"], form["viscous_numbers"]
     results = [drag_coefficient(0.125, cells, converged(), viscous_number=s, tolerance=STEADY)
                for s in numbers]
     values = [r.K for r in results]
@@ -63,21 +66,20 @@ def time_step_independence(quick: bool) -> list[Record]:
     tolerance_note="5 % (φ <= 0.216) and 8 % (φ = 0.343) at d/Δx = 10, 3 % (φ <= 0.216) at "
     "d/Δx = 20 (issue 14, gate 2)",
     topic="ibm",
-    quick={"solid_fractions": [0.125], "cells_per_d": [10]},
-    full={"solid_fractions": [0.064, 0.125, 0.216, 0.343], "cells_per_d": [10, 20],
-          "d/dx=20 only for": "φ <= 0.216", "retraction": "with and without"},
+    quick={"runs": [[0.125, 10]], "without retraction": False},
+    full={"runs": [[phi, 10] for phi in (0.064, 0.125, 0.216, 0.343)]
+          + [[phi, 20] for phi in (0.064, 0.125, 0.216)], "without retraction": True},
 )
-def periodic_array(quick: bool) -> list[Record]:
+def periodic_array(form: Mapping[str, Any]) -> list[Record]:
     from bedload.scenes.periodic_array import drag_coefficient
 
     table = zick_homsy_table()
-    runs = [(0.125, 10)] if quick else (
-        [(phi, 10) for phi in (0.064, 0.125, 0.216, 0.343)] + [(phi, 20) for phi in (0.064, 0.125, 0.216)])
+    variants = [("", CONVERGED_RETRACTION)]
+    if form["without retraction"]:
+        variants.append(("_no_retraction", 0.0))
     records = []
-    for phi, cells in runs:
-        for suffix, retraction in (("", CONVERGED_RETRACTION), ("_no_retraction", 0.0)):
-            if quick and suffix:
-                continue
+    for phi, cells in form["runs"]:
+        for suffix, retraction in variants:
             result = drag_coefficient(phi, cells, converged(retraction), tolerance=STEADY)
             tol = ARRAY_TOLERANCE[cells]["dilute" if phi <= 0.216 else "dense"]
             records.append(compare(

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -55,11 +55,14 @@ SCHEMES: dict[str, dict[str, Any]] = {
         "subloop_projection": BEDLOAD_SCHEME.subloop_projection,
         "virtual_mass": BEDLOAD_SCHEME.virtual_mass, "markers_every_substep": False},
     "converged": {"forcing": "converged", "forcing_subloops": 1, "subloop_projection": False,
-                  "virtual_mass": 0.0},
+                  "virtual_mass": 0.0, "relaxation": 1.0},
+    "converged, ω = 0.25": {"forcing": "converged", "forcing_subloops": 1,
+                            "subloop_projection": False, "virtual_mass": 0.0, "relaxation": 0.25},
 }
 """The schemes compared; "subloop projection, 3" is the bedload scene's (``BEDLOAD_SCHEME``),
 its "markers once per step" form the faster option of ``[ibm] markers_every_substep = false``
-(decision 34), "converged" the forcing of docs/ibm.md "The converged forcing"."""
+(decision 34), "converged" the forcing of docs/ibm.md "The converged forcing" with each
+increment removing the whole slip (ω = 1) and a quarter of it."""
 TIME_STEPS = (0.01, 0.005, 0.0025)
 QUICK = (("subloop projection, 3", 0.005), ("subloop projection, 3", 0.0025))
 SOURCE = ("criterion: healthy and the kicked layer's alternating response decays over "
@@ -106,26 +109,26 @@ def ringing_decay(alternating: np.ndarray) -> float:
     reference_source=SOURCE,
     tolerance_note="stable (1) expected for every configuration: the code accepts them all",
     topic="stability",
-    quick={"runs": [f"{s}, dt={dt:g}" for s, dt in QUICK]},
-    full={"schemes": list(SCHEMES), "dt": list(TIME_STEPS)},
+    quick={"runs": [list(run) for run in QUICK]},
+    full={"runs": [[s, dt] for s in SCHEMES for dt in TIME_STEPS]},
 )
-def kicked_bed(quick: bool) -> list[Record]:
+def kicked_bed(form: Mapping[str, Any]) -> list[Record]:
     def kicked(scheme: str, dt: float) -> tuple[bool, dict[str, Any]]:
         alternating, problem = kicked_layer_response(SCHEMES[scheme], dt)
         decay = ringing_decay(alternating) if problem is None else None
         return (decay is not None and decay < 1.0,
                 {"decay": None if decay is None else round(decay, 4), "problem": problem or ""})
 
-    return _scheme_map("stability_kicked_bed", QUICK if quick else None, kicked, SOURCE, 5)
+    return _scheme_map("stability_kicked_bed", form["runs"], kicked, SOURCE, 5)
 
 
-def _scheme_map(case: str, runs: Sequence[tuple[str, float]] | None,
+def _scheme_map(case: str, runs: Sequence[Sequence[Any]],
                 run_one: Callable[[str, float], tuple[bool, dict[str, Any]]], source: str,
                 resolution: int) -> list[Record]:
-    """One record per (scheme, Δt) of ``runs`` (None: every scheme × ``TIME_STEPS``): value 1 when
-    ``run_one(scheme, dt)`` reports a stable run, expected 1 (module docstring)."""
+    """One record per (scheme, Δt) of ``runs``: value 1 when ``run_one(scheme, dt)`` reports a
+    stable run, expected 1 (module docstring)."""
     records = []
-    for scheme, dt in runs or [(s, dt) for s in SCHEMES for dt in TIME_STEPS]:
+    for scheme, dt in runs:
         start = time.perf_counter()
         stable, parameters = run_one(scheme, dt)
         records.append(compare(
@@ -175,13 +178,66 @@ def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0) -> tu
     reference_source=REFINED_SOURCE,
     tolerance_note="stable (1) expected for every configuration: the code accepts them all",
     topic="stability",
-    quick={"runs": [f"{s}, dt={dt:g}" for s, dt in REFINED_QUICK]},
-    full={"schemes": list(SCHEMES), "dt": list(TIME_STEPS)},
+    quick={"runs": [list(run) for run in REFINED_QUICK]},
+    full={"runs": [[s, dt] for s in SCHEMES for dt in TIME_STEPS]},
 )
-def refined_bed(quick: bool) -> list[Record]:
+def refined_bed(form: Mapping[str, Any]) -> list[Record]:
     def refined(scheme: str, dt: float) -> tuple[bool, dict[str, Any]]:
         problem, steps = refined_bed_run(SCHEMES[scheme], dt)
         return problem is None, {"steps": steps, "problem": problem or ""}
 
-    return _scheme_map("stability_refined_bed", REFINED_QUICK if quick else None, refined,
+    return _scheme_map("stability_refined_bed", form["runs"], refined,
                        REFINED_SOURCE, REFINED_CELLS_PER_D)
+
+
+# ---------------------------------------------------------------------- the released bed, longer
+RELEASED_DT = 0.005
+RELEASED_SOURCE = ("criterion: over 2/Γ̇ of the demo bed, the largest hydrodynamic load on a grain "
+                   "grows by at most 1.5× from the first tenth of the steps to the last "
+                   "(``released_bed_loads``)")
+RELEASED_GROWTH = 1.5
+"""Largest allowed growth of the largest load: a stable coupling's loads follow the flow, which
+changes little over 2/Γ̇ of this bed; a slow instability or a windup of the carried force makes
+them grow steadily (docs/ibm.md "The converged forcing"), which the 24 steps of the kicked bed
+are too short to see."""
+
+
+def released_bed_loads(ibm: dict[str, Any], dt: float, steps: int) -> tuple[np.ndarray, str | None]:
+    """(largest |F_hydro| over the grains after each step, problem) of the demo bed stepped from
+    its checkpoint at t = 54.5 with a fixed Δt ``dt`` and the ``[ibm]`` settings ``ibm``."""
+    from bedload import build_simulation, load_config
+
+    with tempfile.TemporaryDirectory() as scratch:
+        config = load_config(ROOT / "configs" / "demo.toml").replace(
+            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm)
+        sim = build_simulation(config)
+        sim.restore(CHECKPOINT)
+        largest = []
+        for _ in range(steps):
+            sim.model.time_step(dt)
+            problem = sim.model.health()
+            if problem is not None:
+                return np.array(largest), problem
+            largest.append(float(np.abs(sim.model.loads.force).max()))
+    return np.array(largest), None
+
+
+@validation_case(
+    "stability_released_bed",
+    title="Coupling stability of a dense bed over 2/Γ̇: the growth of the largest grain load",
+    reference_source=RELEASED_SOURCE,
+    tolerance_note=f"growth <= {RELEASED_GROWTH:g} and healthy for every configuration",
+    topic="stability",
+    quick={"runs": [["subloop projection, 3", RELEASED_DT]], "steps": 40},
+    full={"runs": [[s, RELEASED_DT] for s in SCHEMES], "steps": round(2.0 / RELEASED_DT)},
+)
+def released_bed(form: Mapping[str, Any]) -> list[Record]:
+    def released(scheme: str, dt: float) -> tuple[bool, dict[str, Any]]:
+        largest, problem = released_bed_loads(SCHEMES[scheme], dt, form["steps"])
+        tenth = max(1, form["steps"] // 10)
+        growth = None if problem else float(largest[-tenth:].max() / largest[:tenth].max())
+        return (growth is not None and growth <= RELEASED_GROWTH,
+                {"growth": None if growth is None else round(growth, 3), "steps": form["steps"],
+                 "problem": problem or ""})
+
+    return _scheme_map("stability_released_bed", form["runs"], released, RELEASED_SOURCE, 5)
