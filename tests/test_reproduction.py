@@ -73,3 +73,30 @@ def test_page_shows_each_record_beside_the_paper(tmp_path):
     assert "| beta | 1.9 | [1.8, 2] | 1.71 | absolute 0.15 | **outside** |" in page
     assert "| phi_m | n/a |" in page
     assert "| 2026-12-20 17:38:00 | yes | 0 | 700 | 116.7 | 10 |" in page
+
+
+def test_a_reading_is_shown_only_for_a_value_outside_its_band(tmp_path, monkeypatch):
+    """The case's reading of a banded quantity explains it while the value is outside."""
+    import dataclasses
+
+    import bedload.reproduction.report as report
+
+    docs = tmp_path / "docs"
+    reading = dataclasses.replace(CASE, readings={"beta": "READING OF BETA", "mu1": "READING OF MU1"})
+    monkeypatch.setitem(report.CASES, CASE.name, reading)
+    records = [compare(CASE.validation_name, "beta", "absolute", 1.9, 1.71, 0.15, "paper", resolution=5),
+               compare(CASE.validation_name, "mu1", "absolute", 0.24, 0.23, 0.05, "paper", resolution=5)]
+    write_records(CASE.validation_name, [r.__class__(**{**r.to_json(), "form": "full"})
+                                         for r in records], docs / "validation" / "records")
+    measured = {"samples": 10, "q_mean/(V_s d)": 3.0, "q_mean": 0.25, "q_ci_low": 0.24,
+                "q_ci_high": 0.26, "plateau_start": 300.0, "q_lag1_autocorrelation": 0.1,
+                "h_bed": 9.0, "drag / Richardson-Zaki (median over the moving layer)": 1.1,
+                "max granular velocity by h_g": {"1": 0.4}}
+    summary = {"case": CASE.name, "config": CASE.config, "window": [550.0, 1300.0],
+               "protocol_window": [550.0, 1300.0], "t_end": 1300.0, "t_reached": 1300.0,
+               "measured": measured, "paper_values": []}
+    (docs / "reproduction").mkdir(parents=True)
+    (docs / "reproduction" / f"{CASE.name}.json").write_text(json.dumps(summary))
+    page = write_report(docs).read_text()
+    assert "- **beta**: READING OF BETA" in page
+    assert "READING OF MU1" not in page

@@ -96,6 +96,9 @@ class ReproductionCase:
     source's config keeps it, ``[run] keep_checkpoints``) instead of initialising."""
     quick_start: float = 3.0
     """The source's kept time in the quick form."""
+    readings: dict[str, str] = field(default_factory=dict)
+    """Per banded quantity, what explains a value outside its band, pointing to measurements on
+    the page or in the validation records (shown only while that value is outside)."""
 
     @property
     def validation_name(self) -> str:
@@ -117,6 +120,23 @@ CASES = {
         ReproductionCase(
             "rep1_theta067_dx5", "configs/reproduction/rep1_theta067_dx5.toml", 5,
             "Reference case Re_p = 1, θ = 0.67 at d/Δx = 5 (full protocol)",
+            readings={
+                "phi_c": "φ_m (below) agrees with the paper's φ_c within this band: the profile "
+                "reaches the paper's plateau at small K. But it falls faster than eq. (37) at "
+                "large K (the granular figure), and with φ_c and b both free the fit raises them "
+                "together; their 95 % intervals span most of the physical range. This run's "
+                "profile does not determine the two parameters separately.",
+                "mu2": "The 95 % interval contains the paper's μ₂. At d/Δx = 5 the grains move "
+                "faster than at the paper's resolution (the maximum granular velocity below, "
+                "against the paper's at d/Δx = 10, itself above its d/Δx = 20 value), as the IBM's "
+                "drag is low at this resolution (ibm_periodic_array at d/Δx = 5, "
+                "docs/validation.md); μ(K) at large K reads that fast, dilute top of the bed. The "
+                "d/Δx = 10 segment tests this.",
+                "max |zeta_b^{f,y}| / (rho_f g) away from the walls": "Just above the paper's "
+                "bound, which is its d/Δx = 10 value. At d/Δx = 5 the planes are d/5 apart and the "
+                "steep stress gradients at the bed surface have half the paper's points. A "
+                "conjecture until the d/Δx = 10 segment gives its own value.",
+            },
         ),
         ReproductionCase(
             "rep1_theta067_dx10_from_dx5", "configs/reproduction/rep1_theta067_dx10_from_dx5.toml",

@@ -80,6 +80,14 @@ def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
               f"{r.kind} {r.tolerance:g}", "pass" if r.passed else "**outside**",
               r.reference_source) for r in records]),
         "",
+    ]
+    outside = [(r.quantity, case.readings[r.quantity]) for r in records
+               if not r.passed and r.quantity in case.readings]
+    if outside:
+        lines += ["Outside its band, and what explains it:", ""]
+        lines += [f"- **{quantity}**: {reading}" for quantity, reading in outside]
+        lines.append("")
+    lines += [
         "### Shown beside the paper (no band)",
         "",
     ]
