@@ -1,0 +1,90 @@
+"""The bedload scene's time step at low Re_p: the fixed-bed flow the grains are released into
+(issue 19 item 1; docs/coupling.md).
+
+At Re_p = 0.1 the scene's Δt (advective CFL, the grains' CFL, ``dt_max``) gives ν Δt/Δx² of
+order ten, where the forcing subloop of eq. (3) leaves a slip that grows with Δt
+(docs/ibm.md): the fluid then penetrates the held bed more. The case builds the scene on a
+small box at Re_p = 0.1, runs its initialisation (dry settling, the bed held while the Couette
+flow develops, stopped at the same ``couette_max_time`` in both runs unless steady before) with
+the scene's own Δt rule and with ``dt_max`` limiting Δt to a tenth of what that rule gives, and
+compares the x–z mean streamwise velocity profiles at the release. Tolerance: the accuracy the Couette start-up is held to, 1e-3 of the lid speed U at
+every height (issue 19 item 1), written before the run.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bedload.validation import Record, compare, validation_case
+
+CASE = "bedload_release_time_step"
+TOLERANCE = 1e-3
+CONFIG = """
+[scene]
+kind = "bedload_couette"
+[run]
+t_end = 1.0
+output = "{output}"
+checkpoint_interval = 0
+threads = 1
+dt_max = {dt_max}
+seed = 3
+[physics]
+reynolds = {reynolds}
+[geometry]
+box = [3.0, 4.0, 3.0]
+fluid_thickness = 2.0
+[particles]
+count = 12
+[grid]
+cells_per_d = {cells_per_d}
+[init]
+couette_max_time = {couette_max_time}
+"""
+
+
+def release_profile(reynolds: float, cells_per_d: int, couette_max_time: float,
+                    dt_max: float) -> tuple[np.ndarray, float, float]:
+    """(x–z mean u_x at the cell-centre heights, lid speed U, Δt the scene then takes) after the
+    initialisation of the small box of ``CONFIG``."""
+    from bedload import build_simulation, load_config
+
+    with tempfile.TemporaryDirectory() as scratch:
+        path = Path(scratch) / "release.toml"
+        path.write_text(CONFIG.format(output=Path(scratch) / "release.h5", dt_max=dt_max,
+                                      reynolds=reynolds, cells_per_d=cells_per_d,
+                                      couette_max_time=couette_max_time))
+        sim = build_simulation(load_config(path))
+        sim.prepare()
+        model = sim.model
+        profile = np.asarray(model.snapshot()["planes/eps_u"])[:, 0]
+        return profile, float(model.fluid.grid.wall_velocity[1][1][0]), float(sim.next_dt())
+
+
+@validation_case(
+    CASE,
+    title="Bedload scene at Re_p = 0.1: the flow at the release against a ten times smaller Δt",
+    reference_source="the same scene with Δt limited to a tenth of the scene's (a self-convergence "
+    "reference)",
+    tolerance_note=f"max |Δ⟨u_x⟩| <= {TOLERANCE:g} U at every height (issue 19 item 1)",
+    topic="stability",
+    quick={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 2.0},
+    full={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 5.0},
+)
+def release_time_step(form: Mapping[str, Any]) -> list[Record]:
+    start = time.perf_counter()
+    args = (form["reynolds"], form["cells_per_d"], form["couette_max_time"])
+    scene, lid, dt = release_profile(*args, dt_max=1e9)
+    fine, _, fine_dt = release_profile(*args, dt_max=dt / 10.0)
+    difference = float(np.max(np.abs(scene - fine))) / lid
+    return [compare(CASE, "max |u_x(scene dt) - u_x(dt/10)| / U at the release", "bound",
+                    difference, 0.0, TOLERANCE, "self-convergence in Δt",
+                    resolution=form["cells_per_d"], wall_s=time.perf_counter() - start,
+                    parameters={"reynolds": form["reynolds"], "dt": dt, "fine_dt": fine_dt,
+                                "couette_max_time": form["couette_max_time"]})]
