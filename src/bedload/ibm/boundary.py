@@ -158,14 +158,16 @@ class ImmersedBoundary:
         cells = grid.cells
         inner = tuple(slice(1, n + 1) for n in cells)
         enclosed = np.ones(cells, dtype=bool)
+        # the velocity sets' α only: ``alpha`` would also build the centre markers, every substep
+        alpha = self._alpha[:3] if self._alpha is not None else [solid_fraction(m) for m in self.markers]
         for c in range(3):
-            low = self.alpha[c][inner] > 0.0
+            low = alpha[c][inner] > 0.0
             if grid.periodic[c]:
                 high = np.roll(low, -1, axis=c)  # the last cell's upper face is the first's lower
             else:
                 upper = list(inner)
                 upper[c] = slice(2, cells[c] + 2)
-                high = self.alpha[c][tuple(upper)] > 0.0
+                high = alpha[c][tuple(upper)] > 0.0
             enclosed &= low & high
         return enclosed
 
