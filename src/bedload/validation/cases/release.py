@@ -1,14 +1,16 @@
 """The bedload scene's time step at low Re_p: the fixed-bed flow the grains are released into
 (issue 19 item 1; docs/coupling.md).
 
-At Re_p = 0.1 the scene's Δt (advective CFL, the grains' CFL, ``dt_max``) gives ν Δt/Δx² of
-order ten, where the forcing subloop of eq. (3) leaves a slip that grows with Δt
+At Re_p = 0.1 the scene's Δt (advective CFL, the grains' CFL, ``dt_max``) gives ν Δt/Δx²
+above one, where the forcing subloop of eq. (3) leaves a slip that grows with Δt
 (docs/ibm.md): the fluid then penetrates the held bed more. The case builds the scene on a
 small box at Re_p = 0.1, runs its initialisation (dry settling, the bed held while the Couette
 flow develops, stopped at the same ``couette_max_time`` in both runs unless steady before) with
-the scene's own Δt rule and with ``dt_max`` limiting Δt to a tenth of what that rule gives, and
-compares the x–z mean streamwise velocity profiles at the release. Tolerance: the accuracy the Couette start-up is held to, 1e-3 of the lid speed U at
-every height (issue 19 item 1), written before the run.
+the scene's own Δt rule and with ``dt_max`` limiting Δt to a tenth of the
+scene's, and compares the x–z mean streamwise velocity profiles at the release. The full form
+repeats the comparison with ``dt_max`` set to ν Δt/Δx² = 0.5 and 0.125, the accuracy limit a
+user can impose. Tolerance: the accuracy the Couette start-up is held to, 1e-3 of the lid speed
+U at every height (issue 19 item 1), written before the run.
 """
 
 from __future__ import annotations
@@ -51,8 +53,9 @@ couette_max_time = {couette_max_time}
 
 def release_profile(reynolds: float, cells_per_d: int, couette_max_time: float,
                     dt_max: float) -> tuple[np.ndarray, float, float]:
-    """(x–z mean u_x at the cell-centre heights, lid speed U, Δt the scene then takes) after the
-    initialisation of the small box of ``CONFIG``."""
+    """(x–z mean u_x at the cell-centre heights, lid speed U, the Δt the scene takes once
+    started: its derived ``dt``, at most ``dt_max``) after the initialisation of the small box
+    of ``CONFIG``."""
     from bedload import build_simulation, load_config
 
     with tempfile.TemporaryDirectory() as scratch:
@@ -60,11 +63,13 @@ def release_profile(reynolds: float, cells_per_d: int, couette_max_time: float,
         path.write_text(CONFIG.format(output=Path(scratch) / "release.h5", dt_max=dt_max,
                                       reynolds=reynolds, cells_per_d=cells_per_d,
                                       couette_max_time=couette_max_time))
-        sim = build_simulation(load_config(path))
+        config = load_config(path)
+        sim = build_simulation(config)
         sim.prepare()
         model = sim.model
         profile = np.asarray(model.snapshot()["planes/eps_u"])[:, 0]
-        return profile, float(model.fluid.grid.wall_velocity[1][1][0]), float(sim.next_dt())
+        return (profile, float(model.fluid.grid.wall_velocity[1][1][0]),
+                min(dt_max, float(config.derived["dt"])))
 
 
 @validation_case(
@@ -74,17 +79,26 @@ def release_profile(reynolds: float, cells_per_d: int, couette_max_time: float,
     "reference)",
     tolerance_note=f"max |Δ⟨u_x⟩| <= {TOLERANCE:g} U at every height (issue 19 item 1)",
     topic="stability",
-    quick={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 2.0},
-    full={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 5.0},
+    quick={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 2.0, "viscous_numbers": []},
+    full={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 5.0, "viscous_numbers": [0.5, 0.125]},
 )
 def release_time_step(form: Mapping[str, Any]) -> list[Record]:
-    start = time.perf_counter()
+    """The scene's Δt, then (full form) ``dt_max`` set to each ν Δt/Δx² of ``viscous_numbers``:
+    how the error falls as the limit a user can set tightens."""
     args = (form["reynolds"], form["cells_per_d"], form["couette_max_time"])
-    scene, lid, dt = release_profile(*args, dt_max=1e9)
-    fine, _, fine_dt = release_profile(*args, dt_max=dt / 10.0)
-    difference = float(np.max(np.abs(scene - fine))) / lid
-    return [compare(CASE, "max |u_x(scene dt) - u_x(dt/10)| / U at the release", "bound",
-                    difference, 0.0, TOLERANCE, "self-convergence in Δt",
-                    resolution=form["cells_per_d"], wall_s=time.perf_counter() - start,
-                    parameters={"reynolds": form["reynolds"], "dt": dt, "fine_dt": fine_dt,
-                                "couette_max_time": form["couette_max_time"]})]
+    nu_over_dx2 = form["reynolds"] ** -1 * form["cells_per_d"] ** 2  # ν/Δx² in units of Γ̇
+    limits = [("scene dt", 1e9)] + [(f"nu dt/dx^2 = {s:g}", s / nu_over_dx2)
+                                     for s in form["viscous_numbers"]]
+    records = []
+    for label, dt_max in limits:
+        start = time.perf_counter()
+        coarse, lid, coarse_dt = release_profile(*args, dt_max=dt_max)
+        fine_dt_max = coarse_dt / 10.0
+        fine, _, _ = release_profile(*args, dt_max=fine_dt_max)
+        records.append(compare(
+            CASE, f"max |u_x({label}) - u_x(dt/10)| / U at the release", "bound",
+            float(np.max(np.abs(coarse - fine))) / lid, 0.0, TOLERANCE, "self-convergence in Δt",
+            resolution=form["cells_per_d"], wall_s=time.perf_counter() - start,
+            parameters={"reynolds": form["reynolds"], "dt": coarse_dt, "fine_dt_max": fine_dt_max,
+                        "couette_max_time": form["couette_max_time"]}))
+    return records
