@@ -2,7 +2,7 @@
 (issue 19 item 1; docs/coupling.md).
 
 At Re_p = 0.1 the scene's Δt (advective CFL, the grains' CFL, ``dt_max``) gives ν Δt/Δx²
-above one, where the forcing subloop of eq. (3) leaves a slip that grows with Δt
+of order ten, where the forcing subloop of eq. (3) leaves a slip that grows with Δt
 (docs/ibm.md): the fluid then penetrates the held bed more. The case builds the scene on a
 small box at Re_p = 0.1, runs its initialisation (dry settling, the bed held while the Couette
 flow develops, stopped at the same ``couette_max_time`` in both runs unless steady before) with
