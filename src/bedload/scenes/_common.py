@@ -6,10 +6,21 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:
     from bedload.config import Config
+
+FORCING_KEYS = (
+    Key("forcing", str, "subloops", "", "IBM forcing: 'subloops' (eq. 3 rebuilt from zero "
+        "each substep; forcing_subloops, subloop_projection) or 'converged' (the force carried "
+        "between substeps and corrected by one increment; docs/ibm.md)",
+        choices=FORCING_SCHEMES),
+    Key("relaxation", float, CONVERGED_RELAXATION, "", "ω of the converged forcing: the "
+        "fraction of the slip one increment removes (docs/ibm.md)", low=0, open_low=True, high=1),
+)
+"""The ``[ibm]`` keys choosing the forcing scheme, shared by every scene kind with an IBM."""
 
 RUN_SECTION = Section(
     "run",

@@ -13,8 +13,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload.coupling import (
-    CONVERGED_RELAXATION,
-    FORCING_SCHEMES,
     VIRTUAL_MASS_COEFFICIENT,
     CoupledModel,
     CouplingParameters,
@@ -26,7 +24,7 @@ from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
-from bedload.scenes._common import RUN_SECTION
+from bedload.scenes._common import FORCING_KEYS, RUN_SECTION
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:
@@ -58,12 +56,7 @@ IBM_SECTION = Section(
             "C_v of the virtual-mass stabilisation (docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
         Key("subloop_projection", bool, False, "", "end each forcing subloop but the last with "
             "a projection (docs/coupling.md \"Stability\"; false = the paper's subloop)"),
-        Key("forcing", str, "subloops", "", "IBM forcing: 'subloops' (eq. 3 rebuilt from zero "
-            "each substep; forcing_subloops, subloop_projection) or 'converged' (the force carried "
-            "between substeps and corrected by one increment; docs/ibm.md)",
-            choices=FORCING_SCHEMES),
-        Key("relaxation", float, CONVERGED_RELAXATION, "", "ω of the converged forcing: the "
-            "fraction of the slip one increment removes (docs/ibm.md)", low=0, open_low=True, high=1),
+        *FORCING_KEYS,
     ),
     doc="Immersed boundary (Sec. II A) and the optional lubrication of Appendix D.",
 )

@@ -25,11 +25,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload import scaling
-from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES
 from bedload.errors import ConfigError
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._common import FORCING_KEYS, RUN_SECTION, apply_thread_count, checkpointing
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:
@@ -145,12 +144,7 @@ IBM = Section(
             "(docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
         Key("subloop_projection", bool, True, "", "end each forcing subloop but the last with "
             "a projection (docs/coupling.md \"Stability\"; false = the paper's subloop)"),
-        Key("forcing", str, "subloops", "", "IBM forcing: 'subloops' (eq. 3 rebuilt from zero "
-            "each substep; forcing_subloops, subloop_projection) or 'converged' (the force carried "
-            "between substeps and corrected by one increment; docs/ibm.md)",
-            choices=FORCING_SCHEMES),
-        Key("relaxation", float, CONVERGED_RELAXATION, "", "ω of the converged forcing: the "
-            "fraction of the slip one increment removes (docs/ibm.md)", low=0, open_low=True, high=1),
+        *FORCING_KEYS,
         Key("markers_every_substep", bool, True, "", "rebuild the markers at every RK substep; "
             "false: once per fluid step, lagging the grains by their displacement over the step "
             "(validation case ibm_markers_once_per_step)"),
