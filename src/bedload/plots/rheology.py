@@ -1,7 +1,9 @@
 """Rheology figure families (Figs. 7, 8, 10-16 of Fry et al. 2024) with the paper's curves.
 
 Each family takes profiles files (``.h5``) and optionally one fits file (``.json`` from
-``bedload fit``); points of the static zone and near the walls are not drawn (Sec. IV B).
+``bedload fit``), or a sweep record (``<runs>/sweep.json`` of ``bedload sweep``: the profiles and
+fits of its cases, ``bedload.sweep.results.plot_inputs``); points of the static zone and near the
+walls are not drawn (Sec. IV B).
 Markers follow Table I: the marker gives theta, the colour Re_p.
 """
 
@@ -16,7 +18,7 @@ import numpy as np
 from bedload.errors import BedloadError
 from bedload.plots import figure_family
 from bedload.rheology import laws
-from bedload.rheology.command import read_fits_file
+from bedload.rheology.command import FITS_FORMAT, read_json_file
 from bedload.rheology.profiles import Profiles, read_profiles
 
 P = laws.PAPER
@@ -25,11 +27,19 @@ COLOURS = {0.1: "black", 1.0: "tab:blue", 10.0: "tab:red"}
 
 
 def _inputs(paths: Sequence[Path]) -> tuple[list[Profiles], dict[str, Any] | None]:
+    from bedload.sweep.results import RECORD_FORMAT, plot_inputs
+
     profiles = [read_profiles(p) for p in paths if p.suffix != ".json"]
-    fit_files = [p for p in paths if p.suffix == ".json"]
-    if len(fit_files) > 1:
-        raise BedloadError("give at most one fits file")
-    return profiles, (read_fits_file(fit_files[0]) if fit_files else None)
+    documents = [p for p in paths if p.suffix == ".json"]
+    if len(documents) > 1:
+        raise BedloadError("give at most one fits file or sweep record")
+    if not documents:
+        return profiles, None
+    data = read_json_file(documents[0], "fits file or sweep record", (FITS_FORMAT, RECORD_FORMAT))
+    if data["format"] == RECORD_FORMAT:
+        more, data = plot_inputs(data, documents[0])
+        profiles += more
+    return profiles, data
 
 
 def _need_profiles(profiles: list[Profiles], family: str) -> None:
@@ -127,7 +137,7 @@ def draw_fluid_viscosity(paths: Sequence[Path], output: Path) -> list[Path]:
         ax.semilogy(phi, laws.gibilaro(phi, beta), color=colour, lw=0.8)
         inset.plot(small, laws.fluid_viscosity_small_phi(small, beta), "--", color=colour, lw=0.8)
     ax.semilogy(phi, laws.einstein(phi), "k--", label="Einstein (28)")
-    ax.semilogy(phi, laws.gibilaro(phi), "k-", label="Gibilaro (32), β = 2.8")
+    ax.semilogy(phi, laws.gibilaro(phi), "k-", label=f"Gibilaro (32), β = {P['beta_gibilaro']:g}")
     ax.set(xlabel="φ", ylabel="η_eq^f / η_f", title="(1-φ)^-β, β fitted or eq. (51)")
     inset.set(xlabel="φ", ylabel="η_eq^f / η_f", title="small φ: eq. (52)")
     ax.legend(fontsize=6)
@@ -147,7 +157,7 @@ def draw_beta(paths: Sequence[Path], output: Path) -> list[Path]:
         x = case["density_ratio"] * case["theta"] * np.sqrt(case["Re_p"])
         scaling.errorbar(x, value - P["beta0"], yerr=err, **style)
     x = np.logspace(-1.5, 1.2, 50)
-    scaling.loglog(x, P["a"] * x ** (2 / 3), "k--", label="a = 0.85 (eq. 51)")
+    scaling.loglog(x, P["a"] * x ** (2 / 3), "k--", label=f"a = {P['a']:g} (eq. 51)")
     scaling.loglog(x, x ** (2 / 3), "k:", label="a = 1")
     fitted = fits["global"].get("beta_scaling", {})
     if fitted and "error" not in fitted:
@@ -155,7 +165,7 @@ def draw_beta(paths: Sequence[Path], output: Path) -> list[Path]:
         scaling.loglog(x, a * x ** (2 / 3) + b0 - P["beta0"], "g-",
                        label=f"fit: β0 = {b0:.3f}, a = {a:.3f}")
     ax.set(xlabel="θ", ylabel="β", title="β per case (95 % intervals)")
-    scaling.set(xlabel="r θ √Re_p", ylabel="β - β0 (β0 = 0.565)")
+    scaling.set(xlabel="r θ √Re_p", ylabel=f"β - β0 (β0 = {P['beta0']:g})")
     scaling.legend(fontsize=7)
     return _save(fig, output, "beta")
 
@@ -163,6 +173,9 @@ def draw_beta(paths: Sequence[Path], output: Path) -> list[Path]:
 @figure_family("granular", help="Figs. 10-11: phi(K), mu(K), mu(phi) with eqs. 37-39")
 def draw_granular(paths: Sequence[Path], output: Path) -> list[Path]:
     profiles, fits = _inputs(paths)
+    if fits is not None and "granular_cases" in fits:  # a sweep record: the cases of Fig. 11
+        profiles = [p for p in profiles if any(np.isclose(p.re_p, re_p) and np.isclose(p.theta, theta)
+                                               for re_p, theta in fits["granular_cases"])]
     _need_profiles(profiles, "granular")
     fig, (a_phi, a_mu, a_muphi) = _figure(3)
     for p in profiles:
@@ -173,11 +186,11 @@ def draw_granular(paths: Sequence[Path], output: Path) -> list[Path]:
         a_muphi.plot(phi, mu, **style)
     k = np.logspace(-5, 2, 200)
     phi = np.linspace(0.05, P["phi_c"], 200)
-    a_phi.semilogx(k, laws.phi_of_k(k), "r-", label="(37) φc = 0.615, b = 0.7")
+    a_phi.semilogx(k, laws.phi_of_k(k), "r-", label=f"(37) φc = {P['phi_c']:g}, b = {P['b']:g}")
     a_phi.semilogx(k, laws.phi_of_k(k, b=1.0), "k--", lw=0.8, label="b = 1 (Boyer et al.)")
     a_mu.semilogx(k, laws.mu_of_k(k, mu2=P["mu2_case_a"], sqrt_k0=P["sqrt_k0_case_a"]), "r-",
-                  label="(38) Fig. 10: μ2 = 0.8, √K0 = 0.15")
-    a_mu.semilogx(k, laws.mu_of_k(k), "g--", label="(38) Fig. 11: μ2 = 0.75, √K0 = 0.18")
+                  label=f"(38) Fig. 10: μ2 = {P['mu2_case_a']:g}, √K0 = {P['sqrt_k0_case_a']:g}")
+    a_mu.semilogx(k, laws.mu_of_k(k), "g--", label=f"(38) Fig. 11: μ2 = {P['mu2']:g}, √K0 = {P['sqrt_k0']:g}")
     a_muphi.plot(phi, laws.GRANULAR_CASE_A.mu_of_phi(phi), "r-", label="(39) Fig. 10")
     a_muphi.plot(phi, laws.mu_of_phi(phi), "g--", label="(39) Fig. 11")
     if fits is not None:
@@ -221,7 +234,7 @@ def draw_phi_m(paths: Sequence[Path], output: Path) -> list[Path]:
         values.append(value)
         ax.errorbar(case["theta"], value, yerr=err, fmt="v",
                     color=COLOURS.get(round(case["Re_p"], 2), "tab:green"))
-    ax.axhline(0.622, color="k", ls="--", label="paper mean 0.622")
+    ax.axhline(P["phi_m_mean"], color="k", ls="--", label=f"paper mean {P['phi_m_mean']:g}")
     if values:
         ax.axhline(float(np.mean(values)), color="g", ls=":", label="mean of these fits")
     ax.set(xlabel="θ", ylabel="φ_m (eq. 30)")
@@ -239,7 +252,7 @@ def draw_mixture_friction(paths: Sequence[Path], output: Path) -> list[Path]:
         a_j.loglog(j, mu, **_style(p))
         a_k.loglog(k, mu, **_style(p))
     j = np.logspace(-5, 1, 200)
-    a_j.loglog(j, laws.suspension_friction(j), "k:", label="μ^BGP = J + 5/2 φm √J, φm = 0.585")
+    a_j.loglog(j, laws.suspension_friction(j), "k:", label=f"μ^BGP = J + 5/2 φm √J, φm = {P['phi_m_suspension']:g}")
     phi = np.linspace(0.02, 0.6, 300)
     pressure = laws.pressure_ratio_eq57(phi)
     beta_a = float(laws.beta_from_re_theta(1.0, 0.67))
@@ -273,10 +286,9 @@ def draw_mixture_models(paths: Sequence[Path], output: Path) -> list[Path]:
         phi, measured = _moving(p, "phi", "eta_eq_m")
         keep = phi < P["phi_c"]
         phi, measured = phi[keep], measured[keep]
-        beta = laws.beta_from_re_theta(p.re_p, p.theta, p.density_ratio)
-        models = [laws.model_kd(phi), laws.model_bgp(phi),
-                  laws.model_f(phi, p.re_p, beta, p.density_ratio), laws.model_flbc(phi, beta)]
-        for ax, predicted in zip(axes, models, strict=False):
+        beta = float(laws.beta_from_re_theta(p.re_p, p.theta, p.density_ratio))
+        models = laws.table2_models(phi, p.re_p, beta, p.density_ratio).values()
+        for ax, predicted in zip(axes, models, strict=True):
             ax.loglog(measured, predicted, **_style(p))
     line = np.logspace(0, 3, 10)
     for ax, title in zip(axes, titles, strict=False):

@@ -93,11 +93,13 @@ def fit_cases(cases: Sequence[Profiles], settings: FitSettings = FitSettings()) 
 
 
 def fit_across(cases: Sequence[Profiles], betas: Sequence[fits.CaseBeta],
-               settings: FitSettings = FitSettings(), errors: list[str] | None = None) -> dict[str, Any]:
+               settings: FitSettings = FitSettings(), errors: list[str] | None = None,
+               which: Sequence[str] = ("beta_scaling", "phi_k", "mu_k")) -> dict[str, Any]:
     """The fits across cases, as the fits file's ``global`` entry: (beta0, a) of eq. (51) from
     the per-case ``betas``, and (phi_c, b) of eq. (37) and (mu1, mu2, sqrt(K0)) of eq. (38)
-    fitted to every case's points together. With ``settings.keep_going`` a fit that cannot be
-    made is an error entry and a line of ``errors``."""
+    fitted to every case's points together; only the fits named in ``which``. With
+    ``settings.keep_going`` a fit that cannot be made is an error entry and a line of
+    ``errors``."""
     cl = settings.correlation_length
     errors = [] if errors is None else errors
     jobs: dict[str, Callable[[], fits.FitResult]] = {
@@ -105,19 +107,26 @@ def fit_across(cases: Sequence[Profiles], betas: Sequence[fits.CaseBeta],
         "phi_k": lambda: fits.fit_phi_k(cases, settings.granular_phi, settings.granular_k, cl),
         "mu_k": lambda: fits.fit_mu_k(cases, settings.granular_phi, settings.granular_k, cl),
     }
-    return {name: _attempt(name, job, settings, errors, "all cases")[1] for name, job in jobs.items()}
+    return {name: _attempt(name, job, settings, errors, "all cases")[1]
+            for name, job in jobs.items() if name in which}
 
 
-def read_fits_file(path: str | Path) -> dict[str, Any]:
-    """A fits file written by ``bedload fit`` (checked format)."""
+def read_json_file(path: str | Path, what: str, formats: Sequence[str], hint: str = "") -> dict[str, Any]:
+    """A JSON file of ``bedload`` whose ``format`` is one of ``formats``; else a one-line
+    ``RunFileError`` naming the file and ``what`` it should be, then ``hint``."""
     path = Path(path)
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
-        raise RunFileError(f"{path}: not a readable fits file ({exc})") from None
-    if not isinstance(data, dict) or data.get("format") != FITS_FORMAT:
-        raise RunFileError(f"{path}: not a bedload fits file")
+        raise RunFileError(f"{path}: not a readable {what} ({exc}){hint}") from None
+    if not isinstance(data, dict) or data.get("format") not in formats:
+        raise RunFileError(f"{path}: not a bedload {what}{hint}")
     return data
+
+
+def read_fits_file(path: str | Path) -> dict[str, Any]:
+    """A fits file written by ``bedload fit`` (checked format)."""
+    return read_json_file(path, "fits file", (FITS_FORMAT,))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

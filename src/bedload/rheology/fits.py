@@ -382,3 +382,19 @@ def fit_beta_scaling(cases: Sequence[CaseBeta]) -> FitResult:
     pts = Points({}, [np.eye(len(cases))], {})
     return _result("beta_scaling", "eq. (51)", pts, x, params, res / weight, dof, "beta",
                    {"r_theta_sqrt_Re_p": [float(np.min(x ** 1.5)), float(np.max(x ** 1.5))]})
+
+
+def mean_of_cases(values: Sequence[float], name: str) -> Parameter:
+    """The mean over cases of a parameter fitted per case (phi_m of eq. (30): Fig. 14(b)'s mean
+    line) with its 95 % interval, Student's t with n_cases - 1 degrees of freedom: the cases
+    are independent runs, and their scatter is the uncertainty of the mean."""
+    purpose = f"mean of {name} over cases"
+    x = np.asarray(values, dtype=np.float64)
+    if x.size < 2:
+        raise BedloadError(f"{purpose}: needs at least 2 cases, got {x.size}")
+    if not np.all(np.isfinite(x)):
+        raise BedloadError(f"{purpose}: non-finite per-case value")
+    mean = float(np.mean(x))
+    err = float(np.std(x, ddof=1) / math.sqrt(x.size))
+    t = float(stats.t.ppf(0.5 + CONFIDENCE / 2.0, x.size - 1))
+    return Parameter(name, mean, err, mean - t * err, mean + t * err)

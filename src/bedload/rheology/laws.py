@@ -17,29 +17,15 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from bedload.data import published_values
+
 Array = NDArray[np.float64]
 Reading = Literal["equations", "table"]
 
-#: Values published in the paper (Sec. IV B, Table II, Fig. 10, Fig. 13, Appendix C) and in
-#: the works it cites (Gibilaro et al. 2007, Trulsson et al. 2012, Boyer et al. 2011).
-PAPER: dict[str, float] = {
-    "phi_m_kd": 0.62,  # eq. (30), Table II KD row
-    "beta_gibilaro": 2.8,  # eq. (32)
-    "alpha": 0.635,  # eq. (36), Trulsson et al. (2012)
-    "phi_c": 0.615,  # eq. (37), all cases
-    "b": 0.7,  # eq. (37), all cases
-    "mu1": 0.23,  # eq. (38), all cases
-    "mu2": 0.75,  # eq. (38), all cases (Fig. 11)
-    "sqrt_k0": 0.18,  # eq. (38), all cases (Fig. 11)
-    "mu2_case_a": 0.8,  # eq. (38), case Re_p = 1, theta = 0.67 (Fig. 10)
-    "sqrt_k0_case_a": 0.15,  # eq. (38), case Re_p = 1, theta = 0.67 (Fig. 10)
-    "beta0": 0.565,  # eq. (51)
-    "a": 0.85,  # eq. (51)
-    "r": 2.5,  # density ratio of every case (Table I)
-    "phi_m_suspension": 0.585,  # Fig. 13, mu^BGP
-    "richardson_zaki_l": 4.65,  # eq. (C1)
-}
-
+#: Values published in the paper (Sec. IV B, Table II, Figs. 8, 10, 11, 13, 14, Appendix C)
+#: that belong to no single case, from ``bedload/data/reference/fry_2024_values.csv`` (each row
+#: with where the paper prints it); the defaults of the laws.
+PAPER: dict[str, float] = {v.key: v.value for v in published_values() if v.re_p is None}
 
 
 @dataclass(frozen=True)
@@ -388,6 +374,28 @@ def model_flbc(
         return mixture_viscosity_eq55(phi, beta, pressure_ratio_eq57(phi, phi_c, b), mu)
     phi = _a(phi)
     return gibilaro(phi, beta) + mu * pressure_ratio_viscous(phi, phi_c, b) + phi / (phi_c - phi)
+
+
+TABLE_II = ("KD", "BGP", "F", "FLBC")
+"""The rows of Table II, in the order of Fig. 16's panels (a)-(d)."""
+
+
+def table2_models(
+    phi: ArrayLike,
+    re_p: float,
+    beta: float,
+    r: float = PAPER["r"],
+    alpha: float = PAPER["alpha"],
+    granular: GranularParams = GRANULAR_ALL_CASES,
+    phi_m: float = PAPER["phi_m_kd"],
+) -> dict[str, Array]:
+    """eta_M / eta_f of the four rows of Table II (``TABLE_II``) at ``phi`` for one case:
+    KD (eq. 30, ``phi_m``), BGP (Boyer et al. 2011, eq. 56 at Re_p = 0), F (eqs. 55-56) and
+    FLBC (eqs. 55, 57), with ``beta`` the case's beta (eq. 51 in Table II) and the default
+    (equations) reading of each row (docs/rheology.md)."""
+    return {"KD": model_kd(phi, phi_m), "BGP": model_bgp(phi, granular=granular),
+            "F": model_f(phi, re_p, beta, r, alpha, granular),
+            "FLBC": model_flbc(phi, beta, granular=granular)}
 
 
 # --- mixture friction -----------------------------------------------------------------------

@@ -6,7 +6,7 @@ fits. Cases already done are skipped, a failed case is reported with its reason 
 others go on. While the tasks run, a summary table (case, state, simulated time, ETA) is
 redrawn in place on a terminal and written as log lines otherwise. At the end the sweep record
 (``bedload.sweep.results``) is written to ``<runs>/sweep.json``; ``bedload sweep --report``
-writes its section of docs/sweep.md.
+writes its section of docs/sweep.md and its figures (``docs/sweep/``, Figs. 8, 11, 13, 14, 16).
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ LOGGER = logging.getLogger("bedload.sweep")
 
 REFRESH_S = 0.5
 """How often the table looks for news from the workers."""
+
+FIGURES_FOLDER = "sweep"
+"""Folder of the figures of ``--report``, beside docs/sweep.md."""
 
 
 def _positive_int(text: str) -> int:
@@ -74,7 +77,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="times a case is run again after its worker was lost (it resumes "
                         "from its checkpoint; default 2)")
     parser.add_argument("--report", action="store_true",
-                        help="only write the generated section of docs/sweep.md from <runs>/sweep.json")
+                        help="only write the generated section of docs/sweep.md and its figures "
+                        "(docs/sweep/) from <runs>/sweep.json")
     engine = parser.add_argument_group("engine (default: a LocalCluster on this machine)")
     engine.add_argument("--workers", type=_positive_int, metavar="N",
                         help="case slots: workers (local) or batch jobs (--cluster) running one "
@@ -227,13 +231,29 @@ def sweep(specs: Sequence[CaseSpec], options: EngineOptions, retries: int = 2,
 
 def main(args: argparse.Namespace) -> int:
     from bedload.reproduction.cases import repository_root
-    from bedload.sweep.results import RECORD_NAME, build_record, read_record, write_record, write_section
+    from bedload.sweep.results import (
+        RECORD_NAME,
+        build_record,
+        draw_figures,
+        read_record,
+        write_record,
+        write_section,
+    )
 
     runs = Path(args.runs)
     if runs.exists() and not runs.is_dir():
         raise BedloadError(f"--runs {runs}: not a folder")
     if args.report:
-        page = write_section(read_record(runs / RECORD_NAME), repository_root() / "docs" / "sweep.md")
+        record = read_record(runs / RECORD_NAME)
+        page = repository_root() / "docs" / "sweep.md"
+        try:
+            figures = draw_figures(runs / RECORD_NAME, page.parent / FIGURES_FOLDER)
+        except BedloadError as exc:
+            LOGGER.warning(f"no figures: {exc}")
+            figures = []
+        for f in figures:
+            print(f"wrote {f}")
+        write_section(record, page, [f"{FIGURES_FOLDER}/{f.name}" for f in figures])
         print(f"wrote {page}")
         return 0
     if args.config_dir is None:
@@ -249,7 +269,7 @@ def main(args: argparse.Namespace) -> int:
             early.append(failed(path.stem, str(path), str(exc)))
     runs.mkdir(parents=True, exist_ok=True)
     outcomes = sweep(specs, options, args.retries) if specs else []
-    record = build_record([*outcomes, *early])
+    record = build_record([*outcomes, *early], runs=runs)
     target = write_record(runs, record)
     table = SummaryTable([c["case"] for c in record["cases"]])
     for c in record["cases"]:
