@@ -3,8 +3,8 @@ grains, d/Δx = 4, to t = 0.6/Γ̇): two cases on worker processes (and on a wor
 of them stopped after its first checkpoint (its worker killed, or the task raising and retried
 through ``retries=``), which resumes from the checkpoint and writes the run file of the
 uninterrupted case bit for bit, and a second sweep that skips both; a scheduler given by
-address; failed cases reported while the others go on; the cross-case record and its docs
-section from synthetic per-case fits."""
+address; failed cases reported while the others go on. The record's results across cases are
+tested in tests/test_sweep_results.py."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ from conftest import run_file_datasets
 
 from bedload.cli import main
 from bedload.errors import BedloadError
-from bedload.sweep import engine, results, tasks
+from bedload.sweep import engine, tasks
 from bedload.sweep.command import SummaryTable, sweep
 
 TINY = """
@@ -213,40 +213,3 @@ def test_engine_walltime_and_job_scripts(monkeypatch):
         script = cluster.job_script()
     assert "--resources case=1" in script and f"--lifetime {43200 - 300}s" in script
     assert "--nthreads 16" in script and "#SBATCH -t 12:00:00" in script
-
-
-def test_record_and_docs_section_from_synthetic_fits(tmp_path):
-    from bedload.reproduction.pipeline import fit
-    from bedload.rheology import laws
-    from bedload.rheology.profiles import write_profiles
-    from bedload.rheology.synthetic import SyntheticTruth, synthetic_profiles
-
-    outcomes = []
-    for seed, (re_p, theta) in enumerate([(0.1, 0.4), (1.0, 0.33), (1.0, 0.67), (10.0, 0.5)]):
-        p = synthetic_profiles(SyntheticTruth(re_p=re_p, theta=theta), seed=seed)
-        profiles = write_profiles(tmp_path / f"case{seed}.h5", p.y, p.variables, p.attrs)
-        fit(profiles, tmp_path / f"case{seed}_fits.json")
-        outcomes.append({"case": f"case{seed}", "state": "done", "t_end": 1300.0, "t_reached": 1300.0,
-                         "outputs": {"fits": str(tmp_path / f"case{seed}_fits.json")}})
-    outcomes.append({"case": "lost", "state": "failed", "reason": "KilledWorker: all workers died"})
-    rec = results.build_record(outcomes)
-    assert rec["errors"] == [] and set(rec["global"]) == {"beta_scaling", "phi_k", "mu_k"}
-    a = rec["global"]["beta_scaling"]["parameters"]["a"]
-    assert a["ci_low"] < laws.PAPER["a"] < a["ci_high"]
-    phi_c = rec["global"]["phi_k"]["parameters"]["phi_c"]
-    assert phi_c["ci_low"] < laws.PAPER["phi_c"] < phi_c["ci_high"]
-    case = rec["cases"][2]
-    assert case["beta_eq51_paper"] == pytest.approx(float(laws.beta_from_re_theta(1.0, 0.67)))
-
-    page = tmp_path / "sweep.md"
-    page.write_text(f"# Sweep\n\nprose\n\n{results.SECTION_BEGIN}\nold\n{results.SECTION_END}\n\nafter\n")
-    results.write_section(rec, page)
-    once = page.read_text()
-    results.write_section(rec, page)
-    assert page.read_text() == once and "old" not in once
-    assert once.startswith("# Sweep\n\nprose\n") and once.endswith("after\n")
-    assert "failed: KilledWorker: all workers died" in once
-    assert f"| a | eq. (51) | {a['value']:.3g} [{a['ci_low']:.3g}, {a['ci_high']:.3g}] | {laws.PAPER['a']:.3g} |" in once
-    assert "case2: the reference case beside the paper's values" in once
-    with pytest.raises(BedloadError, match="no generated-section marker"):
-        results.write_section(rec, tmp_path / "case0_fits.json")

@@ -13,7 +13,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     families = all_families()
     listing = "; ".join(f"{f.name}: {f.help}" for f in families.values()) or "none yet"
     parser.add_argument("family", metavar="FAMILY", help=f"figure family ({listing})")
-    parser.add_argument("files", nargs="+", metavar="FILE", help="run, profiles or fits files")
+    parser.add_argument("files", nargs="+", metavar="FILE", help="run, profiles or fits files, or a sweep record")
     parser.add_argument("-o", "--output", default="figures", metavar="DIR",
                         help="folder for the figures (default: figures)")
 
@@ -32,7 +32,7 @@ def main(args: argparse.Namespace) -> int:
         if not p.exists():
             raise BedloadError(f"{p}: no such file")
         if p.is_dir():
-            raise BedloadError(f"{p}: is a folder, not a run, profiles or fits file")
+            raise BedloadError(f"{p}: is a folder, not a run, profiles or fits file or a sweep record")
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     for written in families[args.family].draw(paths, out):

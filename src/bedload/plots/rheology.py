@@ -176,6 +176,9 @@ def draw_granular(paths: Sequence[Path], output: Path) -> list[Path]:
     if fits is not None and "granular_cases" in fits:  # a sweep record: the cases of Fig. 11
         profiles = [p for p in profiles if any(np.isclose(p.re_p, re_p) and np.isclose(p.theta, theta)
                                                for re_p, theta in fits["granular_cases"])]
+        if not profiles:
+            raise BedloadError("the sweep record has no case in its granular fits (θ above "
+                               "Fig. 11's threshold, readable profiles)")
     _need_profiles(profiles, "granular")
     fig, (a_phi, a_mu, a_muphi) = _figure(3)
     for p in profiles:

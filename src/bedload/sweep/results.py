@@ -36,10 +36,14 @@ import math
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from bedload.errors import BedloadError, RunFileError
 from bedload.rheology.command import FitSettings
+
+if TYPE_CHECKING:
+    from bedload.rheology.comparison import ModelParameters
+    from bedload.rheology.profiles import Profiles
 
 LOGGER = logging.getLogger(__name__)
 
@@ -152,7 +156,7 @@ def _phi_m_across(fitted: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "n_cases": len(values), "cases": [c["case"] for c in with_phi_m]}
 
 
-def _sweep_parameters(across: dict[str, Any], phi_m: dict[str, Any]) -> Any:
+def _sweep_parameters(across: dict[str, Any], phi_m: dict[str, Any]) -> ModelParameters | None:
     """The Table II parameters fitted by the sweep; None while any of them is missing."""
     from bedload.rheology import laws
     from bedload.rheology.comparison import ModelParameters
@@ -210,16 +214,16 @@ def build_record(outcomes: Sequence[dict[str, Any]],
                               "granular": [c["case"] for c, _ in granular]}
     record["phi_m"] = _phi_m_across(fitted)
     profiles = [p for _, p in with_profiles]
-    sets = {"paper": None, "sweep": _sweep_parameters(across, record["phi_m"])}
-    for label, parameters in sets.items():
-        if label == "sweep" and parameters is None:
-            record["models"][label] = {"error": "the sweep's β₀, a, φ_c, b, μ₁, μ₂, √K₀ or φ_m "
-                                                "is not fitted"}
-            continue
+
+    def scores(parameters: ModelParameters | None, lines: list[str]) -> dict[str, Any]:
         try:
-            record["models"][label] = compare_models(profiles, parameters, errors if label == "paper" else [])
+            return compare_models(profiles, parameters, lines)
         except BedloadError as exc:
-            record["models"][label] = {"error": str(exc)}
+            return {"error": str(exc)}
+
+    own = _sweep_parameters(across, record["phi_m"])
+    record["models"] = {"paper": scores(None, errors), "sweep": scores(own, []) if own is not None else
+                        {"error": "the sweep's β₀, a, φ_c, b, μ₁, μ₂, √K₀ or φ_m is not fitted"}}
     return record
 
 
@@ -249,7 +253,7 @@ def read_record(path: Path) -> dict[str, Any]:
     return check_version(record, path)
 
 
-def plot_inputs(record: dict[str, Any], path: Path) -> tuple[list[Any], dict[str, Any]]:
+def plot_inputs(record: dict[str, Any], path: Path) -> tuple[list[Profiles], dict[str, Any]]:
     """The profiles of every case of ``record`` (read from ``path``) with readable profiles and
     fits files, and a fits dictionary in ``bedload fit``'s layout for ``bedload plot``: each
     case's own fits, the fits across cases, and ``granular_cases`` ((Re_p, θ) of the cases of
