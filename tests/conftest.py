@@ -8,6 +8,8 @@ import h5py
 import numpy as np
 import pytest
 
+from bedload.io.checkpoint import load_checkpoint, save_checkpoint
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -66,7 +68,7 @@ cells_per_d = 4
 couette_max_time = 1.0
 """
 """The demo's physics (Re_p = 1, θ = 0.67, r = 2.5) on a 3 × 4 × 3 d box at d/Δx = 4: the
-bedload scenes' end-to-end case (tests/test_bedload_scene.py, tests/test_bedload_unresolved.py)."""
+bedload scenes' end-to-end case (tests/scenes/test_bedload_scene.py, tests/unresolved/test_bedload_unresolved.py)."""
 
 
 
@@ -99,3 +101,40 @@ def interrupted_run(config: Path) -> Path:
         simulation.run()
     assert simulation.model.time < 0.5  # stopped between the first and the second checkpoint
     return simulation.last_good_checkpoint
+
+
+def advance(model, steps, dt=0.02):
+    """``steps`` coupled steps of ``dt``."""
+    for _ in range(steps):
+        model.time_step(dt)
+
+
+def flat(state, prefix=""):
+    """The leaves of a nested state dict by their slash-joined keys."""
+    out = {}
+    for k, v in state.items():
+        if isinstance(v, dict):
+            out.update(flat(v, prefix + k + "/"))
+        else:
+            out[prefix + k] = v
+    return out
+
+
+def restarted_state_matches(make, path):
+    """Six steps straight against three, a checkpoint at ``path``, a fresh ``make()`` loading it
+    and three more: every array of the two end states equal bit for bit. Returns the straight
+    run's model and its state after three steps."""
+    straight = make()
+    advance(straight, 6)
+    first = make()
+    advance(first, 3)
+    saved = first.state()
+    save_checkpoint(path, saved)
+    resumed = make()
+    resumed.load_state(load_checkpoint(path))
+    advance(resumed, 3)
+    a, b = flat(straight.state()), flat(resumed.state())
+    assert a.keys() == b.keys()
+    for key in a:
+        assert np.array_equal(np.asarray(a[key]), np.asarray(b[key])), key
+    return straight, saved

@@ -130,7 +130,7 @@ def lid_mismatch(tau: float, cell: Cell, law: MixtureLaws,
 def solve(cell: Cell, law: MixtureLaws, points: int = 2001,
           pressure_points: int = PRESSURE_POINTS) -> Solution:
     """τ from the lid-speed condition, then the profiles on ``points`` heights over the box
-    (second-order quadratures: tests/test_continuum.py measures the order)."""
+    (second-order quadratures: tests/continuum/test_continuum.py measures the order)."""
     if cell.grain_height <= 0.0:
         tau = cell.eta_f * cell.lid_speed / cell.height
         y = np.linspace(0.0, cell.height, points)

@@ -7,7 +7,7 @@ count chosen at the start stays right. ``ThreadTuner`` therefore measures: it ti
 steps at the current count, then ``window`` steps at the other candidate, keeps the faster
 (the current one unless the other is faster by ``margin``), and probes again ``period_s``
 wall seconds later. The compiled kernels give the same bits for any thread count (each
-particle and each grid line is summed by one thread; tests/test_thread_tuning.py runs a coupled
+particle and each grid line is summed by one thread; tests/simulation/test_thread_tuning.py runs a coupled
 scene switching every step against one thread), so tuning changes the speed of a run, never
 its result.
 """

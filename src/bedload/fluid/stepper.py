@@ -62,7 +62,7 @@ START_GROWTH = 1.2
 """Growth of that limit per step: Crank–Nicolson is not L-stable, so a first step far beyond the
 viscous scale leaves the stiff modes of an impulsive start ringing (a factor −(2r − 1)/(2r + 1)
 per step); starting at r = ½, where the stiffest mode is damped at once, and growing by ×1.2
-costs about 30 steps to reach r = 400 and resolves the start (tests/test_fluid.py, Couette
+costs about 30 steps to reach r = 400 and resolves the start (tests/fluid/test_fluid.py, Couette
 start-up at ν Δt/Δy² up to 400)."""
 
 

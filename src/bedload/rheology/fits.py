@@ -17,7 +17,7 @@ freedom nu = tr((I - H) R)^2 / tr(((I - H) R)^2); the interval is value +- t_{0.
 sqrt(cov_ii) (Wald, linearised at the optimum). Cases are independent (R block diagonal).
 With R = I this is the textbook least-squares interval with n - p degrees of freedom. The
 coverage of these intervals is checked on synthetic profiles with kernel-correlated noise
-(tests/test_rheology_fits.py, validation case ``rheology_parameter_recovery``).
+(tests/rheology/test_rheology_fits.py, validation case ``rheology_parameter_recovery``).
 """
 
 from __future__ import annotations

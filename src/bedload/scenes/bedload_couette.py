@@ -136,10 +136,10 @@ IBM = Section(
         Key("transition_width", float, 1.3, "Δx", "width Δ_α of the α_IBM transition", low=0,
             open_low=True),
         # forcing_subloops and subloop_projection default to bedload.coupling.BEDLOAD_SCHEME
-        # (tests/test_coupling_stability.py); the paper's scheme: 2 and false
+        # (tests/coupling/test_coupling_stability.py); the paper's scheme: 2 and false
         Key("forcing_subloops", int, 3, "", "forcing/Crank-Nicolson subloops per RK substep "
             "(the paper: 2)", low=1),
-        # default = bedload.coupling.VIRTUAL_MASS_COEFFICIENT (tests/test_coupling_stability.py)
+        # default = bedload.coupling.VIRTUAL_MASS_COEFFICIENT (tests/coupling/test_coupling_stability.py)
         Key("virtual_mass", float, 0.0, "", "C_v of the virtual-mass stabilisation "
             "(docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
         Key("subloop_projection", bool, True, "", "end each forcing subloop but the last with "

@@ -14,7 +14,7 @@ One step of Δt (``time_step``):
    reduced gravity (1 − ρ_f/ρ_p) g: buoyancy is the hydrostatic one.
 
 The fluid loses exactly Σ_p f_p Δt in x and z (W's columns sum to 1), so the x and z momentum
-of fluid plus grains changes only by the wall stresses (``tests/test_bedload_unresolved.py``).
+of fluid plus grains changes only by the wall stresses (``tests/unresolved/test_bedload_unresolved.py``).
 No hydrodynamic torque acts on the grains (docs/unresolved.md).
 """
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bedload.cli import main
 from bedload.upscaling import open_profiles, upscale
@@ -99,9 +100,8 @@ def test_bench_scene_quick():
 
 
 def test_docs_list_every_variable():
-    from pathlib import Path
 
     from bedload.upscaling.variables import markdown_table
 
-    doc = Path(__file__).resolve().parents[1] / "docs" / "profiles.md"
+    doc = ROOT / "docs" / "profiles.md"
     assert markdown_table() in doc.read_text(encoding="utf8"), "regenerate the table"

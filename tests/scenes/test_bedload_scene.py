@@ -4,13 +4,11 @@ the uninterrupted run, and the resumed run does not repeat the initialisation.""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT, interrupted_run, run_file_datasets, tiny_config
 from conftest import TINY_BEDLOAD as TINY
-from conftest import interrupted_run, run_file_datasets, tiny_config
 
 import bedload.scenes.bedload_couette
 from bedload import build_simulation, load_config
@@ -80,7 +78,7 @@ def test_field_output_matches_the_plane_means_and_opens_as_xdmf(tmp_path):
 
 def test_fields_interval_is_refused_where_a_scene_has_no_fields(tmp_path, capsys):
     path = tmp_path / "dem.toml"
-    text = (Path(__file__).resolve().parents[1] / "configs" / "dem_bed.toml").read_text()
+    text = (ROOT / "configs" / "dem_bed.toml").read_text()
     text = text.replace('output = "runs/dem_bed.h5"', f'output = "{tmp_path / "dem.h5"}"\nfields_interval = 1.0')
     path.write_text(text)
     assert main(["run", str(path)]) == 2

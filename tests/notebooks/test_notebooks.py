@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from conftest import ROOT
 from bedload.rheology import laws
 
-ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 PATHS = sorted(NOTEBOOKS.glob("*.ipynb"))
 QUICK_SWITCH = 'QUICK = os.environ.get("BEDLOAD_NOTEBOOK_QUICK", "0") == "1"'
@@ -73,7 +73,7 @@ def check_dry_bed(ns: dict[str, Any]) -> None:
     assert ns["profiles"].attrs["samples"] == 1
     assert 0.55 <= ns["phi_bulk"] <= 0.65  # between random loose and random close packing
     assert ns["pressure_positive"]
-    # eq. (46) in the bulk of a dry static bed: the bound of tests/test_upscale_dem_bed.py
+    # eq. (46) in the bulk of a dry static bed: the bound of tests/upscaling/test_upscale_dem_bed.py
     assert ns["balance_error"] <= 0.03
 
 

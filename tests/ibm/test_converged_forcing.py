@@ -3,13 +3,13 @@ whose steady state does not depend on Δt, its load sums, and its exact restart.
 
 import numpy as np
 import pytest
+from conftest import advance, restarted_state_matches
 
 from bedload.coupling import CouplingParameters
 from bedload.errors import ConfigError
 from bedload.grid import Grid
 from bedload.scenes._ibm_common import coupled_model
 from bedload.scenes.periodic_array import drag_coefficient
-from tests.test_coupling import advance, restarted_state_matches
 
 CONVERGED = CouplingParameters(forcing="converged")
 

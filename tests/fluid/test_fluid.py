@@ -9,6 +9,7 @@ import math
 import numba
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bedload import build_simulation
 from bedload.config import loads_config
@@ -372,11 +373,10 @@ def test_y_scheme_needs_walls():
 
 @pytest.mark.parametrize("name", ["fluid_taylor_green", "fluid_couette", "fluid_poiseuille", "fluid_cavity"])
 def test_validation_configs_build_and_step(name, tmp_path):
-    from pathlib import Path
 
     from bedload.config import load_config
 
-    path = Path(__file__).resolve().parents[1] / "configs" / "validation" / f"{name}.toml"
+    path = ROOT / "configs" / "validation" / f"{name}.toml"
     config = load_config(path)
     config = config.replace(run={"output": str(tmp_path / "run.h5"), "threads": 1})
     sim = get_kind(config.kind).build_simulation(config)

@@ -4,10 +4,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import advance, restarted_state_matches
 
 from bedload.coupling import CouplingParameters
 from bedload.grid import Grid
-from bedload.io.checkpoint import load_checkpoint, save_checkpoint
 from bedload.scenes._ibm_common import coupled_model
 
 
@@ -16,41 +16,6 @@ def two_settling_spheres():
     positions = np.array([[1.5, 2.6, 1.5], [1.45, 1.3, 1.6]])
     return coupled_model(grid, 0.5, CouplingParameters(), [1.0, 0.9], positions, ["free", "free"],
                          density_ratio=2.0, gravity=(0.0, -1.0, 0.0), walls_y=True)
-
-
-def advance(model, steps, dt=0.02):
-    for _ in range(steps):
-        model.time_step(dt)
-
-
-def flat(state, prefix=""):
-    out = {}
-    for k, v in state.items():
-        if isinstance(v, dict):
-            out.update(flat(v, prefix + k + "/"))
-        else:
-            out[prefix + k] = v
-    return out
-
-
-def restarted_state_matches(make, path):
-    """Six steps straight against three, a checkpoint at ``path``, a fresh ``make()`` loading it
-    and three more: every array of the two end states equal bit for bit. Returns the straight
-    run's model and its state after three steps."""
-    straight = make()
-    advance(straight, 6)
-    first = make()
-    advance(first, 3)
-    saved = first.state()
-    save_checkpoint(path, saved)
-    resumed = make()
-    resumed.load_state(load_checkpoint(path))
-    advance(resumed, 3)
-    a, b = flat(straight.state()), flat(resumed.state())
-    assert a.keys() == b.keys()
-    for key in a:
-        assert np.array_equal(np.asarray(a[key]), np.asarray(b[key])), key
-    return straight, saved
 
 
 def test_restart_is_bit_for_bit(tmp_path):

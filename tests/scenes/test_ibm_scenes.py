@@ -6,12 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bedload import build_simulation, load_config
 from bedload.scenes import bouncing_sphere
 from bedload.scenes.settling_sphere import SettlingRun
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("cutoff", [0.0, 1.0])

@@ -8,12 +8,11 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bedload import build_simulation, load_config
 from bedload.config import loads_config
 from bedload.errors import ConfigError
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_shipped_configs_load() -> None:

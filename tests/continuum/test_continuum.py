@@ -4,15 +4,13 @@ profiles read back by the fits."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from bedload.cli import main
 from bedload.continuum import Cell, MixtureLaws, solve
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")

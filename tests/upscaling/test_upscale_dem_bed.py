@@ -28,17 +28,17 @@ Checks (h_g = d, outside the near-wall region):
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from scipy.integrate import cumulative_trapezoid
 from scipy.special import erf
 
 from bedload.io.runfile import open_run
 from bedload.upscaling import upscale
 
-DATA = Path(__file__).parent / "data"
+DATA = ROOT / "tests" / "data"
 SEEDS = (12345, 2024)
 RHO_P, G = 2.5, 1.0
 

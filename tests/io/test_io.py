@@ -10,6 +10,7 @@ import sys
 import textwrap
 import threading
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -128,7 +129,7 @@ WRITER = textwrap.dedent(
     """
     import sys
     import numpy as np
-    sys.path.insert(0, {tests!r})
+    sys.path[:0] = {paths!r}
     from test_io import layout, snapshot_data
     from bedload.io.runfile import RunWriter
 
@@ -146,7 +147,7 @@ def test_sigkilled_writer_leaves_a_readable_file(tmp_path):
     seed = int.from_bytes(os.urandom(4), "little")
     rng = random.Random(seed)
     script = tmp_path / "writer.py"
-    script.write_text(WRITER.format(tests=str(ROOT / "tests")))
+    script.write_text(WRITER.format(paths=[str(Path(__file__).resolve().parent), str(ROOT / "tests")]))
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
     for trial in range(5):
         path = tmp_path / f"killed{trial}.h5"
