@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
 import pytest
 
 from bedload.io.checkpoint import load_checkpoint, save_checkpoint
+from bedload.scenes.bedload_couette import tiny_case
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -47,36 +50,23 @@ def run_file_datasets(path: Path) -> dict[str, np.ndarray]:
     return out
 
 
-TINY_BEDLOAD = """
-[scene]
-kind = "bedload_couette"
-[run]
-t_end = 0.6
-output = "{output}"
-snapshot_interval = 0.1
-series_interval = 0.05
-checkpoint_interval = 0.25
-threads = 1
-[geometry]
-box = [3.0, 4.0, 3.0]
-fluid_thickness = 2.0
-[particles]
-count = 12
-[grid]
-cells_per_d = 4
-[init]
-couette_max_time = 1.0
-"""
-"""The demo's physics (Re_p = 1, θ = 0.67, r = 2.5) on a 3 × 4 × 3 d box at d/Δx = 4: the
-bedload scenes' end-to-end case (tests/scenes/test_bedload_scene.py, tests/unresolved/test_bedload_unresolved.py)."""
+TINY_OUTPUTS = {"snapshot_interval": 0.1, "series_interval": 0.05, "checkpoint_interval": 0.25}
+"""The output cadence of the end-to-end runs of ``tiny_case`` (to t = 0.6): seven snapshots, a
+checkpoint every 0.25 (``interrupted_run`` stops after the first)."""
 
 
+def tiny_text(output: Path | str, **changes: Mapping[str, Any]) -> str:
+    """``tiny_case`` writing ``output`` at the cadence of ``TINY_OUTPUTS``, with ``changes``
+    (section name → keys) merged in."""
+    run = {"output": str(output), **TINY_OUTPUTS, **changes.pop("run", {})}
+    return tiny_case(run=run, **changes)
 
-def tiny_config(tmp_path: Path, name: str, kind: str = "bedload_couette") -> Path:
-    """``TINY_BEDLOAD`` of scene ``kind`` writing ``<name>.h5``, as ``<name>.toml`` in ``tmp_path``."""
+
+def tiny_config(tmp_path: Path, name: str, kind: str = "bedload_couette",
+                **changes: Mapping[str, Any]) -> Path:
+    """``tiny_text`` of scene ``kind`` writing ``<name>.h5``, as ``<name>.toml`` in ``tmp_path``."""
     path = tmp_path / f"{name}.toml"
-    path.write_text(TINY_BEDLOAD.format(output=tmp_path / f"{name}.h5")
-                    .replace('"bedload_couette"', f'"{kind}"'))
+    path.write_text(tiny_text(tmp_path / f"{name}.h5", scene={"kind": kind}, **changes))
     return path
 
 
@@ -85,7 +75,7 @@ class Interrupted(Exception):
 
 
 def interrupted_run(config: Path) -> Path:
-    """Run ``config`` (``TINY_BEDLOAD``) until a step past t = 0.3 after its first checkpoint,
+    """Run ``config`` (``tiny_config``) until a step past t = 0.3 after its first checkpoint,
     as a killed process would stop, and return that checkpoint."""
     from bedload import build_simulation, load_config
     from bedload.simulation import Schedule

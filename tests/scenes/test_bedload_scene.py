@@ -7,8 +7,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pytest
-from conftest import ROOT, interrupted_run, run_file_datasets, tiny_config
-from conftest import TINY_BEDLOAD as TINY
+from conftest import ROOT, interrupted_run, run_file_datasets, tiny_config, tiny_text
 
 import bedload.scenes.bedload_couette
 from bedload import build_simulation, load_config
@@ -46,9 +45,8 @@ def test_field_output_matches_the_plane_means_and_opens_as_xdmf(tmp_path):
     the XDMF file names every field output and dataset shape."""
     import xml.etree.ElementTree as ET
 
-    text = TINY.format(output=tmp_path / "fields.h5").replace("snapshot_interval = 0.1", "snapshot_interval = 0.3")
     path = tmp_path / "fields.toml"
-    path.write_text(text.replace("[run]\n", "[run]\nfields_interval = 0.3\n"))
+    path.write_text(tiny_text(tmp_path / "fields.h5", run={"snapshot_interval": 0.3, "fields_interval": 0.3}))
     assert main(["run", str(path)]) == 0
     with h5py.File(tmp_path / "fields.h5", "r") as f:
         times = f["fields/t"][()]
@@ -95,8 +93,7 @@ def test_kept_checkpoint_starts_a_finer_run_with_the_same_grains(tmp_path, capsy
     from bedload.io.runfile import open_run
 
     coarse = tmp_path / "coarse.toml"
-    coarse.write_text(TINY.format(output=tmp_path / "coarse.h5")
-                      .replace("threads = 1", "threads = 1\nkeep_checkpoints = [0.3]"))
+    coarse.write_text(tiny_text(tmp_path / "coarse.h5", run={"keep_checkpoints": [0.3]}))
     assert main(["run", str(coarse)]) == 0
     kept = tmp_path / "coarse.t0.3.chk.h5"
     state = load_checkpoint(kept)
@@ -104,8 +101,7 @@ def test_kept_checkpoint_starts_a_finer_run_with_the_same_grains(tmp_path, capsy
     assert 0.3 <= t_kept < 0.4
     capsys.readouterr()
     fine = tmp_path / "fine.toml"
-    fine.write_text(TINY.format(output=tmp_path / "fine.h5")
-                    .replace("cells_per_d = 4", "cells_per_d = 6").replace("t_end = 0.6", "t_end = 0.5"))
+    fine.write_text(tiny_text(tmp_path / "fine.h5", grid={"cells_per_d": 6}, run={"t_end": 0.5}))
     assert main(["run", str(fine), "--start-from", str(kept)]) == 0
     assert "dry settling" not in capsys.readouterr().err
     with open_run(tmp_path / "fine.h5") as run:
@@ -119,11 +115,10 @@ def test_kept_checkpoint_starts_a_finer_run_with_the_same_grains(tmp_path, capsy
 
 def test_start_from_a_checkpoint_of_another_box_is_one_line(tmp_path, capsys):
     coarse = tmp_path / "coarse.toml"
-    coarse.write_text(TINY.format(output=tmp_path / "coarse.h5")
-                      .replace("t_end = 0.6", "t_end = 0.1"))
+    coarse.write_text(tiny_text(tmp_path / "coarse.h5", run={"t_end": 0.1}))
     assert main(["run", str(coarse)]) == 0
     other = tmp_path / "other.toml"
-    other.write_text(TINY.format(output=tmp_path / "other.h5").replace("[3.0, 4.0, 3.0]", "[3.0, 5.0, 3.0]"))
+    other.write_text(tiny_text(tmp_path / "other.h5", geometry={"box": [3.0, 5.0, 3.0]}))
     capsys.readouterr()
     assert main(["run", str(other), "--start-from", str(tmp_path / "coarse.chk.h5")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -155,8 +150,7 @@ def test_inclined_bed_tilts_gravity_into_a_fluid_body_force_and_the_grains_reduc
     reduced gravity (1 − 1/r) g (sin α, −cos α, 0), and only −g cos α ŷ is hydrostatic."""
     import math
 
-    path = tiny_config(tmp_path, "slope")
-    path.write_text(path.read_text().replace("box = [3.0, 4.0, 3.0]", "box = [3.0, 4.0, 3.0]\nslope_deg = 10.0"))
+    path = tiny_config(tmp_path, "slope", geometry={"slope_deg": 10.0})
     config = load_config(path)
     model, derived = build_simulation(config).model, config.derived
     g, r, a = derived["g"], derived["density_ratio"], math.radians(10.0)

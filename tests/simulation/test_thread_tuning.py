@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from bedload import build_simulation, load_config
+from bedload.scenes.bedload_couette import tiny_case
 from bedload.thread_tuning import ThreadTuner
 
 
@@ -64,32 +65,14 @@ def test_a_small_difference_does_not_switch():
     assert tuner.current == 2 and tuner.switches == 0
 
 
-TINY = """
-[scene]
-kind = "bedload_couette"
-[run]
-t_end = 1.0
-output = "{output}"
-series_interval = 0.05
-threads = {threads}
-[geometry]
-box = [3.0, 4.0, 3.0]
-fluid_thickness = 2.0
-[particles]
-count = 12
-[grid]
-cells_per_d = 4
-[init]
-couette_max_time = 0.5
-"""
-
-
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two numba threads")
 def test_switching_threads_every_step_changes_no_bit(tmp_path):
     results = {}
     for label, threads in (("one", 1), ("switching", 0)):
         path = tmp_path / f"{label}.toml"
-        path.write_text(TINY.format(output=tmp_path / f"{label}.h5", threads=threads))
+        path.write_text(tiny_case(run={"t_end": 1.0, "output": str(tmp_path / f"{label}.h5"),
+                                       "series_interval": 0.05, "threads": threads},
+                                  init={"couette_max_time": 0.5}))
         sim = build_simulation(load_config(path))
         if threads == 0:
             sim.thread_tuner = ThreadTuner((2, 1), window=1, period_s=0.0)

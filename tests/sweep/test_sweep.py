@@ -17,35 +17,12 @@ from pathlib import Path
 import cloudpickle
 import numpy as np
 import pytest
-from conftest import run_file_datasets
+from conftest import run_file_datasets, tiny_text
 
 from bedload.cli import main
 from bedload.errors import BedloadError
 from bedload.sweep import engine, results, tasks
 from bedload.sweep.command import SummaryTable, sweep
-
-TINY = """
-[scene]
-kind = "bedload_couette"
-[run]
-t_end = 0.6
-output = "ignored.h5"
-snapshot_interval = 0.1
-series_interval = 0.05
-checkpoint_interval = 0.25
-threads = 1
-[physics]
-shields = {shields}
-[geometry]
-box = [3.0, 4.0, 3.0]
-fluid_thickness = 2.0
-[particles]
-count = 12
-[grid]
-cells_per_d = 4
-[init]
-couette_max_time = 1.0
-"""
 
 # the interrupted task below travels to worker processes by value, not as an import of this file
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -54,7 +31,7 @@ cloudpickle.register_pickle_by_value(sys.modules[__name__])
 def case_folder(folder: Path, cases: dict[str, float]) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     for name, shields in cases.items():
-        (folder / f"{name}.toml").write_text(TINY.format(shields=shields))
+        (folder / f"{name}.toml").write_text(tiny_text("ignored.h5", physics={"shields": shields}))
     return folder
 
 
@@ -131,7 +108,7 @@ def test_a_running_scheduler_by_address_and_failed_cases_beside_a_finished_one(t
     from distributed import LocalCluster
 
     configs = case_folder(tmp_path / "configs", {"a": 0.67, "c": 0.67})
-    (configs / "broken.toml").write_text(TINY.format(shields=0.67).replace("count = 12", "count = -3"))
+    (configs / "broken.toml").write_text(tiny_text("ignored.h5", particles={"count": -3}))
     runs = tmp_path / "runs"
     runs.mkdir()
     (runs / "c_dx4.h5").write_text("not a run of this sweep")  # a run file without its checkpoint

@@ -16,10 +16,12 @@ Defaults are the paper's reference set-up (Sec. II; DESIGN.md §4).
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import time
 from collections.abc import Mapping
+from pathlib import PurePath
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -684,6 +686,42 @@ def attach_run_file(sim: Any, model: Any, config: Any) -> None:
               "hydrostatic_reference": tuple(model.hydrostatic_reference),
               "buoyancy_in_force_hydro": False}
     attach_run_output(sim, model, config, scales, run_geometry(config))
+
+
+TINY_CASE: dict[str, dict[str, Any]] = {
+    "scene": {"kind": "bedload_couette"},
+    "run": {"t_end": 0.6, "threads": 1},
+    "geometry": {"box": [3.0, 4.0, 3.0], "fluid_thickness": 2.0},
+    "particles": {"count": 12},
+    "grid": {"cells_per_d": 4},
+    "init": {"couette_max_time": 1.0},
+}
+"""The smallest case of the scene: the reference physics (r = 2.5, Re_p = 1, θ = 0.67) with 12
+grains in a 3 × 4 × 3 d box at d/Δx = 4, on one thread (on a box of this size a parallel region
+costs more than it saves). A run to t = 0.6 takes seconds; the end-to-end tests of the bedload
+scenes and the validation case ``bedload_release_time_step`` start from it."""
+
+
+def tiny_case(**changes: Mapping[str, Any]) -> str:
+    """TOML text of ``TINY_CASE`` with ``changes`` (section name → keys) merged in, e.g.
+    ``tiny_case(run={"output": "tiny.h5"}, physics={"shields": 0.4})``."""
+    document = {name: dict(keys) for name, keys in TINY_CASE.items()}
+    for name, keys in changes.items():
+        document.setdefault(name, {}).update(keys)
+    return "".join(f"[{name}]\n" + "".join(f"{key} = {_toml_value(value)}\n" for key, value in keys.items())
+                   for name, keys in document.items())
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, (str, PurePath)):
+        return json.dumps(str(value))  # a JSON string is a TOML basic string
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {value!r}")
 
 
 KIND = register_kind(

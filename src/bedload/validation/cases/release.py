@@ -23,46 +23,27 @@ from typing import Any
 
 import numpy as np
 
+from bedload.scenes.bedload_couette import tiny_case
 from bedload.validation import Record, compare, validation_case
 
 CASE = "bedload_release_time_step"
 TOLERANCE = 1e-3
-CONFIG = """
-[scene]
-kind = "bedload_couette"
-[run]
-t_end = 1.0
-output = "{output}"
-checkpoint_interval = 0
-threads = 1
-dt_max = {dt_max}
-seed = 3
-[physics]
-reynolds = {reynolds}
-[geometry]
-box = [3.0, 4.0, 3.0]
-fluid_thickness = 2.0
-[particles]
-count = 12
-[grid]
-cells_per_d = {cells_per_d}
-[init]
-couette_max_time = {couette_max_time}
-"""
 
 
 def release_profile(reynolds: float, cells_per_d: int, couette_max_time: float,
                     dt_max: float) -> tuple[np.ndarray, float, float]:
     """(x–z mean u_x at the cell-centre heights, lid speed U, the Δt the scene takes once
-    started: its derived ``dt``, at most ``dt_max``) after the initialisation of the small box
-    of ``CONFIG``."""
+    started: its derived ``dt``, at most ``dt_max``) after the initialisation of the scene's
+    tiny case (``bedload.scenes.bedload_couette.tiny_case``) at Re_p = ``reynolds``."""
     from bedload import build_simulation, load_config
 
     with tempfile.TemporaryDirectory() as scratch:
         path = Path(scratch) / "release.toml"
-        path.write_text(CONFIG.format(output=Path(scratch) / "release.h5", dt_max=dt_max,
-                                      reynolds=reynolds, cells_per_d=cells_per_d,
-                                      couette_max_time=couette_max_time))
+        path.write_text(tiny_case(
+            run={"t_end": 1.0, "output": str(Path(scratch) / "release.h5"), "checkpoint_interval": 0,
+                 "dt_max": dt_max, "seed": 3},
+            physics={"reynolds": reynolds}, grid={"cells_per_d": cells_per_d},
+            init={"couette_max_time": couette_max_time}))
         config = load_config(path)
         sim = build_simulation(config)
         sim.prepare()
