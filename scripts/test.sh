@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 venv="${BEDLOAD_VENV:-.venv}"
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 "$venv/bin/python" -m pip install --quiet -e '.[test]'
-"$venv/bin/python" -m ruff check src tests scripts
+"$venv/bin/python" -m ruff check src tests scripts notebooks
 status=0
 "$venv/bin/python" -m pytest "$@" || status=$?
 if [ "$status" -eq 5 ]; then

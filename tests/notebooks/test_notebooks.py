@@ -1,11 +1,12 @@
 """Execute every notebook of notebooks/ in quick mode and check the results it leaves behind.
 
-No Jupyter dependency: the code cells of the nbformat-4 JSON are executed in order in one fresh
+No Jupyter kernel: the code cells of the nbformat-4 JSON are executed in order in one fresh
 namespace, in a temporary working directory, with matplotlib's Agg backend,
 BEDLOAD_NOTEBOOK_QUICK=1 and BEDLOAD_ROOT pointing at this checkout (the notebooks find
 configs/ through it). Each notebook must have an entry in CHECKS that tests the numbers it
 computes; a notebook that needs a module not merged yet is skipped, with the module named,
-only while that module cannot be found.
+only while that module cannot be found. Each notebook has its jupytext text form beside it
+(``<name>.py``, py:percent; pyproject.toml ``[tool.jupytext]``) with the same cells.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import jupytext
 import matplotlib
 import numba
 import numpy as np
@@ -138,3 +140,17 @@ def test_notebook_is_clean(path: Path) -> None:
 def test_notebook_runs_quick(path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     namespace = execute(path, tmp_path, monkeypatch)
     CHECKS[path.stem](namespace)
+
+
+@pytest.mark.parametrize("path", PATHS, ids=[p.stem for p in PATHS])
+def test_notebook_and_its_text_form_have_the_same_cells(path: Path) -> None:
+    text = path.with_suffix(".py")
+    assert text.exists(), f"{text.name} missing: run `jupytext --sync notebooks/{path.name}`"
+    cells = [(c.cell_type, c.source) for c in jupytext.read(path).cells]
+    assert [(c.cell_type, c.source) for c in jupytext.read(text).cells] == cells, \
+        f"{path.name} and {text.name} differ: run `jupytext --sync` on the one edited last"
+
+
+def test_every_text_form_has_its_notebook() -> None:
+    orphans = [p.name for p in NOTEBOOKS.glob("*.py") if not p.with_suffix(".ipynb").exists()]
+    assert not orphans, f"text forms without a notebook: {orphans}"
