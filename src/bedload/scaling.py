@@ -1,7 +1,7 @@
 """The one module of derived numbers: (r, Re_p, θ) ↔ (ρ_f, η_f, g, Γ̇, d), DEM time scales.
 
 Bedload scenes work in units of the mean grain diameter ``d``, the far-field shear rate ``Γ̇``
-(time unit ``1/Γ̇``) and the fluid density ``ρ_f`` (DESIGN.md §4; paper Sec. II and Table I):
+(time unit ``1/Γ̇``) and the fluid density ``ρ_f`` (paper Sec. II and Table I):
 
 - density ratio         r     = ρ_p / ρ_f
 - particle Reynolds     Re_p  = ρ_f Γ̇ d² / η_f                 → η_f = 1/Re_p

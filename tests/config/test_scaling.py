@@ -60,7 +60,8 @@ def test_wall_speed_and_bulk_reynolds_of_the_paper():
 
 
 def test_dem_steps_match_the_design_estimates():
-    # DESIGN.md §4: ~1e8 DEM steps at Re_p = 1 and 3.6e8 at Re_p = 0.1, θ = 0.22 for 1300/Γ̇
+    # the paper's run length, 1300/Γ̇, takes about 6.5e7 DEM steps at Re_p = 1 and 3.6e8 at
+    # Re_p = 0.1, θ = 0.22 (Δt_DEM = t_col/50)
     for (re_p, theta), expected, tol in (((1.0, 0.67), 6.5e7, 0.05), ((0.1, 0.22), 3.6e8, 0.02)):
         g = scaling.Dimensionless(2.5, re_p, theta).gravity
         dt = scaling.dem_time_step(scaling.collision_time(g, 1.0, 1e-3), 50)

@@ -1,7 +1,7 @@
 """The virtual-mass stabilisation of the coupling (docs/coupling.md "Stability").
 
 Unit checks of the DEM's integration mass (contacts keep t_col and restitution, gravity acts
-on the true mass) and the regression test of issue 5: the top layer of the demo bed, kicked
+on the true mass) and the regression test of the dense-bed instability: the top layer of the demo bed, kicked
 vertically, must stop ringing (with the paper's explicit scheme, ``virtual_mass = 0``, it
 keeps ringing at the edge of stability).
 """

@@ -1,6 +1,5 @@
-"""The fifth speed pass (docs/coupling.md "Performance"): ghost layers filled inside the
-projection kernel, and only the layers their readers use elsewhere, with the same bits as the
-separate ghost passes."""
+"""Ghost layers filled inside the projection kernel (docs/fluid.md "Performance"), and only the
+layers their readers use elsewhere, with the same bits as separate ghost passes."""
 
 import numba
 import numpy as np

@@ -39,7 +39,8 @@ def test_flbc_two_readings_at_phi_03():
     table = 0.7 ** -beta + mu * viscous + inertial
     assert float(laws.model_flbc(0.3, beta)) == pytest.approx(equations, rel=1e-13)
     assert float(laws.model_flbc(0.3, beta, reading="table")) == pytest.approx(table, rel=1e-13)
-    assert abs(equations - 2.85) <= 0.005 and abs(table - 3.14) <= 0.005  # DESIGN.md §4
+    # the two readings evaluated by hand from eqs. (55)+(57) and from Table II
+    assert abs(equations - 2.85) <= 0.005 and abs(table - 3.14) <= 0.005
 
 
 def test_mixing_length_range_of_table_one():

@@ -1,7 +1,7 @@
 """The vertical granular balance of real DEM-only beds (eq. 46 without fluid).
 
 tests/data/dem_bed_run_<seed>.h5 are run files written by ``bedload run configs/dem_bed.toml``
-(the DEM of issue 4: 170 polydisperse grains settled on the rough wall, t_col = 1e-3; see
+(docs/dem.md: 170 polydisperse grains settled on the rough wall, t_col = 1e-3; see
 tests/data/README.md); their last snapshot is the bed at rest by the DEM's kinetic-energy and
 static-equilibrium criteria: net forces F_p = Σ_q f^{pq} + m_p g below 1e-3 of the weights
 (max 8.5e-4 and 1.9e-4). The first data, settled by the energy criterion alone, still rang on

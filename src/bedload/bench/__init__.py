@@ -2,7 +2,7 @@
 
 A benchmark scene is a function ``run(quick: bool) -> list[dict]`` registered with
 ``@bench_scene(name)`` in a module ``bedload/bench/<name>.py`` (imported automatically). Each
-dict is one measured configuration with the keys of DESIGN.md §5 that apply to it (``scene``,
+dict is one measured configuration with the keys that apply to it (``scene``,
 ``cells``, ``particles``, ``threads``, ``ms_per_step``, ``us_per_step``, ``ns_per_cell_step``,
 ``ns_per_particle_step``, ``wall_s_per_time_unit``, ``wall_s``, ``breakdown``...), medians over
 several repetitions. ``run_bench`` adds the machine description and writes

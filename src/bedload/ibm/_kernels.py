@@ -1,4 +1,4 @@
-"""Numba kernels of the immersed-boundary method (paper Sec. II A–B, eqs. 3, 6, 7; DESIGN.md §4).
+"""Numba kernels of the immersed-boundary method (paper Sec. II A–B, eqs. 3, 6, 7; docs/ibm.md).
 
 Every kernel works on ONE set of grid nodes given explicitly, so it adapts to any array layout:
 

@@ -1,4 +1,4 @@
-"""Hydrodynamic force, torque and fluid stresslet of each particle (eqs. 6–7; DESIGN.md §4).
+"""Hydrodynamic force, torque and fluid stresslet of each particle (eqs. 6–7; docs/ibm.md).
 
 Gravity is NOT in the fluid equations: the fluid solves for the dynamic pressure p = P − P_h,
 P_h = ρ_f g·(x − x_ref) the hydrostatic pressure, and the buoyancy −ρ_f V_p g is added

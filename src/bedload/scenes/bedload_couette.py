@@ -11,7 +11,7 @@ the top-wall speed), never both: a config that sets keys in both sections is rej
 Geometry and times are always in units of d and 1/Γ̇. Code that needs physical numbers reads
 them from ``config.derived`` (one source of truth), not from the two input sections.
 
-Defaults are the paper's reference set-up (Sec. II; DESIGN.md §4).
+Defaults are the paper's reference set-up (Sec. II and Table I).
 """
 
 from __future__ import annotations
@@ -677,7 +677,7 @@ def steady_couette(model: Any, tolerance: float, max_time: float) -> float:
 
 
 def attach_run_file(sim: Any, model: Any, config: Any) -> None:
-    """Series and snapshot callbacks writing ``[run] output`` (DESIGN.md §5, docs/hdf5.md);
+    """Series and snapshot callbacks writing ``[run] output`` (docs/hdf5.md);
     a run resumed from a checkpoint reopens the file at the checkpoint's time."""
     from bedload.io.output import attach_run_output
 

@@ -6,7 +6,7 @@ phase velocities, stresses and their parts, fluid–particle forces, every term 
 balances eqs. 42–49 with their errors, rheology inputs, 95 % bands) and optionally writes the
 profiles file; ``open_profiles(path)`` reads one back. Names and units: docs/profiles.md.
 
-The API function ``bedload.upscale`` (DESIGN.md §5) calls ``upscale``; the package has another
+The API function ``bedload.upscale`` calls ``upscale``; the package has another
 name so that importing it never rebinds that function.
 """
 

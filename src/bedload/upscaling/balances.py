@@ -1,6 +1,6 @@
 """Every term of the mesoscale momentum balances, eqs. (42)–(49), and their errors.
 
-With the typos of the paper fixed (DESIGN.md §4: eq. 46 reads ρ_p φ g_y; eqs. 47 and 49 read
+With the typos of the paper fixed (docs/upscale.md: eq. 46 reads ρ_p φ g_y; eqs. 47 and 49 read
 ρ_p φ; eq. 48 has φ on its left-hand side), for phase a ∈ {f, p} and direction i ∈ {x, y}:
 
   fluid   (42, 44):  ρ_f ε⟨u_y⟩^f ∂⟨u_i⟩^f/∂y = ε ∂Σ^f_iy/∂y − n⟨f_1⟩^p_i + ρ_f ε g_i

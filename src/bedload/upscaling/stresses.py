@@ -2,7 +2,7 @@
 
 Σ^f = ε⟨σ⟩^f + n⟨s^f⟩^p − ρ_f ε⟨u' ⊗ u'⟩^f                  (eq. 21)
       ε⟨σ⟩^f = −ε⟨p⟩^f I + ε⟨τ⟩^f  (pressure and viscous parts kept apart)
-      n⟨s^f⟩^p = Σ_p G(y, y_p) ∫_S (σ·n) ⊗ r dS     (eq. 23 as corrected in DESIGN.md §4:
+      n⟨s^f⟩^p = Σ_p G(y, y_p) ∫_S (σ·n) ⊗ r dS     (eq. 23 as corrected in docs/ibm.md:
                  no d/2 factor, r = (d_p/2) n with each grain's own diameter)
 Σ^p = n⟨s^s⟩^p − ρ_p φ⟨u'_p ⊗ u'_p⟩^p                       (eq. 22)
       n⟨s^s⟩^p = Σ_p G(y, y_p) Σ_q f_c^{pq} ⊗ r^{pq}           (eq. 24, lever from the run file)

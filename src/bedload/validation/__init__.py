@@ -31,7 +31,7 @@ RecordKind = Literal["relative", "absolute", "bound", "range", "order"]
 
 @dataclass(frozen=True)
 class Record:
-    """One compared quantity (the record-file layout of DESIGN.md §5).
+    """One compared quantity: one entry of a case's record file (``docs/validation/records/<case>.json``).
 
     kind:
       relative  passed = |value − reference| / |reference| <= tolerance

@@ -1,4 +1,4 @@
-"""Verification of the soft-sphere DEM (issue 4; paper Sec. II B): collisions, friction,
+"""Verification of the soft-sphere DEM (paper Sec. II B; docs/dem.md): collisions, friction,
 integrator order, the settled bed and exact restart.
 
 References are closed forms or independent integrations (``bedload.dem.reference``), never the
@@ -41,7 +41,7 @@ def _angular_momentum(system) -> np.ndarray:
     "restitution and contact time",
     reference_source="k_n, c_n of the linear spring-dashpot give e and t_col exactly "
     "(damped oscillator, " + PAPER + ")",
-    tolerance_note="e within 0.5 %, t_col within 1 % (issue 4); linear momentum to 1e-13",
+    tolerance_note="e within 0.5 %, t_col within 1 %; linear momentum to 1e-13",
     topic="dem",
     quick={"speeds": [0.1, 1.0]},
     full={"speeds": [0.01, 0.1, 1.0, 10.0]},
@@ -90,7 +90,7 @@ def _elastic_restitution(steps_per_contact: float, d2: float = 1.0, speed: float
     "dem_elastic",
     title="Elastic frictionless collisions: energy error per collision and its order",
     reference_source="e = 1, mu = 0: kinetic energy is conserved exactly by the ODE",
-    tolerance_note="|e_num - 1| <= 1e-5 at t_col/50 for every pair and speed (issue 4); observed "
+    tolerance_note="|e_num - 1| <= 1e-5 at t_col/50 for every pair and speed; observed "
     "order of the energy error at least the scheme's global order 3 (range 2.7-6)",
     topic="dem",
     quick={"steps_per_contact": [25, 50, 100, 200], "speeds": [0.1, 10.0], "d2": [1.0, 0.5]},
@@ -278,7 +278,7 @@ def run_integrator_order(form: Mapping[str, Any]) -> list[Record]:
     "dem_bed",
     title="Settled dry bed of 170 grains in a 4d x 4d periodic box (paper Sec. II C)",
     reference_source="random loose packing of frictional spheres; paper: bed about 9-10 d high",
-    tolerance_note="bulk solid fraction in 0.57-0.64 (issue 4); equivalent bed height 9-10 d; "
+    tolerance_note="bulk solid fraction in 0.57-0.64; equivalent bed height 9-10 d; "
     "the run (`bedload run` of the config) stopped at rest: kinetic energy below 1e-6 m g d per "
     "grain and every grain static (net force below 1e-3 of its weight)",
     config="configs/validation/dem_bed.toml",
@@ -301,7 +301,7 @@ def run_bed(form: Mapping[str, Any]) -> list[Record]:
     params = {"t_col": system.law.t_col, "settling_time": system.time}
     return [
         compare("dem_bed", "bulk solid fraction", "range", phi, [0.57, 0.64], None,
-                "issue 4 (random loose to close packing)", parameters=params),
+                "random loose to random close packing of spheres", parameters=params),
         compare("dem_bed", "equivalent bed height / d", "range", height, [9.0, 10.0], None,
                 PAPER + " C: bed about 9-10 d high", parameters=params),
         compare("dem_bed", "kinetic energy per grain / (m g d) at the end", "bound",

@@ -1,4 +1,4 @@
-"""Validation cases of the fluid solver against closed-form solutions (issue 3, docs/fluid.md).
+"""Validation cases of the fluid solver against closed-form solutions (docs/fluid.md).
 
 Every reference below is an analytic formula written here independently of the solver; the
 tolerances were fixed before the comparisons: observed orders of a second-order scheme within

@@ -1,4 +1,4 @@
-"""Validation of the immersed-boundary coupling against published data (issue 5; docs/ibm.md).
+"""Validation of the immersed-boundary coupling against published data (docs/ibm.md).
 
 Tolerances are fixed from the method's own measured convergence, before any comparison with
 the reference, and never widened (docs/ibm.md, "Tolerances"): at each resolution the tolerance

@@ -1,4 +1,4 @@
-"""Where the bouncing sphere fails: its dependence on the fluid step (issue 5; docs/ibm.md).
+"""Where the bouncing sphere fails: its dependence on the fluid step (docs/ibm.md).
 
 ``ibm_bouncing_sphere`` runs every bounce at Δt = 0.02 d/u_in, and at St = 27 its e_wet/e_dry
 is about twice the experiments'. This case records how that number moves with the fluid step

@@ -1,6 +1,6 @@
-"""Validation of the converged IBM forcing (``[ibm] forcing = "converged"``; issue 14, docs/ibm.md).
+"""Validation of the converged IBM forcing (``[ibm] forcing = "converged"``; docs/ibm.md).
 
-The gates of issue 14, each with its tolerance written before the runs and not changed after:
+Two criteria, each with its tolerance written before the runs and not changed after:
 
 1. ``ibm_converged_time_step``: Δt independence. K of Zick & Homsy's array at φ = 0.125,
    d/Δx = 10 may vary by less than 0.5 % (max/min − 1) over Δt ν/Δx² = 0.5, 0.25, 0.125.
@@ -37,7 +37,8 @@ def converged(retraction: float = CONVERGED_RETRACTION) -> CouplingParameters:
 @validation_case(
     TIME_STEP_CASE,
     title="Converged forcing: the steady drag of a periodic array does not depend on Δt",
-    reference_source="Δt independence of the steady state (issue 14, gate 1); K itself: " + ZICK_HOMSY,
+    reference_source="Δt independence of the steady state (at a steady state the forcing's increment "
+    "vanishes, so nothing in it depends on Δt); K itself: " + ZICK_HOMSY,
     tolerance_note=f"max/min − 1 of K over the time steps < {TIME_STEP_SPREAD:.1%}",
     topic="ibm",
     quick={"cells_per_d": 5, "viscous_numbers": [0.5, 0.25]},
@@ -52,7 +53,7 @@ def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
     values = [r.K for r in results]
     spread = max(values) / min(values) - 1.0
     return [compare(TIME_STEP_CASE, "K(phi=0.125) spread over dt", "bound", spread, 0.0,
-                    TIME_STEP_SPREAD, "Δt independence (issue 14, gate 1)",
+                    TIME_STEP_SPREAD, "Δt independence of the steady state",
                     resolution=round(results[0].cells_per_d, 3),
                     wall_s=sum(r.wall_s for r in results),
                     parameters={"viscous_numbers": list(numbers), "K": values,
@@ -64,7 +65,7 @@ def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
     title="Converged forcing: Stokes drag of a simple-cubic array (Zick & Homsy)",
     reference_source=ZICK_HOMSY,
     tolerance_note="5 % (φ <= 0.216) and 8 % (φ = 0.343) at d/Δx = 10, 3 % (φ <= 0.216) at "
-    "d/Δx = 20 (issue 14, gate 2)",
+    "d/Δx = 20",
     topic="ibm",
     quick={"runs": [[0.125, 10]], "without retraction": False},
     full={"runs": [[phi, 10] for phi in (0.064, 0.125, 0.216, 0.343)]

@@ -1,4 +1,4 @@
-"""The IBM validation cases at d/Δx = 10 with the bedload scene's scheme (issue 5).
+"""The IBM validation cases at d/Δx = 10 with the bedload scene's scheme (docs/coupling.md).
 
 The bedload scene runs the forcing subloop ended by a projection with three subloops
 (``BEDLOAD_SCHEME``; docs/coupling.md "Stability": the paper's subloop is unstable in a dense

@@ -1,5 +1,5 @@
 """The bedload scene's time step at low Re_p: the fixed-bed flow the grains are released into
-(issue 19 item 1; docs/coupling.md).
+(docs/coupling.md, "Time step, health, refusal").
 
 At Re_p = 0.1 the scene's Δt (advective CFL, the grains' CFL, ``dt_max``) gives ν Δt/Δx²
 of order ten, where the forcing subloop of eq. (3) leaves a slip that grows with Δt
@@ -9,8 +9,8 @@ flow develops, stopped at the same ``couette_max_time`` in both runs unless stea
 the scene's own Δt rule and with ``dt_max`` limiting Δt to a tenth of the
 scene's, and compares the x–z mean streamwise velocity profiles at the release. The full form
 repeats the comparison with ``dt_max`` set to ν Δt/Δx² = 0.5 and 0.125, the accuracy limit a
-user can impose. Tolerance: the accuracy the Couette start-up is held to, 1e-3 of the lid speed
-U at every height (issue 19 item 1), written before the run.
+user can impose. Tolerance: the accuracy the fluid's Couette start-up is held to
+(``fluid_couette_startup``), 1e-3 of the lid speed U at every height, written before the run.
 """
 
 from __future__ import annotations
@@ -58,7 +58,8 @@ def release_profile(reynolds: float, cells_per_d: int, couette_max_time: float,
     title="Bedload scene at Re_p = 0.1: the flow at the release against a ten times smaller Δt",
     reference_source="the same scene with Δt limited to a tenth of the scene's (a self-convergence "
     "reference)",
-    tolerance_note=f"max |Δ⟨u_x⟩| <= {TOLERANCE:g} U at every height (issue 19 item 1)",
+    tolerance_note=f"max |Δ⟨u_x⟩| <= {TOLERANCE:g} U at every height (the accuracy of the Couette "
+    "start-up, fluid_couette_startup)",
     topic="stability",
     quick={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 2.0, "viscous_numbers": []},
     full={"reynolds": 0.1, "cells_per_d": 4, "couette_max_time": 5.0, "viscous_numbers": [0.5, 0.125]},

@@ -22,7 +22,7 @@ def _register(case: ReproductionCase) -> None:
         case.validation_name,
         title=case.title,
         reference_source=f"{PAPER}: the values it reports for this case (docs/reproduction.md)",
-        tolerance_note="the reproduction issue's bands, fixed before the runs: beta ±0.15, "
+        tolerance_note="bands fixed before the runs: beta ±0.15, "
         "phi_c ±0.015, mu1 ±0.05, mu2 ±0.1, eta_eq_f and eta_eq_m at phi = 0.3 within 15 %, "
         "zeta_b <= 7.3 % of rho_f g away from the walls; quick form: grain volume within 2 %, "
         "flux within 5 % (kernel truncation at the box ends, trapezoid rule on the profile grid)",

@@ -1,6 +1,7 @@
 """Validation of the rheology laws and fits against the paper's published numbers.
 
-Expected values are the paper's printed numbers (or DESIGN.md §4's evaluation of Table II),
+Expected values are the paper's printed numbers (or Table II's FLBC row evaluated by hand with
+eqs. 55 and 57, docs/rheology.md "Inconsistencies of the paper"),
 tolerances are the half unit of the last printed digit unless the case says otherwise, and
 the coverage ranges are binomial quantiles fixed before any draw.
 """
@@ -18,8 +19,9 @@ from bedload.rheology.synthetic import SyntheticTruth, synthetic_profiles
 from bedload.validation import Record, compare, validation_case
 
 PAPER_SOURCE = "Fry et al., Phys. Rev. Fluids 9, 024304 (2024)"
+FLBC_BY_HAND = f"{PAPER_SOURCE}, Table II and eqs. (55), (57) evaluated by hand at beta = 1.764"
 
-# (Re_p, theta, eq. (51) value printed in the issue/DESIGN, per-case fit of the simulations)
+# (Re_p, theta, eq. (51) value to the printed digits, per-case fit of the simulations)
 BETA_POINTS = [(0.1, 0.22, 0.83, 0.83), (1.0, 0.67, 1.76, 1.71), (10.0, 0.67, 3.15, 3.24)]
 
 
@@ -50,7 +52,7 @@ def run_beta_scaling(form: Mapping[str, Any]) -> list[Record]:
 @validation_case(
     "rheology_published_values",
     title="Fluid, mixture-model and length-scale values printed in the paper",
-    reference_source=f"{PAPER_SOURCE}, Appendix B, Sec. IV B 1, Table II; DESIGN.md §4",
+    reference_source=f"{PAPER_SOURCE}, Appendix B, Sec. IV B 1, Table II and eqs. (55), (57)",
     tolerance_note="half unit of the last printed digit; model against measurement: inside "
     "the factor-2 band drawn in Fig. 16",
     topic="rheology",
@@ -66,9 +68,9 @@ def run_published_values(form: Mapping[str, Any]) -> list[Record]:
         compare(case, "(1 - 0.3)^-1.71 (eta_eq_f at phi = 0.3)", "absolute",
                 float(laws.gibilaro(0.3, 1.71)), 1.84, 0.005, f"{PAPER_SOURCE}, Appendix B"),
         compare(case, "FLBC eqs. (55)+(57) at phi = 0.3, Re_p = 1, theta = 0.67", "absolute",
-                flbc_eq, 2.85, 0.005, "DESIGN.md §4 (Table II vs eqs. 55, 57)"),
+                flbc_eq, 2.85, 0.005, FLBC_BY_HAND),
         compare(case, "FLBC Table II reading at phi = 0.3, Re_p = 1, theta = 0.67", "absolute",
-                flbc_table, 3.14, 0.005, "DESIGN.md §4 (Table II vs eqs. 55, 57)"),
+                flbc_table, 3.14, 0.005, FLBC_BY_HAND),
         compare(case, "FLBC eqs. / measured eta_eq_m at phi = 0.3", "range",
                 flbc_eq / measured, [0.5, 2.0], None, f"{PAPER_SOURCE}, Fig. 16, Appendix B"),
         compare(case, "FLBC table / measured eta_eq_m at phi = 0.3", "range",

@@ -1,4 +1,4 @@
-"""Stability map of the IBM–DEM coupling (issue 5): where the method breaks.
+"""Stability map of the IBM–DEM coupling (docs/coupling.md "Stability"): where the method breaks.
 
 One sphere settling (or rising) in a laterally periodic column (4 × 8 × 4 d, d/Δx = 5,
 Re = u_V d/ν = 10 with u_V = |r − 1| g d²/(18ν) = 1, ``settling_sphere`` custom), started 2.5 d

@@ -1,4 +1,4 @@
-"""Stability of the coupling in a dense bed (issue 5): the kicked top layer of the demo bed.
+"""Stability of the coupling in a dense bed: the kicked top layer of the demo bed.
 
 The column runs of ``stability.py`` probe one grain; the coupling also fails collectively in a
 dense bed (docs/coupling.md "Stability"). This case starts from the demo bed
