@@ -1,5 +1,7 @@
-# ruff with the project's settings (pyproject.toml [tool.ruff]); `pip install pre-commit &&
-# pre-commit install` runs it on every commit. CI runs the same check in scripts/test.sh.
+# ruff with the project's settings (pyproject.toml [tool.ruff]) and jupytext's pairing of the
+# notebooks with their text forms (pyproject.toml [tool.jupytext]); `pip install pre-commit &&
+# pre-commit install` runs them on every commit. CI runs the same checks in scripts/test.sh and
+# tests/notebooks/test_notebooks.py.
 repos:
   - repo: local
     hooks:
@@ -7,4 +9,10 @@ repos:
         name: ruff
         entry: ruff check
         language: system
-        types: [python]
+        types_or: [python, jupyter]
+      - id: jupytext
+        name: jupytext sync
+        entry: jupytext --sync
+        language: system
+        files: ^notebooks/
+        types_or: [python, jupyter]

@@ -1,7 +1,7 @@
 """Data shipped with the package.
 
 ``reference/`` holds the published reference tables the validation cases compare with, each with
-its source in its header (copied from the project's shared reference folder; see its README).
+its publication in its header (see its README).
 """
 
 from pathlib import Path

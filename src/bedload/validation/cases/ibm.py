@@ -210,9 +210,9 @@ BOUNCE_SOURCE = ("Gondret, Lance & Petit (2002), Phys. Fluids 14, 643 and Joseph
                  "Rosenwinkel (2001), J. Fluid Mech. 433, 329, as summarised by the fit "
                  "e_wet/e_dry = exp(-35/St) attributed to Legendre, Daniel & Guiraud (2005), Phys. "
                  "Fluids 17, 097105 (the data points themselves could not be obtained here)")
-# The experimental e_wet/e_dry points are not in the shared reference folder and could not be
-# found with the tools available; the comparison uses the published fit through them, within
-# ±0.1 in e_wet/e_dry (an estimate of the experiments' scatter about it, not verified here).
+# The experimental e_wet/e_dry points are not tabulated in bedload/data/reference/; the comparison
+# uses the published fit through them, within ±0.1 in e_wet/e_dry (an estimate of the
+# experiments' scatter about it, not a measured one).
 BOUNCE_TOLERANCE = 0.1
 BOUNCE_CASES = {27.0: 30.0, 152.0: 164.0}  # St: Re (bedload/data/reference/gondret_2002_cases.csv)
 # Lubrication forms (bedload.ibm.lubrication): the paper's eq. (D1) for gaps <= R/2, and the
