@@ -1,8 +1,8 @@
 """Data shipped with the package.
 
 ``reference/`` holds the published reference tables the validation cases compare with, each with
-its source in its header (copied from the project's shared reference folder; see its README),
-and the values the paper prints (``fry_2024_values.csv``: ``published``, ``published_for_case``).
+its publication in its header (see its README), and the values the paper prints
+(``fry_2024_values.csv``: ``published``, ``published_for_case``).
 """
 
 from __future__ import annotations

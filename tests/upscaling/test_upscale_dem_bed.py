@@ -1,7 +1,7 @@
 """The vertical granular balance of real DEM-only beds (eq. 46 without fluid).
 
 tests/data/dem_bed_run_<seed>.h5 are run files written by ``bedload run configs/dem_bed.toml``
-(the DEM of issue 4: 170 polydisperse grains settled on the rough wall, t_col = 1e-3; see
+(docs/dem.md: 170 polydisperse grains settled on the rough wall, t_col = 1e-3; see
 tests/data/README.md); their last snapshot is the bed at rest by the DEM's kinetic-energy and
 static-equilibrium criteria: net forces F_p = Σ_q f^{pq} + m_p g below 1e-3 of the weights
 (max 8.5e-4 and 1.9e-4). The first data, settled by the energy criterion alone, still rang on
@@ -28,17 +28,17 @@ Checks (h_g = d, outside the near-wall region):
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from scipy.integrate import cumulative_trapezoid
 from scipy.special import erf
 
 from bedload.io.runfile import open_run
 from bedload.upscaling import upscale
 
-DATA = Path(__file__).parent / "data"
+DATA = ROOT / "tests" / "data"
 SEEDS = (12345, 2024)
 RHO_P, G = 2.5, 1.0
 
