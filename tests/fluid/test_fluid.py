@@ -420,3 +420,34 @@ output = "unused.h5"
             worst = max(worst, float(np.max(np.abs(u - couette_exact(y, model.time, 1.0, 1.0,
                                                                         viscosity)))))
     assert model.scheme == "all" and worst <= 1e-3
+
+
+def test_periodic_sweep_solves_the_cyclic_system():
+    from bedload.fluid.direct import PeriodicSweep
+
+    rng = np.random.default_rng(3)
+    n, c = 7, 0.37
+    cyclic = (1 + 2 * c) * np.eye(n) - c * (np.eye(n, k=1) + np.eye(n, k=-1))
+    cyclic[0, -1] = cyclic[-1, 0] = -c
+    x = rng.standard_normal((n + 2, 5, 6))
+    r = x.copy()
+    lo, hi = np.array([1, 1, 1]), np.array([n + 1, 4, 5])
+    PeriodicSweep(0, n).solve(x, c, lo, hi)
+    expected = np.linalg.solve(cyclic, r[1:n + 1, 1:4, 1:5].reshape(n, -1)).reshape(n, 3, 4)
+    np.testing.assert_allclose(x[1:n + 1, 1:4, 1:5], expected, atol=1e-13)
+    assert np.array_equal(x[0], r[0]) and np.array_equal(x[:, 4], r[:, 4])  # outside untouched
+    x = rng.standard_normal((5, 6, n + 2))
+    r, base = x.copy(), rng.standard_normal(x.shape)
+    lo, hi = np.array([1, 1, 1]), np.array([4, 5, n + 1])
+    PeriodicSweep(2, n).solve(x, c, lo, hi, base=base)
+    expected = np.linalg.solve(cyclic, np.moveaxis(r[1:4, 1:5, 1:n + 1], 2, 0).reshape(n, -1))
+    np.testing.assert_allclose(x[1:4, 1:5, 1:n + 1] - base[1:4, 1:5, 1:n + 1],
+                               np.moveaxis(expected.reshape(n, 3, 4), 0, 2), atol=1e-13)
+
+
+def test_factored_scheme_needs_periodic_x_and_z_and_walls_in_y():
+    with pytest.raises(ConfigError, match="periodic x and z and walls in y"):
+        FluidModel(Grid((4, 4, 4), 0.25, (True,) * 3), 0.1, scheme="factored")
+    walled_x = Grid((4, 4, 4), 0.25, (False, False, True))
+    with pytest.raises(ConfigError, match="periodic x and z and walls in y"):
+        FluidModel(walled_x, 0.1, scheme="factored")

@@ -159,3 +159,30 @@ def test_inclined_bed_tilts_gravity_into_a_fluid_body_force_and_the_grains_reduc
                                rtol=1e-14)
     np.testing.assert_allclose(model.gravity, (0.0, -g * math.cos(a), 0.0), rtol=1e-14)
     assert main(["info", str(path)]) == 0  # rung 0 says it has no solution for a slope, no traceback
+
+
+def test_factored_viscous_scheme_doubles_the_reference_box_time_step():
+    from bedload.scenes.bedload_couette import scene_time_step
+
+    config = load_config(ROOT / "configs" / "rep1_theta067.toml")  # Re_p = 1: ν = 1 (d, 1/Γ̇)
+    dx, lid = 0.1, 10.0
+    # auto: Crank–Nicolson along y only, x and z explicit: ν Δt (2 directions)/Δx² <= 0.5
+    assert scene_time_step(config) == (pytest.approx(0.5 * dx**2 / 2.0), "y")
+    # all three implicit: the lid's advective CFL 0.5 binds
+    factored = config.replace(fluid={"viscous": "factored"})
+    assert scene_time_step(factored) == (pytest.approx(0.5 * dx / lid), "factored")
+    assert build_simulation(factored.replace(run={"output": "unused.h5"})).model.fluid.scheme == "factored"
+
+
+def test_factored_scheme_runs_the_tiny_bed_and_a_resume_keeps_the_scheme(tmp_path, capsys):
+    config = tiny_config(tmp_path, "factored", fluid={"viscous": "factored"})
+    assert main(["run", str(config)]) == 0
+    capsys.readouterr()
+    written = run_file_datasets(tmp_path / "factored.h5")
+    assert len(written["snapshots/t"]) == 7
+    assert all(np.all(np.isfinite(v)) for v in written.values() if v.dtype.kind == "f")
+    checkpoint = interrupted_run(tiny_config(tmp_path, "cut"))  # auto: another scheme
+    config.write_text(config.read_text().replace("factored.h5", "cut.h5"))
+    assert main(["run", str(config), "--resume", str(checkpoint)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fluid.viscous" in err[0]

@@ -23,6 +23,7 @@ import math
 import statistics
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numba
@@ -53,8 +54,9 @@ per cell it costs more than the reference box, so it is an entry of its own."""
 
 
 def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
-                    params: CouplingParameters = CouplingParameters()) -> CoupledModel:
-    """The reference coupled box (module docstring), ready to step."""
+                    params: CouplingParameters = CouplingParameters(), viscous: str = "auto") -> CoupledModel:
+    """The reference coupled box (module docstring), ready to step; ``viscous``: the fluid's
+    scheme (``auto``: its cost rule, as the bedload scene)."""
     g = 1.0 / ((DENSITY_RATIO - 1.0) * SHIELDS * REYNOLDS)
     eta = 1.0 / REYNOLDS
     law = ContactLaw(0.7, 1e-3 / math.sqrt(g), 0.2857, 0.25)
@@ -71,7 +73,7 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
     zero = (0.0, 0.0, 0.0)
     grid = Grid(cells, 1.0 / cells_per_d, (True, False, True),
                 ((zero, zero), (zero, (WALL_SPEED, 0.0, 0.0)), (zero, zero)))
-    scheme = choose_scheme(grid, eta, WALL_SPEED, 0.5, np.inf)
+    scheme = choose_scheme(grid, eta, WALL_SPEED, 0.5, np.inf) if viscous == "auto" else viscous
     fluid = FluidModel(grid, eta, 1.0, scheme=scheme, cfl=0.5)
     p = dem.particles
     bed_top = float(np.max(p.position[:, 1] + p.radius))
@@ -107,10 +109,12 @@ def run(quick: bool) -> list[dict[str, Any]]:
     entries = [measure(quick, params) for params in (
         CouplingParameters(), CouplingParameters(markers_every_substep=False), BEDLOAD_SCHEME)]
     entries.append(measure(quick, BEDLOAD_SCHEME, cells_per_d=REDUCED_CELLS_PER_D))
+    entries += [measure(quick, params, viscous="factored") for params in (
+        BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))]
     for e in entries:
         e["default"] = (e["forcing_subloops"] == BEDLOAD_SCHEME.forcing_subloops
                         and e["subloop_projection"] == BEDLOAD_SCHEME.subloop_projection
-                        and e["markers_every_substep"])
+                        and e["markers_every_substep"] and e["viscous_requested"] == "auto")
     return entries
 
 
@@ -151,12 +155,13 @@ def ibm_kernel_times(repeats: int = 20, cold: bool = False,
 
 def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
             clock: Callable[[], float] = time.perf_counter,
-            cells_per_d: int = CELLS_PER_D) -> dict[str, Any]:
-    """One entry of the benchmark (module docstring). ``clock`` times it: wall time by default;
+            cells_per_d: int = CELLS_PER_D, viscous: str = "auto") -> dict[str, Any]:
+    """One entry of the benchmark (module docstring), the fluid with ``viscous`` (its Δt is the
+    one the model chooses with that scheme). ``clock`` times it: wall time by default;
     ``time.process_time`` (the CPU time of the process) compares code versions on a shared
     machine with one thread (``NUMBA_NUM_THREADS=1``), where wall times mostly measure the load."""
     steps = 2 if quick else 10
-    model = reference_model(REDUCED_CELLS_PER_D if quick else cells_per_d, params=params)
+    model = reference_model(REDUCED_CELLS_PER_D if quick else cells_per_d, params=params, viscous=viscous)
     model.time_step(model.stable_dt())  # warm-up: compilation, first list build
     model.timers.reset()
     total_dt = 0.0
@@ -188,6 +193,7 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
                  f"scheme {model.fluid.scheme}",
         "forcing_subloops": params.forcing_subloops, "subloop_projection": params.subloop_projection,
         "markers_every_substep": params.markers_every_substep, "forcing": params.forcing,
+        "viscous_requested": viscous, "viscous_scheme": model.fluid.scheme,
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
         "threading_layer": numba.threading_layer(),
         "ms_per_step": ms, "ms_per_step_median": 1e3 * statistics.median(step_times),

@@ -412,3 +412,88 @@ def _fill_x_layers(f, cells, mode, lower, upper):  # pragma: no cover - numba
     _fill_slab(f, nx + 1, cells, mode, lower, upper)
     if mode[0] == 1:
         _fill_slab(f, 1, cells, mode, lower, upper)
+
+
+@njit(cache=True, parallel=True)
+def cn_residual(rhs, force, force_coef, base, lo, hi, coef, out, clear_force):  # pragma: no cover
+    """``out = rhs + force_coef · force − base + coef Σ_a δ²_a base`` over the unknowns: the
+    residual of the Crank–Nicolson system ``(1 − coef δ²) u* = rhs + force_coef · force`` at
+    ``u* = base`` (all three axes implicit; the moving walls' mirror values come with the
+    ghosts of ``base``), the right-hand side of the factorised scheme's delta form.
+
+    rhs, force, base, out: one velocity component's arrays (its faces, ghosts included; ``base``
+    with ghosts filled); lo, hi (3,): its unknowns ``[lo, hi)``; ``clear_force``: each force
+    value is set to 0 once read (``force`` distinct from ``out``).
+    """
+    for i in prange(lo[0], hi[0]):
+        for j in range(lo[1], hi[1]):
+            for k in range(lo[2], hi[2]):
+                f = base[i, j, k]
+                lap = (base[i + 1, j, k] + base[i - 1, j, k] + base[i, j + 1, k] + base[i, j - 1, k]
+                       + base[i, j, k + 1] + base[i, j, k - 1] - 6.0 * f)
+                out[i, j, k] = rhs[i, j, k] + force_coef * force[i, j, k] - f + coef * lap
+                if clear_force:
+                    force[i, j, k] = 0.0
+
+
+@njit(cache=True, parallel=True)
+def periodic_sweep_x(x, lo, hi, cp, inv_den, off, z, ratio, weight):  # pragma: no cover
+    """In place, along axis 0 over ``[lo, hi)``: ``x ← (1 − c δ²_x)⁻¹ x`` on a periodic axis,
+    by Sherman–Morrison on a tridiagonal system (Press et al., Numerical Recipes, "cyclic").
+
+    x: one component's array (ghosts included); cp, inv_den (n,): the Thomas factors of the
+    modified tridiagonal matrix; off = −c; z (n,): its solution for the correction vector;
+    ratio, weight: β/γ and 1/(1 + z₀ + z_{n−1}β/γ) (``direct.PeriodicSweep``). Axis 2
+    innermost, so every sweep vectorises over k.
+    """
+    n, i0, k0, k1 = hi[0] - lo[0], lo[0], lo[2], hi[2]
+    for j in prange(lo[1], hi[1]):
+        for k in range(k0, k1):
+            x[i0, j, k] *= inv_den[0]
+        for i in range(1, n):
+            p = inv_den[i]
+            for k in range(k0, k1):
+                x[i0 + i, j, k] = (x[i0 + i, j, k] - off * x[i0 + i - 1, j, k]) * p
+        for i in range(n - 2, -1, -1):
+            q = cp[i]
+            for k in range(k0, k1):
+                x[i0 + i, j, k] -= q * x[i0 + i + 1, j, k]
+        f = np.empty(k1 - k0)
+        for k in range(k0, k1):
+            f[k - k0] = (x[i0, j, k] + ratio * x[i0 + n - 1, j, k]) * weight
+        for i in range(n):
+            zi = z[i]
+            for k in range(k0, k1):
+                x[i0 + i, j, k] -= f[k - k0] * zi
+
+
+@njit(cache=True, parallel=True)
+def periodic_sweep_z(x, lo, hi, cp, inv_den, off, z, ratio, weight, base, add_base):  # pragma: no cover
+    """``periodic_sweep_x`` along axis 2; with ``add_base`` the result is ``base + x`` (the
+    last sweep of the delta form returns u* = base + δu in the same pass). The recurrence runs
+    along k with j innermost: the lines of one (i) slab advance together, so consecutive
+    operations are independent instead of each waiting for the last."""
+    n, j0, j1, k0 = hi[2] - lo[2], lo[1], hi[1], lo[2]
+    for i in prange(lo[0], hi[0]):
+        p = inv_den[0]
+        for j in range(j0, j1):
+            x[i, j, k0] *= p
+        for k in range(1, n):
+            p = inv_den[k]
+            for j in range(j0, j1):
+                x[i, j, k0 + k] = (x[i, j, k0 + k] - off * x[i, j, k0 + k - 1]) * p
+        for k in range(n - 2, -1, -1):
+            q = cp[k]
+            for j in range(j0, j1):
+                x[i, j, k0 + k] -= q * x[i, j, k0 + k + 1]
+        f = np.empty(j1 - j0)
+        for j in range(j0, j1):
+            f[j - j0] = (x[i, j, k0] + ratio * x[i, j, k0 + n - 1]) * weight
+        for j in range(j0, j1):
+            fj = f[j - j0]
+            if add_base:
+                for k in range(n):
+                    x[i, j, k0 + k] = base[i, j, k0 + k] + x[i, j, k0 + k] - fj * z[k]
+            else:
+                for k in range(n):
+                    x[i, j, k0 + k] -= fj * z[k]

@@ -98,6 +98,63 @@ class TridiagonalY:
                             b_hi=float(b_hi), clear_force=bool(clear_force))
 
 
+class PeriodicSweep:
+    """``(1 − c δ²)`` along one periodic axis of n unknowns (a cyclic tridiagonal matrix with
+    diagonal 1 + 2c and −c off it and in its corners), solved by Sherman–Morrison: a Thomas
+    sweep of the matrix with two modified corners, then a rank-one correction (Press et al.,
+    Numerical Recipes, "cyclic"). Its factors depend on c alone, cached per value."""
+
+    def __init__(self, axis: int, n: int):
+        if axis not in (0, 2) or n < 3:
+            raise ValueError("a periodic sweep runs along axis 0 or 2 over at least 3 unknowns")
+        self.axis, self.n = axis, n
+        self._cache: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray, float, float]] = {}
+
+    def factors(self, c: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+        """(cp, inv_den, z, β/γ, weight) of the kernels ``periodic_sweep_x``/``_z``."""
+        if c not in self._cache:
+            if len(self._cache) >= 4:
+                self._cache.pop(next(iter(self._cache)))
+            n, off, diag = self.n, -c, 1.0 + 2.0 * c
+            beta = alpha = off
+            gamma = -diag
+            bb = np.full(n, diag)
+            bb[0] -= gamma
+            bb[-1] -= alpha * beta / gamma
+            cp, inv = np.empty(n), np.empty(n)
+            inv[0] = 1.0 / bb[0]
+            cp[0] = off * inv[0]
+            for i in range(1, n):
+                inv[i] = 1.0 / (bb[i] - off * cp[i - 1])
+                cp[i] = off * inv[i]
+            u = np.zeros(n)
+            u[0], u[-1] = gamma, alpha
+            z = np.empty(n)
+            z[0] = u[0] * inv[0]
+            for i in range(1, n):
+                z[i] = (u[i] - off * z[i - 1]) * inv[i]
+            for i in range(n - 2, -1, -1):
+                z[i] -= cp[i] * z[i + 1]
+            ratio = beta / gamma
+            self._cache[c] = (cp, inv, z, ratio, 1.0 / (1.0 + z[0] + ratio * z[-1]))
+        return self._cache[c]
+
+    def solve(self, x: np.ndarray, c: float, lo: np.ndarray, hi: np.ndarray,
+              base: np.ndarray | None = None) -> None:
+        """``x ← (1 − c δ²)⁻¹ x`` in place over the unknowns ``[lo, hi)``; with ``base`` (axis 2
+        only) ``x ← base + (1 − c δ²)⁻¹ x``."""
+        cp, inv, z, ratio, weight = self.factors(float(c))
+        if self.axis == 0:
+            if base is not None:
+                raise ValueError("base is added by the axis-2 sweep only")
+            K.periodic_sweep_x(x=x, lo=lo, hi=hi, cp=cp, inv_den=inv, off=-float(c), z=z,
+                               ratio=ratio, weight=weight)
+        else:
+            K.periodic_sweep_z(x=x, lo=lo, hi=hi, cp=cp, inv_den=inv, off=-float(c), z=z,
+                               ratio=ratio, weight=weight, base=x if base is None else base,
+                               add_base=base is not None)
+
+
 class TransformSolver:
     """Solves ``(s − c Δx²∇²_h) φ = r`` for one unknown location (see the module docstring).
 

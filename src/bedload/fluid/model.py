@@ -177,7 +177,7 @@ class FluidModel:
         anew every substep; in the `y` scheme the sweep does it while it reads the force)."""
         sub_dt = ALPHA[k] * dt
         return [self._viscous.solve(rhs[c], c, sub_dt, self._spare[c], None if force is None else force[c],
-                                    clear_force)
+                                    clear_force, self.velocity[c])
                 for c in range(3)]
 
     def solve_pressure(self, u_star: Field3, k: int, dt: float) -> np.ndarray:

@@ -43,7 +43,7 @@ FLUID_SECTION = Section(
         Key("density", float, 1.0, "mass/length³", "fluid density ρ_f", low=0, open_low=True),
         Key("viscosity", float, units="mass/(length·time)", doc="dynamic viscosity η_f", low=0, open_low=True),
         Key("body_force", float, (0.0, 0.0, 0.0), "length/time²", "uniform acceleration (gravity, mean pressure gradient / ρ_f)", length=3),
-        Key("viscous", str, "auto", "", "implicit viscous directions: auto (cheapest stable), explicit, y, all", choices=("auto", *SCHEMES)),
+        Key("viscous", str, "auto", "", "implicit viscous directions: auto (cheapest stable of explicit, y, all), or one of " + ", ".join(SCHEMES), choices=("auto", *SCHEMES)),
     ),
     doc="Incompressible Newtonian fluid.",
     required=True,

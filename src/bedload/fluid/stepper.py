@@ -20,8 +20,13 @@ CFL target. Candidate schemes, cheapest first:
 - ``explicit``: no viscous solve;
 - ``y``: Crank–Nicolson along y only, a tridiagonal sweep per component in physical space
   (only when y is walled — the wall-normal direction, where the Couette shear lives);
+- ``factored``: Crank–Nicolson in all directions, approximately factorised,
+  ``(1 − cδ²_x)(1 − cδ²_y)(1 − cδ²_z) δu = r − (1 − cδ²) u^{k−1}`` with u* = u^{k−1} + δu
+  (delta form: the factorisation error is c²δ²_aδ²_b δu = O(Δt³) per substep, so the scheme
+  stays second order), one tridiagonal sweep per direction, periodic ones by Sherman–Morrison
+  (only with periodic x and z and walls in y, the bedload box);
 - ``all``: Crank–Nicolson in all directions, a direct transform Helmholtz solve per component
-  (unconditionally stable, the paper's lowest Re_p needs it).
+  (unconditionally stable and exact at any ν Δt/Δx², the paper's lowest Re_p needs it).
 
 ``choose_scheme`` picks the candidate with the smallest estimated wall time per simulated time
 unit, ``COST[scheme] / Δt(scheme)``, where Δt(scheme) = min(dt_max, CFL·Δx/U, viscous limit)
@@ -38,7 +43,7 @@ import numpy as np
 from bedload.errors import ConfigError
 from bedload.fluid import _kernels as K
 from bedload.fluid import operators as ops
-from bedload.fluid.direct import END_CODE, TransformSolver, TridiagonalY
+from bedload.fluid.direct import END_CODE, PeriodicSweep, TransformSolver, TridiagonalY
 from bedload.grid import Grid
 
 GAMMA = (8.0 / 15.0, 5.0 / 12.0, 3.0 / 4.0)
@@ -46,14 +51,15 @@ ZETA = (0.0, -17.0 / 60.0, -5.0 / 12.0)
 ALPHA = tuple(g + z for g, z in zip(GAMMA, ZETA, strict=True))
 
 R_MAX = 0.5
-SCHEMES = ("explicit", "y", "all")
+SCHEMES = ("explicit", "y", "factored", "all")
 # Relative wall time of one step on the 40×200×40 reference box, measured by
 # `bedload bench fluid` (docs/fluid.md): base step = 1.
 COST = {"explicit": 1.0, "y": 1.4, "all": 3.1}
 
 
 def implicit_axes(scheme: str) -> tuple[bool, bool, bool]:
-    return {"explicit": (False,) * 3, "y": (False, True, False), "all": (True,) * 3}[scheme]
+    return {"explicit": (False,) * 3, "y": (False, True, False), "factored": (True,) * 3,
+            "all": (True,) * 3}[scheme]
 
 
 START_R = 0.5
@@ -83,24 +89,37 @@ def viscous_dt_limit(scheme: str, nu: float, dx: float) -> float:
 
 
 def allowed_schemes(grid: Grid) -> tuple[str, ...]:
-    return _allowed(grid.periodic[1])
+    return _allowed(grid.periodic)
 
 
-def _allowed(periodic_y: bool) -> tuple[str, ...]:
-    return tuple(s for s in SCHEMES if s != "y" or not periodic_y)
+AUTO_SCHEMES = ("explicit", "y", "all")
+"""The schemes ``auto`` chooses among; ``factored`` is chosen by name only (docs/decisions.md)."""
+
+
+def _allowed(periodic: tuple[bool, bool, bool], candidates: tuple[str, ...] = SCHEMES) -> tuple[str, ...]:
+    return tuple(s for s in candidates if _problem(s, periodic) is None)
+
+
+def _problem(scheme: str, periodic: tuple[bool, bool, bool]) -> str | None:
+    """Why ``scheme`` cannot run on a grid with these periodic axes (None: it can)."""
+    if scheme == "y" and periodic[1]:
+        return "fluid.viscous = 'y' needs walls in y (a periodic y axis has no tridiagonal sweep)"
+    if scheme == "factored" and (not periodic[0] or periodic[1] or not periodic[2]):
+        return "fluid.viscous = 'factored' needs periodic x and z and walls in y"
+    return None
 
 
 def choose_scheme(grid: Grid, nu: float, velocity_scale: float, cfl: float, dt_max: float) -> str:
     """The scheme of least estimated cost per simulated time unit (see the module docstring)."""
-    return cheapest_scheme(grid.dx, grid.periodic[1], nu, velocity_scale, cfl, dt_max)
+    return cheapest_scheme(grid.dx, grid.periodic, nu, velocity_scale, cfl, dt_max)
 
 
-def cheapest_scheme(dx: float, periodic_y: bool, nu: float, velocity_scale: float, cfl: float,
-                    dt_max: float) -> str:
-    """``choose_scheme`` from the spacing and the y axis alone (no grid needs to exist)."""
+def cheapest_scheme(dx: float, periodic: tuple[bool, bool, bool], nu: float, velocity_scale: float,
+                    cfl: float, dt_max: float) -> str:
+    """``choose_scheme`` from the spacing and the periodic axes alone (no grid needs to exist)."""
     dt_adv = cfl * dx / velocity_scale if velocity_scale > 0 else math.inf
     best, best_cost = "all", math.inf
-    for scheme in _allowed(periodic_y):
+    for scheme in _allowed(periodic, AUTO_SCHEMES):
         dt = min(dt_max, dt_adv, viscous_dt_limit(scheme, nu, dx))
         cost = COST[scheme] / dt
         if cost < best_cost * (1 - 1e-12):
@@ -111,8 +130,9 @@ def cheapest_scheme(dx: float, periodic_y: bool, nu: float, velocity_scale: floa
 def check_scheme(grid: Grid, scheme: str) -> None:
     if scheme not in SCHEMES:
         raise ConfigError(f"fluid.viscous = {scheme!r}: expected 'auto' or one of {', '.join(SCHEMES)}")
-    if scheme not in allowed_schemes(grid):
-        raise ConfigError("fluid.viscous = 'y' needs walls in y (a periodic y axis has no tridiagonal sweep)")
+    problem = _problem(scheme, grid.periodic)
+    if problem is not None:
+        raise ConfigError(problem)
 
 
 def axis_kind(grid: Grid, component: int | None, axis: int) -> str:
@@ -144,6 +164,14 @@ class ViscousSolver:
                 TridiagonalY(np.zeros(1), np.zeros(1), int(hi[1] - lo[1]), END_CODE[axis_kind(grid, c, 1)], False)
                 for c, (lo, hi) in enumerate(self.bounds)
             ]
+        self.periodic_sweeps = None
+        if scheme == "factored":
+            self.sweeps = [
+                TridiagonalY(np.zeros(1), np.zeros(1), int(hi[1] - lo[1]), END_CODE[axis_kind(grid, c, 1)], False)
+                for c, (lo, hi) in enumerate(self.bounds)
+            ]
+            self.periodic_sweeps = [(PeriodicSweep(0, int(hi[0] - lo[0])), PeriodicSweep(2, int(hi[2] - lo[2])))
+                                    for lo, hi in self.bounds]
         self.direct = None
         if scheme == "all":
             self.direct = [
@@ -155,10 +183,13 @@ class ViscousSolver:
         return 0.5 * sub_dt * self.nu / self.grid.dx**2
 
     def solve(self, rhs: np.ndarray, component: int, sub_dt: float, out: np.ndarray,
-              force: np.ndarray | None = None, clear_force: bool = False) -> np.ndarray:
+              force: np.ndarray | None = None, clear_force: bool = False,
+              base: np.ndarray | None = None) -> np.ndarray:
         """u* of ``component`` from ``rhs + sub_dt · force`` (full field arrays, not modified;
         no ``force``: ``rhs`` alone). ``clear_force``: ``force`` is zero over the unknowns
         afterwards (the `y` sweep zeroes it as it reads it, the other schemes after the solve).
+        ``base``: u^{k−1} with its ghosts filled, the origin of the factorised scheme's delta
+        form (that scheme needs it; ``out`` must not be it).
 
         Returns ``out`` holding u* — or ``rhs`` itself for the explicit scheme without a force,
         where u* = rhs."""
@@ -175,6 +206,8 @@ class ViscousSolver:
             b_lo, b_hi = (0.0, 0.0) if c == 1 else (2.0 * coef * g.wall_velocity[1][0][c], 2.0 * coef * g.wall_velocity[1][1][c])
             self.sweeps[c].solve(rhs, out, 1.0, coef, *self.bounds[c], b_lo, b_hi, force, sub_dt, clear_force)
             return out
+        if self.scheme == "factored":
+            return self._solve_factored(rhs, c, sub_dt, coef, out, force, clear_force, base)
         inner = g.interior_slices(c)
         if force is None:
             r = rhs[inner].copy()
@@ -184,6 +217,21 @@ class ViscousSolver:
             self._clear(force, c, clear_force)
         self._add_wall_terms(r, c, coef)
         self.direct[c].solve(r, 1.0, coef, out=out[inner])
+        return out
+
+    def _solve_factored(self, rhs: np.ndarray, c: int, sub_dt: float, coef: float, out: np.ndarray,
+                        force: np.ndarray | None, clear_force: bool, base: np.ndarray | None) -> np.ndarray:
+        """The delta form: δu from the residual at u^{k−1} through the x, y and z sweeps (zero
+        wall values: the walls' own values are in the residual), u* = u^{k−1} + δu."""
+        if base is None or base is out:
+            raise ValueError("the factored scheme solves from u^{k-1}: pass base, distinct from out")
+        lo, hi = self.bounds[c]
+        K.cn_residual(rhs=rhs, force=rhs if force is None else force, force_coef=0.0 if force is None else sub_dt,
+                      base=base, lo=lo, hi=hi, coef=coef, out=out, clear_force=clear_force and force is not None)
+        sweep_x, sweep_z = self.periodic_sweeps[c]
+        sweep_x.solve(out, coef, lo, hi)
+        self.sweeps[c].solve(out, out, 1.0, coef, lo, hi)
+        sweep_z.solve(out, coef, lo, hi, base=base)
         return out
 
     def _clear(self, force: np.ndarray, c: int, clear: bool) -> None:

@@ -28,6 +28,7 @@ import numpy as np
 
 from bedload import scaling
 from bedload.errors import ConfigError
+from bedload.fluid.stepper import SCHEMES, cheapest_scheme, implicit_axes, viscous_dt_limit
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import FORCING_KEYS, RUN_SECTION, apply_thread_count, checkpointing
@@ -115,6 +116,18 @@ GRID = Section(
     doc="Uniform staggered grid, Δx = Δy = Δz = d/cells_per_d.",
 )
 
+BOX_PERIODIC = (True, False, True)
+"""The box's periodic axes: x and z; walls in y."""
+
+FLUID = Section(
+    "fluid",
+    (Key("viscous", str, "auto", "", "implicit viscous directions: auto (the cost rule), or one of "
+         + ", ".join(SCHEMES), choices=("auto", *SCHEMES)),),
+    doc="The fluid solver's viscous scheme (docs/fluid.md). auto: the fluid's cost rule, which "
+        "leaves factored out (chosen by name only; docs/coupling.md \"Time step\"); a resumed "
+        "run keeps the scheme of its checkpoint or stops with one line.",
+)
+
 DEM = Section(
     "dem",
     (
@@ -172,7 +185,7 @@ INIT = Section(
     "flow becomes steady (started from the linear profile), then release at t = 0.",
 )
 
-SECTIONS = (RUN_SECTION, PHYSICS, DIMENSIONAL, GEOMETRY, PARTICLES, GRID, DEM, IBM, INIT)
+SECTIONS = (RUN_SECTION, PHYSICS, DIMENSIONAL, GEOMETRY, PARTICLES, GRID, FLUID, DEM, IBM, INIT)
 
 DERIVED_DOC = {
     "density_ratio": "r: density ratio ρ_p/ρ_f",
@@ -359,7 +372,6 @@ def derive(config: Config) -> dict[str, float]:
         "cells": float(cells[0] * cells[1] * cells[2]),
         "transition_width": config["ibm"]["transition_width"] / cells_per_d,
     })
-    from bedload.fluid.stepper import implicit_axes
 
     dt, scheme = scene_time_step(config, out)
     out["dt"] = dt
@@ -447,22 +459,32 @@ def run_geometry(config: Config) -> dict[str, Any]:
 def scene_time_step(config: Config, derived: Mapping[str, float] | None = None
                     ) -> tuple[float, str]:
     """(Δt, fluid scheme) the scene runs at once started: the advective CFL target at the lid
-    speed, the explicit viscous limit of the scheme its cost rule picks, ``dt_max`` (the
+    speed, the explicit viscous limit of the scheme (``viscous_scheme``), ``dt_max`` (the
     grains' own limit binds only while they accelerate; the start-up ramp of
     ``bedload.fluid.stepper.startup_dt_limit`` only for the first steps)."""
-    from bedload.fluid.stepper import cheapest_scheme, viscous_dt_limit
-
     derived, run = derived if derived is not None else config.derived, config["run"]
-    top = derived["top_wall_speed"]
-    scheme = cheapest_scheme(derived["dx"], False, derived["eta_f"], top, run["cfl"],
-                             run["dt_max"])
-    dt = min(run["dt_max"], run["cfl"] * derived["dx"] / top,
+    scheme = viscous_scheme(config, derived)
+    dt = min(run["dt_max"], run["cfl"] * derived["dx"] / derived["top_wall_speed"],
              viscous_dt_limit(scheme, derived["eta_f"], derived["dx"]))
     return dt, scheme
 
 
+def viscous_scheme(config: Config, derived: Mapping[str, float] | None = None) -> str:
+    """``[fluid] viscous``, or with ``auto`` the fluid's cost rule
+    (``bedload.fluid.stepper.cheapest_scheme``)."""
+    chosen = config["fluid"]["viscous"]
+    if chosen != "auto":
+        return chosen
+    derived, run = derived if derived is not None else config.derived, config["run"]
+    return cheapest_scheme(derived["dx"], BOX_PERIODIC, derived["eta_f"], derived["top_wall_speed"],
+                           run["cfl"], run["dt_max"])
+
+
 UNRECORDED_SCHEME_KEYS = {"forcing": "subloops"}
 """What a benchmark entry written before a scheme key existed ran with: that key's default."""
+UNRECORDED_VISCOUS_SCHEME = "y"
+"""The fluid scheme of a ``coupled`` benchmark entry that does not record it: the cost rule's
+choice on both of its boxes (Re_p = 1, d/Δx = 10 and 5)."""
 
 
 def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[float, str] | None:
@@ -482,13 +504,16 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
     ]
     if not entries:
         return None
+    dt, fluid_scheme = scene_time_step(config)
+    # the run's fluid scheme where the benchmark has it, else the nearest coupling entry
+    same_fluid = [e for e in entries if e.get("viscous_scheme", UNRECORDED_VISCOUS_SCHEME) == fluid_scheme]
+    entries = same_fluid or entries
     derived = config.derived
     cells = derived["cells"]
     nearest = min(entries, key=lambda e: abs(math.log(e["cells"] / cells)))
     dem_ms = nearest.get("breakdown", {}).get("dem", 0.0)
     dem_ms_per_dem_step = dem_ms / nearest["dem_steps_per_fluid_step"]
     fluid_ms = (nearest["ms_per_step"] - dem_ms) * cells / nearest["cells"]
-    dt, fluid_scheme = scene_time_step(config)
     simulated = config["run"]["t_end"] + derived["couette_max_time"]
     steps = simulated / dt
     seconds = 1e-3 * (steps * fluid_ms + simulated / derived["dt_dem"] * dem_ms_per_dem_step)
@@ -525,7 +550,6 @@ def build_bedload_simulation(config: Any) -> Any:
     # the solver stack (numba kernels) is imported when a run is built, not for `bedload info`
     from bedload.coupling import CoupledModel, CouplingParameters
     from bedload.fluid.model import FluidModel
-    from bedload.fluid.stepper import choose_scheme
     from bedload.grid import Grid
     from bedload.simulation import Simulation
 
@@ -540,9 +564,8 @@ def build_bedload_simulation(config: Any) -> Any:
     cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
     top = (derived["top_wall_speed"], 0.0, 0.0)
     zero = (0.0, 0.0, 0.0)
-    grid = Grid(cells, derived["dx"], (True, False, True), ((zero, zero), (zero, top), (zero, zero)))
-    scheme = choose_scheme(grid, derived["eta_f"], top[0], run["cfl"], run["dt_max"])
-    fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=scheme, cfl=run["cfl"], dt_max=run["dt_max"],
+    grid = Grid(cells, derived["dx"], BOX_PERIODIC, ((zero, zero), (zero, top), (zero, zero)))
+    fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=viscous_scheme(config), cfl=run["cfl"], dt_max=run["dt_max"],
                        body_force=(gravity[0], 0.0, 0.0))
     params = CouplingParameters(thickness=config["ibm"]["transition_width"],
                                 forcing_subloops=config["ibm"]["forcing_subloops"],

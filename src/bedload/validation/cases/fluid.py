@@ -170,6 +170,80 @@ def _taylor_green_records(form: Mapping[str, Any]) -> list[Record]:
     return records
 
 
+# ----------------------------------------------------------------------------- Stokes modes
+MODE_SOURCE = ("exact decay of a mode of the discrete Laplacian: w = A sin(2πx/L) sin(πy/H) and "
+               "u = A sin(πy/H) sin(2πz/L) keep u·∇u = 0 and decay as exp(−νλt), λ the eigenvalue "
+               "of the second differences (4 sin²(πΔx/L) + 4 sin²(πΔx/2H))/Δx²")
+MODE_CELLS = (16, 16, 8)
+MODE_T = 0.05
+FACTORED_RATIO = 2.0
+"""Largest allowed error of the factorised scheme over the unfactorised Crank–Nicolson's at the
+same Δt: the factorisation may not dominate the scheme's own time error."""
+
+
+def _mode_error(scheme: str, component: int, viscous_number: float) -> float:
+    """Max error over the unknowns, relative to the amplitude, of the mode carried by
+    ``component`` (2: w(x, y); 0: u(y, z)) at ν t/H² = ``MODE_T`` H²-scaled, stepped at
+    ν Δt/Δx² = ``viscous_number``."""
+    dx, nu, amplitude = 1.0 / MODE_CELLS[1], 1.0, 1e-3
+    grid = Grid(MODE_CELLS, dx, (True, False, True), ((ZERO3, ZERO3), (ZERO3, ZERO3), (ZERO3, ZERO3)))
+    lx, h, lz = (n * dx for n in MODE_CELLS)
+    along = lx if component == 2 else lz
+
+    def mode(x, y, z):
+        return amplitude * np.sin(2 * np.pi * (x / lx if component == 2 else z / lz)) * np.sin(np.pi * y / h)
+
+    model = FluidModel(grid, nu, 1.0, scheme=scheme, cfl=1e9)
+    zero = lambda x, y, z: 0.0 * x  # noqa: E731
+    model.set_velocity([mode if c == component else zero for c in range(3)])
+    steps = max(1, round(MODE_T / (viscous_number * dx * dx / nu)))
+    advance(model, MODE_T, MODE_T / steps)
+    lam = (4 * math.sin(math.pi * dx / along) ** 2 + 4 * math.sin(math.pi * dx / (2 * h)) ** 2) / dx**2
+    decay = math.exp(-nu * lam * model.time)
+    exact = [zero] * 3
+    exact[component] = lambda x, y, z: decay * mode(x, y, z)
+    return max_error(model, exact, component) / amplitude
+
+
+def _factored_records(form: Mapping[str, Any]) -> list[Record]:
+    case = "fluid_factored_stokes_modes"
+    numbers = form["viscous_numbers"]
+    records = []
+    for component, name in ((2, "w(x, y)"), (0, "u(y, z)")):
+        start = time.perf_counter()
+        factored = [_mode_error("factored", component, r) for r in numbers]
+        unfactored = [_mode_error("all", component, r) for r in numbers]
+        wall = time.perf_counter() - start
+        refinements = [round(numbers[0] / r) for r in numbers]  # Δt halves: 1, 2, 4, ...
+        for (m0, m1), order in zip(zip(refinements, refinements[1:], strict=False),
+                                   observed_orders(refinements, factored), strict=True):
+            records.append(compare(
+                case, f"{name} factored, time order nu dt/dx^2 {numbers[0] / m0:g}->{numbers[0] / m1:g}",
+                "order", order, 2.0, 0.2, MODE_SOURCE, resolution=MODE_CELLS[1], wall_s=wall,
+                parameters={"errors": factored, "viscous_numbers": list(numbers)}))
+        for r, ef, ea in zip(numbers, factored, unfactored, strict=True):
+            records.append(compare(
+                case, f"{name} error factored / unfactored at nu dt/dx^2 = {r:g}", "bound", ef / ea,
+                0.0, FACTORED_RATIO, MODE_SOURCE, resolution=MODE_CELLS[1], wall_s=wall,
+                parameters={"factored": ef, "unfactored": ea, "viscous_number": r}))
+    return records
+
+
+@validation_case(
+    "fluid_factored_stokes_modes",
+    title="Factorised Crank–Nicolson: decay of Stokes modes across two implicit directions",
+    reference_source=MODE_SOURCE,
+    tolerance_note=f"temporal order within ±0.2 of 2; error at most {FACTORED_RATIO:g}× that of the "
+    "unfactorised Crank–Nicolson (fluid.viscous = all) at the same Δt",
+    topic="fluid",
+    quick={"viscous_numbers": [1.0, 0.5, 0.25]},
+    full={"viscous_numbers": [4.0, 2.0, 1.0, 0.5, 0.25, 0.125]},
+)
+def factored_stokes_modes(form: Mapping[str, Any]) -> list[Record]:
+    with one_thread():
+        return _factored_records(form)
+
+
 # ----------------------------------------------------------------------------- Couette
 COUETTE_SOURCE = "series solution u = U y/H − (2U/π) Σ (−1)^{n+1}/n sin(nπy/H) exp(−n²π²νt/H²)"
 
