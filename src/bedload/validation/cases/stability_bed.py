@@ -69,20 +69,38 @@ SOURCE = ("criterion: healthy and the kicked layer's alternating response decays
           f"{STEPS} steps (module docstring)")
 
 
+def restore_demo_bed(sim: Any) -> None:
+    """``sim.restore(CHECKPOINT)`` whatever the fluid scheme of ``sim``: the checkpoint's state
+    (velocity, pressure, grains) is these runs' initial condition, not a run to go on with, so
+    its scheme (``y``, the cost rule's at d/Δx = 5) need not be the one under test."""
+    from bedload.io.checkpoint import load_checkpoint, save_checkpoint
+
+    state = load_checkpoint(CHECKPOINT)
+    if str(state["model"]["fluid"]["scheme"]) == sim.model.fluid.scheme:
+        sim.restore(CHECKPOINT)
+        return
+    state["model"]["fluid"]["scheme"] = sim.model.fluid.scheme
+    with tempfile.TemporaryDirectory() as scratch:
+        path = Path(scratch) / "bed.chk.h5"
+        save_checkpoint(path, state)
+        sim.restore(path)
+
+
 def kicked_layer_response(ibm: dict[str, Any], dt: float, steps: int = STEPS,
-                          kick: float = KICK) -> tuple[np.ndarray, str | None]:
+                          kick: float = KICK, viscous: str = "auto") -> tuple[np.ndarray, str | None]:
     """(a_n, problem) of the demo bed's top layer kicked vertically (module docstring), with
-    the ``[ibm]`` settings ``ibm`` and a fixed Δt ``dt``; ``problem`` is the model's health
-    message if a run went unhealthy (a_n then stops there)."""
+    the ``[ibm]`` settings ``ibm``, the fluid scheme ``viscous`` and a fixed Δt ``dt``;
+    ``problem`` is the model's health message if a run went unhealthy (a_n then stops there)."""
     from bedload import build_simulation, load_config
 
     with tempfile.TemporaryDirectory() as scratch:
         config = load_config(ROOT / "configs" / "demo.toml").replace(
-            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm)
+            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm,
+            fluid={"viscous": viscous})
         sim = build_simulation(config)  # not prepared: the checkpoint replaces the initialisation
         histories = []
         for size in (0.0, kick):
-            sim.restore(CHECKPOINT)
+            restore_demo_bed(sim)
             p = sim.model.dem.particles
             layer = (p.kind == 1) & (p.position[:, 1] > 4.0) & (p.position[:, 1] < 5.4)
             p.velocity[layer, 1] += size
@@ -96,6 +114,13 @@ def kicked_layer_response(ibm: dict[str, Any], dt: float, steps: int = STEPS,
             histories.append(np.array(history))
     d = (histories[1] - histories[0]) / kick
     return np.abs(d[2:] - 2.0 * d[1:-1] + d[:-2]) / 4.0, None
+
+
+def kicked_verdict(alternating: np.ndarray, problem: str | None) -> tuple[bool, dict[str, Any]]:
+    """(stable, record parameters) of a kicked-layer run: healthy and its ringing decays."""
+    decay = ringing_decay(alternating) if problem is None else None
+    return (decay is not None and decay < 1.0,
+            {"decay": None if decay is None else round(decay, 4), "problem": problem or ""})
 
 
 def ringing_decay(alternating: np.ndarray) -> float:
@@ -114,10 +139,7 @@ def ringing_decay(alternating: np.ndarray) -> float:
 )
 def kicked_bed(form: Mapping[str, Any]) -> list[Record]:
     def kicked(scheme: str, dt: float) -> tuple[bool, dict[str, Any]]:
-        alternating, problem = kicked_layer_response(SCHEMES[scheme], dt)
-        decay = ringing_decay(alternating) if problem is None else None
-        return (decay is not None and decay < 1.0,
-                {"decay": None if decay is None else round(decay, 4), "problem": problem or ""})
+        return kicked_verdict(*kicked_layer_response(SCHEMES[scheme], dt))
 
     return _scheme_map("stability_kicked_bed", form["runs"], kicked, SOURCE, 5)
 
@@ -146,11 +168,12 @@ REFINED_SOURCE = ("criterion: the demo bed carried to d/Δx = 10 stays healthy f
                   "(``refined_bed_run``)")
 
 
-def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0) -> tuple[str | None, int]:
+def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0,
+                    viscous: str = "auto") -> tuple[str | None, int]:
     """(problem, steps run) of the demo bed at t = 54.5 carried to d/Δx = 10: the grains of the
     checkpoint, the fluid velocity interpolated trilinearly from its d/Δx = 5 field, the
     pressure zero, stepped for ``duration`` (1/Γ̇) with the fixed Δt ``dt`` and the ``[ibm]``
-    settings ``ibm``. The finer fluid adapts to the grains in the first steps: the transient
+    settings ``ibm`` (the fluid scheme ``viscous``). The finer fluid adapts to the grains in the first steps: the transient
     that the paper's subloop does not survive (docs/coupling.md "Stability")."""
     from bedload import build_simulation, load_config
     from bedload.io.checkpoint import load_checkpoint
@@ -160,7 +183,7 @@ def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0) -> tu
     demo = load_config(ROOT / "configs" / "demo.toml")
     with tempfile.TemporaryDirectory() as scratch:
         config = demo.replace(run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0},
-                              grid={"cells_per_d": REFINED_CELLS_PER_D}, ibm=ibm)
+                              grid={"cells_per_d": REFINED_CELLS_PER_D}, ibm=ibm, fluid={"viscous": viscous})
         model = build_simulation(config).model  # not prepared: the checkpoint's bed replaces it
         carry_coupled_state(model, state)
         steps = int(round(duration / dt))
@@ -202,16 +225,28 @@ them grow steadily (docs/ibm.md "The converged forcing"), which the 24 steps of 
 are too short to see."""
 
 
-def released_bed_loads(ibm: dict[str, Any], dt: float, steps: int) -> tuple[np.ndarray, str | None]:
+def released_verdict(largest: np.ndarray, problem: str | None, steps: int) -> tuple[bool, dict[str, Any]]:
+    """(stable, record parameters) of a released-bed run: healthy and the largest load grows by
+    at most ``RELEASED_GROWTH`` from the first tenth of the steps to the last."""
+    tenth = max(1, steps // 10)
+    growth = None if problem else float(largest[-tenth:].max() / largest[:tenth].max())
+    return (growth is not None and growth <= RELEASED_GROWTH,
+            {"growth": None if growth is None else round(growth, 3), "steps": steps, "problem": problem or ""})
+
+
+def released_bed_loads(ibm: dict[str, Any], dt: float, steps: int,
+                       viscous: str = "auto") -> tuple[np.ndarray, str | None]:
     """(largest |F_hydro| over the grains after each step, problem) of the demo bed stepped from
-    its checkpoint at t = 54.5 with a fixed Δt ``dt`` and the ``[ibm]`` settings ``ibm``."""
+    its checkpoint at t = 54.5 with a fixed Δt ``dt``, the ``[ibm]`` settings ``ibm`` and the
+    fluid scheme ``viscous``."""
     from bedload import build_simulation, load_config
 
     with tempfile.TemporaryDirectory() as scratch:
         config = load_config(ROOT / "configs" / "demo.toml").replace(
-            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm)
+            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm,
+            fluid={"viscous": viscous})
         sim = build_simulation(config)
-        sim.restore(CHECKPOINT)
+        restore_demo_bed(sim)
         largest = []
         for _ in range(steps):
             sim.model.time_step(dt)
@@ -233,11 +268,55 @@ def released_bed_loads(ibm: dict[str, Any], dt: float, steps: int) -> tuple[np.n
 )
 def released_bed(form: Mapping[str, Any]) -> list[Record]:
     def released(scheme: str, dt: float) -> tuple[bool, dict[str, Any]]:
-        largest, problem = released_bed_loads(SCHEMES[scheme], dt, form["steps"])
-        tenth = max(1, form["steps"] // 10)
-        growth = None if problem else float(largest[-tenth:].max() / largest[:tenth].max())
-        return (growth is not None and growth <= RELEASED_GROWTH,
-                {"growth": None if growth is None else round(growth, 3), "steps": form["steps"],
-                 "problem": problem or ""})
+        return released_verdict(*released_bed_loads(SCHEMES[scheme], dt, form["steps"]), form["steps"])
 
     return _scheme_map("stability_released_bed", form["runs"], released, RELEASED_SOURCE, 5)
+
+
+# ---------------------------------------------------------------------- the viscous scheme
+VISCOUS_RUNS = (("kicked", "factored", 0.02), ("kicked", "factored", 0.01),
+                ("released", "factored", 0.02), ("released", "factored", 0.01),
+                ("released", "all", 0.02), ("released", "all", 0.01), ("released", "y", 0.01),
+                ("refined", "factored", 0.005), ("refined", "factored", 0.0025))
+"""(bed, fluid scheme, Δt) of ``stability_viscous_scheme``. On the demo bed (d/Δx = 5) Δt = 0.02
+is the lid's CFL limit, which the schemes implicit in all directions (``factored``, ``all``)
+allow, and 0.01 the explicit x and z limit of ``y``, the scheme ``auto`` picks; on the refined
+bed (d/Δx = 10) 0.005 and 0.0025 are the same two limits."""
+VISCOUS_SOURCE = ("criteria of the kicked, released and refined beds (stability_kicked_bed, "
+                  "stability_released_bed, stability_refined_bed)")
+
+
+def viscous_scheme_stable(bed: str, viscous: str, dt: float) -> tuple[bool, dict[str, Any]]:
+    """The bedload coupling scheme with the fluid scheme ``viscous`` on ``bed`` at ``dt``,
+    judged by that bed's own criterion."""
+    scheme = SCHEMES["subloop projection, 3"]
+    if bed == "kicked":
+        return kicked_verdict(*kicked_layer_response(scheme, dt, viscous=viscous))
+    if bed == "released":
+        steps = round(2.0 / dt)
+        return released_verdict(*released_bed_loads(scheme, dt, steps, viscous=viscous), steps)
+    problem, steps = refined_bed_run(scheme, dt, viscous=viscous)
+    return problem is None, {"steps": steps, "problem": problem or ""}
+
+
+@validation_case(
+    "stability_viscous_scheme",
+    title="Coupling stability of a dense bed with each viscous scheme at the Δt it allows",
+    reference_source=VISCOUS_SOURCE,
+    tolerance_note="stable (1) expected for every configuration: the code accepts them all",
+    topic="stability",
+    quick={"runs": [["kicked", "factored", 0.01]]},
+    full={"runs": [list(run) for run in VISCOUS_RUNS]},
+)
+def viscous_scheme_map(form: Mapping[str, Any]) -> list[Record]:
+    records = []
+    for bed, viscous, dt in form["runs"]:
+        start = time.perf_counter()
+        stable, parameters = viscous_scheme_stable(bed, viscous, dt)
+        records.append(compare(
+            "stability_viscous_scheme", "stable", "range", 1.0 if stable else 0.0, [1.0, 1.0], None,
+            VISCOUS_SOURCE, resolution=REFINED_CELLS_PER_D if bed == "refined" else 5,
+            wall_s=time.perf_counter() - start,
+            parameters={"bed": bed, "viscous": viscous, "dt": dt, "scheme": "subloop projection, 3",
+                        **parameters}))
+    return records
