@@ -7,7 +7,7 @@ import pytest
 from bedload.bench import run_bench
 
 
-@pytest.mark.parametrize("scene", ["coupled", "fft"])
+@pytest.mark.parametrize("scene", ["coupled", "fft", "viscous"])
 def test_quick_bench_scene_runs(scene, tmp_path):
     result = run_bench([scene], quick=True, directory=tmp_path)
     entries = result["scenes"]
@@ -21,6 +21,12 @@ def test_quick_bench_scene_runs(scene, tmp_path):
             parts = sum(v for k, v in e["breakdown"].items() if k != "output_per_snapshot")
             assert parts == pytest.approx(e["ms_per_step"], rel=1e-9)
             assert min(e["breakdown"][k] for k in scopes - {"other"}) > 0
+    if scene == "viscous":  # each scheme at the Δt it allows (equal on the quick form's d/Δx = 5 box)
+        by_scheme = {(e["viscous_scheme"], e["markers_every_substep"]): e for e in entries}
+        assert set(by_scheme) == {("y", True), ("factored", True), ("all", True), ("factored", False)}
+        assert by_scheme[("y", True)]["ratio_to_y"] == 1.0
+        for scheme in ("factored", "all"):
+            assert by_scheme[(scheme, True)]["dt"] >= by_scheme[("y", True)]["dt"]
 
 
 def test_ibm_kernel_times_covers_the_three_pieces():

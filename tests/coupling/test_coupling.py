@@ -1,12 +1,14 @@
 """Tests of the coupled IBM-DEM loop: exact restart, force balance, refusal of bad states."""
 
+import inspect
 import math
+import re
 
 import numpy as np
 import pytest
-from conftest import advance, restarted_state_matches
+from conftest import ROOT, advance, restarted_state_matches
 
-from bedload.coupling import CouplingParameters
+from bedload.coupling import CoupledModel, CouplingParameters
 from bedload.grid import Grid
 from bedload.scenes._ibm_common import coupled_model
 
@@ -86,3 +88,9 @@ def test_lubrication_slows_an_approach_to_the_wall():
         return model.dem.particles.velocity[0, 1]
 
     assert approach(True) > approach(False)
+
+
+def test_the_loop_drawn_in_docs_coupling_calls_the_fluid_as_the_code_does():
+    drawing = (ROOT / "docs" / "coupling.md").read_text(encoding="utf-8").split("```")[1]
+    calls = re.compile(r"fluid\.(\w+)\(")
+    assert calls.findall(drawing) == calls.findall(inspect.getsource(CoupledModel.time_step))

@@ -1,0 +1,60 @@
+"""``bedload bench viscous``: the reference coupled box with each viscous scheme at its own Δt.
+
+What a user waits for is the wall time per simulated 1/Γ̇, and the fluid's viscous scheme sets
+the Δt: at Re_p = 1, d/Δx = 10 the ``y`` scheme is held to the explicit x and z viscous limit,
+the fully implicit schemes (``factored``, ``all``) to the lid's CFL limit, twice as long. Each
+entry times ``bedload.bench.coupled.measure`` (the reference box, the bedload scene's coupling
+scheme, the Δt the model chooses with that fluid scheme) in CPU time of one thread
+(``time.process_time``), so that the ratios survive a shared machine where wall times mostly
+measure the load; the schemes alternate over ``ROUNDS`` rounds and each entry holds the medians.
+``ratio_to_y``: time per 1/Γ̇ over that of the ``y`` scheme, every-substep markers.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from dataclasses import replace
+from typing import Any
+
+import numba
+
+from bedload.bench import bench_scene
+from bedload.bench.coupled import measure
+from bedload.coupling import BEDLOAD_SCHEME
+
+ROUNDS = 3
+VARIANTS = (("y", True), ("factored", True), ("all", True), ("factored", False))
+"""(fluid scheme, markers rebuilt every substep) of each entry."""
+
+
+@bench_scene("viscous")
+def run(quick: bool) -> list[dict[str, Any]]:
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    rounds: dict[tuple[str, bool], list[dict[str, Any]]] = {v: [] for v in VARIANTS}
+    loads = []
+    try:
+        for _ in range(1 if quick else ROUNDS):
+            for viscous, every in VARIANTS:
+                params = replace(BEDLOAD_SCHEME, markers_every_substep=every)
+                rounds[(viscous, every)].append(measure(quick, params, clock=time.process_time, viscous=viscous))
+                loads.append(os.getloadavg()[0])
+    finally:
+        numba.set_num_threads(before)
+    base = statistics.median(e["wall_s_per_time_unit"] for e in rounds[VARIANTS[0]])
+    out = []
+    for (viscous, every), entries in rounds.items():
+        per_unit = statistics.median(e["wall_s_per_time_unit"] for e in entries)
+        out.append({
+            "label": f"{entries[0]['cells']} cells, bedload coupling scheme, markers "
+                     f"{'every substep' if every else 'once per step'}, viscous {viscous}",
+            "viscous_scheme": viscous, "markers_every_substep": every, "cells": entries[0]["cells"],
+            "threads": 1, "clock": "process_time", "dt": entries[0]["dt"],
+            "ms_per_step": statistics.median(e["ms_per_step"] for e in entries),
+            "cpu_s_per_time_unit": per_unit, "ratio_to_y": per_unit / base,
+            "rounds_cpu_s_per_time_unit": [e["wall_s_per_time_unit"] for e in entries],
+            "load_average_range": [min(loads), max(loads)],
+        })
+    return out
