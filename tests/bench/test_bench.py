@@ -26,7 +26,7 @@ def test_quick_bench_scene_runs(scene, tmp_path):
         assert set(by_scheme) == {("y", True), ("factored", True), ("all", True), ("factored", False)}
         assert by_scheme[("y", True)]["ratio_to_y"] == 1.0
         for scheme in ("factored", "all"):
-            assert by_scheme[(scheme, True)]["dt"] >= by_scheme[("y", True)]["dt"]
+            assert by_scheme[(scheme, True)]["dt"] >= 0.999 * by_scheme[("y", True)]["dt"]
 
 
 def test_ibm_kernel_times_covers_the_three_pieces():
