@@ -12,8 +12,8 @@ from conftest import BEDLOAD_MINIMAL, ROOT
 
 from bedload.cli import main
 
-SUBCOMMANDS = ["run", "upscale", "fit", "plot", "reproduce", "sweep", "validate", "bench", "info",
-               "close"]
+SUBCOMMANDS = ["run", "upscale", "fit", "plot", "reproduce", "ladder", "sweep", "validate", "bench",
+               "info", "close"]
 
 
 @pytest.mark.parametrize("command", SUBCOMMANDS)

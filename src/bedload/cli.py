@@ -1,4 +1,4 @@
-"""The ``bedload`` command: run | upscale | fit | plot | reproduce | sweep | validate | bench | info | close.
+"""The ``bedload`` command: run | upscale | fit | plot | reproduce | ladder | sweep | validate | bench | info | close.
 
 Every user error is one line on stderr and exit code 2 (``BedloadError``); a run that goes
 unstable exits with 3 after keeping its last good checkpoint. Stages that live in their own
@@ -27,6 +27,8 @@ STAGE_COMMANDS = {
     "plot": ("bedload.plots.command", "draw the figures of run, profiles and fits files"),
     "reproduce": ("bedload.reproduction.command",
                   "run a reproduction of the paper end to end (run, upscale, fit, records)"),
+    "ladder": ("bedload.ladder.command",
+               "measure the fidelity ladder (continuum, unresolved, resolved runs) of a case"),
     "sweep": ("bedload.sweep.command",
               "run a folder of case configs on a Dask cluster (run, upscale, fit, cross-case fits)"),
 }
@@ -239,6 +241,7 @@ COMMANDS = {
     "fit": cmd_stage,
     "plot": cmd_stage,
     "reproduce": cmd_stage,
+    "ladder": cmd_stage,
     "sweep": cmd_stage,
     "validate": cmd_validate,
     "bench": cmd_bench,

@@ -1,0 +1,245 @@
+"""``bedload ladder --report``: docs/ladder.md and its figures from the ladder records alone.
+
+Sources: ``docs/ladder/<case>.json`` (``bedload.ladder.pipeline.build_record``); figures
+(``bedload.plots.ladder``) go to ``docs/ladder/``. Every number on the page is read from a
+record; the prose holds none.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from bedload.ladder.cases import CASES, PAPER_T_END
+from bedload.ladder.pipeline import read_record
+from bedload.reporting import GENERATED, markdown_table
+from bedload.reproduction.cases import repository_root
+
+INTRO = (
+    "The same Couette cell of a Table I case (Fry et al. 2024) at every rung of the fidelity "
+    "ladder (issue 17): rung 0, the steady 1-D continuum model (docs/continuum.md) with the "
+    "paper's laws and with the reference run's own fits; rung 1, the unresolved Euler–Lagrange "
+    "model (docs/unresolved.md), run and upscaled at h_g = d; the resolved IBM–DEM runs of "
+    "`bedload reproduce` (docs/reproduction.md). The finest resolved run present is the "
+    "reference: each rung's flux q, bed height h_bed (the flux barycentre ∫yφu_p dy/∫φu_p dy of "
+    "Fig. 1(d), the same definition at every rung) and profiles φ(y), ⟨u_p⟩^p(y), ⟨u⟩^f(y) "
+    "against it, beside the reference's 95 % intervals. Wall times are those measured on this "
+    "project's 2-core machine, which ran several jobs at once: they give orders of magnitude, "
+    "not benchmarks."
+)
+
+METHOD = [
+    "How the errors are measured (`bedload.ladder.metrics`):",
+    "",
+    "- q: |q − q_ref|/q_ref; the reference's interval is that of the block means of its flux "
+    "series (`flux_plateau`, docs/reproduction.md). Rung 1's own q has its interval the same way.",
+    "- h_bed: the difference in d; the reference's interval is that of block ratios of "
+    "Σ V_p y_p u_p / Σ V_p u_p over the averaged snapshots (mobile grains).",
+    "- Profiles on the reference's heights away from the walls (its `near_wall` flag, 3 h_g): "
+    "the largest and the root-mean-square difference, and the share of heights where the rung "
+    "lies inside the reference's 95 % band (the upscaling's bands, docs/profiles.md, which take "
+    "the snapshots as independent; the lag-1 autocorrelation of q says how far they are not). "
+    "⟨u_p⟩^p is compared where the reference's φ ≥ 0.025 (Fig. 1(d) dashes it below) and the "
+    "rung has grains; 'compared' is the share of those heights where it has. Rung 0 has no slip: "
+    "its ⟨u_p⟩^p and ⟨u⟩^f are both its mixture velocity.",
+    "- A rung-1 run shorter than the paper's 1300/Γ̇ averages over the same share of its run "
+    "(decision 38).",
+]
+
+RUNG1_FLUX = [
+    "### Why rung 1's flux is low (the open question)",
+    "",
+    "In the upscaled rung-1 profiles the fluid's x-balance (eq. 44) does not close: its largest "
+    "residual |ζ_b^{f,x}|/(ρ_f g) is in the table below beside the resolved run's. The column "
+    "takes the drag out of cell j as Σ_p W_jp c_p (u_j − u_p), with the cell's own velocity "
+    "u_j, while grain p receives c_p (Σ_k W_kp u_k − u_p), the velocity averaged over its "
+    "weights (docs/unresolved.md). The totals agree (momentum is conserved), but across a "
+    "grain's footprint the fluid gives momentum where it is fast and takes it where it is slow: "
+    "a momentum flux that no η_f ∂u/∂y shows, of order n c_p σ_W² γ̇ (σ_W² the variance of a "
+    "grain's weights: (h_g/√2)² from eq. (11) plus the sphere's own d²/20). With the hindered "
+    "drag of eq. (C2) that is a spurious fluid-phase viscosity many times η_f at h_g = d in "
+    "the top of the bed, larger than the paper's η_f (1 − φ)^−β (eq. 32) it should be. A more "
+    "viscous fluid phase carries the stress deeper and leaves less to the grains at the bed "
+    "surface, where μ(K) sets their shear; rung 0 shows the same sensitivity of q to the "
+    "fluid-phase law (the rung-0 β scan below). The diagnostic runs below test it: rung 1 with "
+    "the kernel off (`kernel_width = 0`: σ_W² of the sphere only), and with the column's sink "
+    "made the exact reaction of the grains' forces (a diagnostic script, not the package's "
+    "model). The package's model was not changed to match (decision 74).",
+]
+
+
+def _fmt(value: Any) -> Any:
+    if value is None:
+        return None
+    if isinstance(value, float) and not math.isfinite(value):
+        return "n/a"
+    return value
+
+
+def _err(errors: dict[str, Any] | None, name: str, field: str) -> Any:
+    if not errors:
+        return None
+    return _fmt(errors.get(name, {}).get(field))
+
+
+def rung_table(record: dict[str, Any]) -> str:
+    """One row per rung: q, its interval, q/(V_s d), h_bed, its interval, wall time, how."""
+    rows = []
+    for e in record["rungs"]:
+        if "q" not in e:
+            rows.append((e["label"], None, None, None, None, None, None, e.get("status", "")))
+            continue
+        rows.append((e["label"] + (" (reference)" if e["key"] == record.get("reference") else ""),
+                     _fmt(e["q"]), e.get("q_band"), _fmt(e.get("q/(V_s d)")), _fmt(e["h_bed"]),
+                     e.get("h_bed_band"), _fmt(e.get("wall_s")), e.get("wall_note", "")))
+    return markdown_table(["rung", "q/(Γ̇ d²)", "95 % interval", "q/(V_s d)", "h_bed (d)",
+                           "95 % interval", "wall (s)", "wall time is"], rows)
+
+
+def error_table(record: dict[str, Any]) -> str:
+    """One row per rung with errors against the reference."""
+    rows = []
+    for e in record["rungs"]:
+        errors = e.get("errors")
+        if not errors:
+            continue
+        inside = errors["q"].get("inside_band")
+        rows.append((e["label"], _err(errors, "q", "rel_error"),
+                     None if inside is None else ("yes" if inside else "no"),
+                     _err(errors, "h_bed", "difference"),
+                     _err(errors, "phi", "max_abs"), _err(errors, "phi", "rms"),
+                     _err(errors, "phi", "inside_band"),
+                     _err(errors, "u_p", "max_abs"), _err(errors, "u_p", "rms"),
+                     _err(errors, "u_p", "compared"),
+                     _err(errors, "u_f", "max_abs"), _err(errors, "u_f", "rms"),
+                     _fmt(e.get("wall_s"))))
+    return markdown_table(["rung", "|Δq|/q_ref", "q inside the ref.'s interval", "Δh_bed (d)",
+                           "max |Δφ|", "rms Δφ", "share in φ band", "max |Δu_p|", "rms Δu_p",
+                           "u_p compared", "max |Δu_f|", "rms Δu_f", "wall (s)"], rows)
+
+
+def band_table(record: dict[str, Any]) -> str:
+    """The reference's 95 % half widths: what an error must exceed to be seen."""
+    ref = next(e for e in record["rungs"] if e["key"] == record["reference"])
+    other = next((e for e in record["rungs"] if e.get("errors")), None)
+    rows = [("q (relative)", other["errors"]["q"]["band_rel_half_width"] if other else None),
+            ("h_bed (d)", None if not ref.get("h_bed_band") else
+             0.5 * (ref["h_bed_band"][1] - ref["h_bed_band"][0]))]
+    if other:
+        rows += [(f"{name} (median over the compared heights)",
+                  _fmt(other["errors"][name]["band_half_width"])) for name in ("phi", "u_p", "u_f")]
+    return markdown_table(["reference's 95 % half width", "value"], rows)
+
+
+def balance_table(record: dict[str, Any]) -> str:
+    rows = [(e["label"], _fmt(e["max |zeta_b^{f,x}| / (rho_f g)"])) for e in record["rungs"]
+            if "max |zeta_b^{f,x}| / (rho_f g)" in e]
+    return markdown_table(["run", "largest |ζ_b^{f,x}|/(ρ_f g) (eq. 44), away from the walls"], rows)
+
+
+def diagnostics_table(record: dict[str, Any]) -> str | None:
+    """Short rung-1 variants and rung-0 scans a record carries (``diagnostics``)."""
+    rows = []
+    for d in record.get("diagnostics", []):
+        band = d.get("q_band")
+        v_s = record["V_s"]
+        rows.append((d["label"], _fmt(d.get("q/(V_s d)", d.get("value"))),
+                     [band[0] / v_s, band[1] / v_s] if band else None, d.get("window"),
+                     _fmt(d.get("wall_s")), d.get("note", "")))
+    if not rows:
+        return None
+    return markdown_table(["diagnostic", "q/(V_s d), or the viscosity / η_f",
+                           "95 % interval of q/(V_s d)", "window (1/Γ̇)", "wall (s)", "what it is"],
+                          rows)
+
+
+def case_section(record: dict[str, Any]) -> list[str]:
+    case = CASES.get(record["case"])
+    lines = ["", f"## {record['title']} (`{record['case']}`)", "",
+             f"Config `{record['config']}`. "]
+    rung1 = next((e for e in record["rungs"] if e["key"] == "rung1"), {})
+    if rung1:
+        lines[-1] += (f"Rung 1 runs to t = {rung1['t_end']:g}/Γ̇ and averages "
+                      f"[{rung1['window'][0]:.4g}, {rung1['window'][1]:.4g}]/Γ̇")
+        lines[-1] += (f" ({rung1['samples']} snapshots)." if "samples" in rung1 else ".")
+        if rung1.get("protocol_reason"):
+            lines[-1] += f" {rung1['protocol_reason']}"
+        rate = rung1.get("wall_s per 1/Γ̇")
+        if rate is not None:
+            lines[-1] += (f" Measured: {rate:.3g} s of wall time per 1/Γ̇ (initialisation "
+                          f"included); the paper's {PAPER_T_END:g}/Γ̇ would take "
+                          f"{rate * PAPER_T_END / 3600:.2g} h at that rate.")
+    if record.get("reference") is None:
+        lines += ["", "**No resolved run of this case exists**: no errors can be measured; the "
+                  "rungs' values and costs are shown for when one is run (`bedload reproduce`, "
+                  "after adding the case to `bedload.reproduction.cases`)."]
+    else:
+        ref = next(e for e in record["rungs"] if e["key"] == record["reference"])
+        lines += ["", f"Reference: {ref['label']} (`{record['reference_case']}`), averaged over "
+                  f"[{ref['window'][0]:.4g}, {ref['window'][1]:.4g}]/Γ̇ with {ref['samples']} "
+                  f"snapshots."]
+        if case is not None and len(case.resolved) > sum(e["rung"] == "resolved"
+                                                          for e in record["rungs"]):
+            missing = [n for n in case.resolved if n != record["reference_case"]]
+            lines += ["", "Resolved runs of this case without a summary yet (left out until "
+                      "`bedload reproduce` writes one, then `bedload ladder` takes the finest "
+                      f"as the reference): {', '.join(f'`{n}`' for n in missing)}."]
+    lines += ["", "### The rungs", "", rung_table(record), ""]
+    if record.get("reference") is not None:
+        lines += ["### Errors against the reference", "", error_table(record), "",
+                  "Velocities in Γ̇ d. The reference's own uncertainty:", "", band_table(record), ""]
+        lines += ["Closure of the fluid's x-balance in the upscaled profiles:", "",
+                  balance_table(record), ""]
+    diagnostics = diagnostics_table(record)
+    if diagnostics:
+        lines += ["### Diagnostics", "", diagnostics, ""]
+    lines += [f"![profiles of {record['case']}](ladder/{record['case']}_profiles.png)"]
+    return lines
+
+
+def record_paths(docs: Path) -> list[Path]:
+    """The records of ``docs/ladder/``, in the order of ``CASES`` (others after, by name)."""
+    folder = docs / "ladder"
+    paths = sorted(folder.glob("*.json")) if folder.exists() else []
+    order = {name: i for i, name in enumerate(CASES)}
+    return sorted(paths, key=lambda p: (order.get(p.stem, len(order)), p.stem))
+
+
+def write_report(docs: Path | None = None) -> Path:
+    """Rebuild docs/ladder.md and the figures of docs/ladder/ from the records; its path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from bedload.plots.ladder import draw_ladder, draw_ladder_profiles
+
+    docs = docs or repository_root() / "docs"
+    paths = record_paths(docs)
+    records = [read_record(p) for p in paths]
+    lines = ["# The fidelity ladder, measured", "",
+             GENERATED.format(command="bedload ladder --report")
+             + " Sources: `docs/ladder/<case>.json` (`bedload ladder CASE`).", "", INTRO, "",
+             *METHOD, ""]
+    if not records:
+        lines += ["No ladder records yet (`bedload ladder CASE --run`)."]
+    else:
+        draw_ladder(paths, docs / "ladder")
+        draw_ladder_profiles(paths, docs / "ladder")
+        lines += ["![error against wall time](ladder/ladder.png)", ""]
+        summary = []
+        for r in records:
+            for e in r["rungs"]:
+                if "q" in e:
+                    summary.append((r["case"], e["label"], _fmt(e.get("q/(V_s d)")),
+                                    _err(e.get("errors"), "q", "rel_error"),
+                                    _err(e.get("errors"), "phi", "rms"), _fmt(e.get("wall_s"))))
+        lines += ["Every case and rung:", "",
+                  markdown_table(["case", "rung", "q/(V_s d)", "|Δq|/q_ref", "rms Δφ", "wall (s)"],
+                                 summary), ""]
+        if any(r.get("diagnostics") for r in records):
+            lines += RUNG1_FLUX
+        for r in records:
+            lines += case_section(r)
+    path = docs / "ladder.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
