@@ -65,6 +65,16 @@ def test_flux_barycentre_of_a_linear_flux_density():
     assert math.isnan(metrics.flux_barycentre(y, np.zeros_like(y), y))
 
 
+def test_surface_height_of_a_ramp():
+    """φ falling linearly from 0.6 at y = 0 to 0 at y = 6: half of 0.6 at y = 3; the mask
+    leaving out heights below y = 2 (largest φ 0.4) moves it to y = 4."""
+    y = np.linspace(0.0, 10.0, 11)
+    phi = np.clip(0.6 - 0.1 * y, 0.0, None)
+    assert metrics.surface_height(y, phi) == pytest.approx(3.0)
+    assert metrics.surface_height(y, phi, y >= 2.0) == pytest.approx(4.0)
+    assert math.isnan(metrics.surface_height(y, np.zeros_like(y)))
+
+
 def test_block_interval_of_two_blocks():
     """Ratios 1 and 3 of two blocks: the whole ratio 8/4 = 2, half width
     t(0.975, 1) · √2 / √2 = 12.706."""
@@ -114,7 +124,7 @@ def synthetic_record() -> dict:
     """A reference with bands and a rung whose errors are known: on heights 0…9 (0 and 9 near
     the walls) the rung's φ is the reference's + 0.1 at heights 1–4 and equal elsewhere, its
     u_p the reference's + 0.2 where the reference's φ ≥ 0.025 (heights 1–6), its u_f equal;
-    q 0.75 against 1.0 ± 0.1, h_bed 5.5 against 5.0 ± 0.2."""
+    q 0.75 against 1.0 ± 0.1, h_bed 5.5 against 5.0 ± 0.2, surface 4.25 against 4.0."""
     y = np.arange(10.0)
     near_wall = np.array([True] + [False] * 8 + [True])
     phi_ref = np.array([0.6, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1, 0.01, 0.0, 0.0])
@@ -130,6 +140,7 @@ def synthetic_record() -> dict:
 
     reference = {"key": "dx5", "rung": "resolved", "label": "resolved, d/Δx = 5",
                  "q": 1.0, "q_band": [0.9, 1.1], "h_bed": 5.0, "h_bed_band": [4.8, 5.2],
+                 "surface": 4.0,
                  "wall_s": 1e4, "window": [550.0, 1300.0], "samples": 150, "q/(V_s d)": 10.0,
                  "profiles": {"phi": lst(phi_ref), "phi_lo": lst(phi_ref - band),
                               "phi_hi": lst(phi_ref + band), "u_p": lst(u_ref),
@@ -137,7 +148,8 @@ def synthetic_record() -> dict:
                               "u_f": lst(uf_ref), "u_f_lo": lst(uf_ref - band),
                               "u_f_hi": lst(uf_ref + band)}}
     rung = {"key": "rung0_paper", "rung": "0", "label": "rung 0, the paper's laws", "q": 0.75,
-            "q_band": None, "h_bed": 5.5, "h_bed_band": None, "wall_s": 0.01, "q/(V_s d)": 7.5,
+            "q_band": None, "h_bed": 5.5, "h_bed_band": None, "surface": 4.25, "wall_s": 0.01,
+            "q/(V_s d)": 7.5,
             "wall_note": "the median of 5 solves",
             "profiles": {"phi": lst(phi), "u_p": lst(u_p), "u_f": lst(uf_ref)}}
     rung["errors"] = rung_errors(rung, reference, near_wall)
@@ -151,10 +163,11 @@ def test_rung_errors_of_the_synthetic_record():
     """By hand (synthetic_record): q 25 % off, outside [0.9, 1.1]; h_bed +0.5 d, outside; φ on
     the 8 interior heights: four differ by 0.1 → max 0.1, rms √(4 · 0.01/8), half inside the
     ±0.05 band; u_p on heights 1–6 (φ_ref ≥ 0.025, interior): 0.2 everywhere, none inside;
-    u_f: zero, all inside."""
+    u_f: zero, all inside; the surface +0.25 d."""
     e = synthetic_record()["rungs"][0]["errors"]
     assert e["q"]["rel_error"] == pytest.approx(0.25) and e["q"]["inside_band"] is False
     assert e["h_bed"]["difference"] == pytest.approx(0.5) and e["h_bed"]["inside_band"] is False
+    assert e["surface"]["difference"] == pytest.approx(0.25)
     assert e["phi"]["max_abs"] == pytest.approx(0.1)
     assert e["phi"]["rms"] == pytest.approx(math.sqrt(4 * 0.01 / 8))
     assert e["phi"]["inside_band"] == pytest.approx(0.5)
@@ -184,7 +197,7 @@ def test_report_and_chart_from_a_record(tmp_path: Path):
     assert (tmp_path / "ladder" / "synthetic_profiles.png").stat().st_size > 0
     row = next(line for line in page.splitlines()
                if line.startswith("| rung 0, the paper's laws | 0.25 |"))
-    assert "| no | 0.5 | 0.1 |" in row
+    assert "| no | 0.5 | 0.25 | 0.1 |" in row
     assert "[0.9, 1.1]" in page
 
 

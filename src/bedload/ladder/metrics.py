@@ -12,6 +12,9 @@ means of its flux series (``bedload.reproduction.pipeline.flux_plateau``).
 - ``flux_barycentre``: the bed height of Fig. 1(d), ∫ y φ u_p dy / ∫ φ u_p dy, the same
   definition for every rung (a kernel-smoothed profile keeps the first moment of the flux
   density, so smoothed and unsmoothed profiles compare);
+- ``surface_height``: where φ falls, coming down from the clear fluid, to half its largest value:
+  the bed surface, the same definition for every rung (a symmetric kernel keeps a step's
+  half-height where it is);
 - ``footprint_viscosity``: the fluid-phase viscosity that rung 1's cell-local drag sink adds
   (docs/ladder.md, "Why rung 1's flux is low");
 - ``block_interval``: mean and 95 % interval of a ratio of sums over snapshots by block means
@@ -116,6 +119,25 @@ def flux_barycentre(y: ArrayLike, phi: ArrayLike, u_p: ArrayLike) -> float:
     flux = np.nan_to_num(np.asarray(phi, dtype=float) * np.asarray(u_p, dtype=float))
     total = float(np.trapezoid(flux, y))
     return float(np.trapezoid(y * flux, y)) / total if total > 0.0 else math.nan
+
+
+def surface_height(y: ArrayLike, phi: ArrayLike, keep: ArrayLike | None = None) -> float:
+    """The highest height where φ equals half its largest value over ``keep`` (default: all
+    heights), linearly interpolated between the two heights that bracket it; NaN without
+    grains."""
+    y, phi = np.asarray(y, dtype=float), np.nan_to_num(np.asarray(phi, dtype=float))
+    keep = np.ones_like(y, dtype=bool) if keep is None else np.asarray(keep, dtype=bool)
+    if y.shape != phi.shape or keep.shape != y.shape:
+        raise BedloadError(f"heights, φ and mask differ in shape: {y.shape}, {phi.shape}, {keep.shape}")
+    if not keep.any() or phi[keep].max() <= 0.0:
+        return math.nan
+    half = 0.5 * float(phi[keep].max())
+    above = np.nonzero(phi >= half)[0]
+    top = int(above.max())
+    if top == y.size - 1:
+        return float(y[-1])
+    lo, hi = phi[top], phi[top + 1]
+    return float(y[top] + (lo - half) / (lo - hi) * (y[top + 1] - y[top]))
 
 
 def block_interval(numerators: ArrayLike, denominators: ArrayLike) -> dict[str, float]:

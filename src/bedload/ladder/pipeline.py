@@ -293,6 +293,7 @@ def rung0_entries(case: LadderCase, fits: dict[str, Any] | None, fits_from: str 
             "q": s.flux, "q_band": None,
             "h_bed": metrics.flux_barycentre(s.y, s.phi, u_p), "h_bed_band": None,
             "bed_surface": s.bed_surface, "tau": s.tau,
+            "surface": metrics.surface_height(s.y, s.phi),
             "wall_s": statistics.median(walls), "cpu_s": statistics.median(cpus),
             "wall_note": f"the median of {RUNG0_REPEATS} solves (CPU time "
                          f"{statistics.median(cpus):.3g} s)",
@@ -359,7 +360,7 @@ def diagnostic_entries(case: LadderCase, runs: Path) -> list[dict[str, Any]]:
 # ---------------------------------------------------------------------- errors
 def rung_errors(entry: dict[str, Any], reference: dict[str, Any], near_wall: np.ndarray) -> dict[str, Any]:
     """``entry``'s errors against ``reference`` (both record entries on the same heights):
-    q and h_bed with the reference's intervals; φ over the heights away from the walls, u_p
+    q and h_bed with the reference's intervals, the surface (half-φ height) without one; φ over the heights away from the walls, u_p
     where the reference's φ ≥ ``metrics.DENSE_PHI`` too, u_f away from the walls."""
     p, r = entry["profiles"], reference["profiles"]
     interior = ~near_wall
@@ -368,7 +369,8 @@ def rung_errors(entry: dict[str, Any], reference: dict[str, Any], near_wall: np.
              "u_f": interior}
     out = {"q": metrics.scalar_error(entry["q"], reference["q"], reference.get("q_band")),
            "h_bed": metrics.scalar_error(entry["h_bed"], reference["h_bed"],
-                                         reference.get("h_bed_band"))}
+                                         reference.get("h_bed_band")),
+           "surface": metrics.scalar_error(entry["surface"], reference["surface"])}
     for name in PROFILE_NAMES:
         out[name] = metrics.profile_error(_array(r[name]), _array(p[name]), masks[name],
                                           _array(r.get(f"{name}_lo")) if r.get(f"{name}_lo") else None,
@@ -420,6 +422,8 @@ def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Pa
         v_s = float(config.derived["V_s"])
     for entry, ds in datasets:
         entry["profiles"] = _profile_values(ds, y)
+        interior = ~ds["near_wall"].values.astype(bool)
+        entry["surface"] = metrics.surface_height(ds["y"].values, ds["phi"].values, interior)
     reference = entries[-1] if reference_name is not None else None
     fits = reference["fits"] if reference is not None else None
     rungs = rung0_entries(case, fits, reference_name, y) + [rung1] + entries

@@ -35,7 +35,9 @@ METHOD = [
     "- q: |q − q_ref|/q_ref; the reference's interval is that of the block means of its flux "
     "series (`flux_plateau`, docs/reproduction.md). Rung 1's own q has its interval the same way.",
     "- h_bed: the difference in d; the reference's interval is that of block ratios of "
-    "Σ V_p y_p u_p / Σ V_p u_p over the averaged snapshots (mobile grains).",
+    "Σ V_p y_p u_p / Σ V_p u_p over the averaged snapshots (mobile grains). The surface: the "
+    "highest height where φ is half its largest value away from the walls (rung 0: on its own "
+    "sharp profile), without an interval.",
     "- Profiles on the reference's heights away from the walls (its `near_wall` flag, 3 h_g): "
     "the largest and the root-mean-square difference, and the share of heights where the rung "
     "lies inside the reference's 95 % band (the upscaling's bands, docs/profiles.md, which take "
@@ -92,9 +94,10 @@ def rung_table(record: dict[str, Any]) -> str:
             continue
         rows.append((e["label"] + (" (reference)" if e["key"] == record.get("reference") else ""),
                      _fmt(e["q"]), e.get("q_band"), _fmt(e.get("q/(V_s d)")), _fmt(e["h_bed"]),
-                     e.get("h_bed_band"), _fmt(e.get("wall_s")), e.get("wall_note", "")))
+                     e.get("h_bed_band"), _fmt(e.get("surface")), _fmt(e.get("wall_s")),
+                     e.get("wall_note", "")))
     return markdown_table(["rung", "q/(Γ̇ d²)", "95 % interval", "q/(V_s d)", "h_bed (d)",
-                           "95 % interval", "wall (s)", "wall time is"], rows)
+                           "95 % interval", "surface (d)", "wall (s)", "wall time is"], rows)
 
 
 def error_table(record: dict[str, Any]) -> str:
@@ -107,7 +110,7 @@ def error_table(record: dict[str, Any]) -> str:
         inside = errors["q"].get("inside_band")
         rows.append((e["label"], _err(errors, "q", "rel_error"),
                      None if inside is None else ("yes" if inside else "no"),
-                     _err(errors, "h_bed", "difference"),
+                     _err(errors, "h_bed", "difference"), _err(errors, "surface", "difference"),
                      _err(errors, "phi", "max_abs"), _err(errors, "phi", "rms"),
                      _err(errors, "phi", "inside_band"),
                      _err(errors, "u_p", "max_abs"), _err(errors, "u_p", "rms"),
@@ -115,6 +118,7 @@ def error_table(record: dict[str, Any]) -> str:
                      _err(errors, "u_f", "max_abs"), _err(errors, "u_f", "rms"),
                      _fmt(e.get("wall_s"))))
     return markdown_table(["rung", "|Δq|/q_ref", "q inside the ref.'s interval", "Δh_bed (d)",
+                           "Δsurface (d)",
                            "max |Δφ|", "rms Δφ", "share in φ band", "max |Δu_p|", "rms Δu_p",
                            "u_p compared", "max |Δu_f|", "rms Δu_f", "wall (s)"], rows)
 
