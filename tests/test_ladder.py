@@ -217,3 +217,21 @@ def test_cli_refuses_an_unknown_case(capsys):
     assert main(["ladder", "nosuch"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown ladder case 'nosuch'" in err[0]
+
+
+def test_rung1_reading_reads_its_numbers_from_the_record():
+    """Rung 1 at q = 0.3 against q_ref = 1.0 → 0.3 q_ref; kernel 0 at 0.9 → 0.9 q_ref; the
+    viscosities are the record's (8.64, 1.88, 1.69)."""
+    from bedload.ladder.report import rung1_reading
+
+    record = synthetic_record()
+    record["rungs"].append({"key": "rung1", "label": "rung 1, unresolved", "q": 0.3})
+    record["diagnostics"] = [
+        {"key": "rung1", "label": "rung 1 as packaged", "viscosity": 8.64},
+        {"key": "kernel0", "label": "rung 1, kernel_width = 0", "viscosity": 1.69, "q": 0.9},
+        {"key": "rung0_beta1.76", "label": "rung 0, β = 1.76", "viscosity": 1.88, "q": 1.4,
+         "note": "the paper's laws with this β in eq. (32) (eq. 51's value)"}]
+    text = rung1_reading(record)[0]
+    assert "8.64 η_f" in text and "eq. (32) 1.88 η_f" in text
+    assert "its q is 0.3 q_ref" in text and "1.69 η_f and 0.9 q_ref" in text
+    assert "exact-reaction" not in text

@@ -42,10 +42,10 @@ class Diagnostic:
 
 
 DIAGNOSTICS = (
-    Diagnostic("kernel0", 60.0, "rung 1, kernel_width = 0",
+    Diagnostic("kernel0", 150.0, "rung 1, kernel_width = 0",
                "the package's rung 1 with each grain's weights its exact sphere–slab shares "
                "(no eq. (11) smoothing): σ_W² = d²/20 instead of about d²/2"),
-    Diagnostic("grain_exchange", 60.0, "rung 1, exact-reaction exchange",
+    Diagnostic("grain_exchange", 150.0, "rung 1, exact-reaction exchange",
                "a diagnostic script, not the package's model: the column's sink is −Σ_p W_jp "
                "f_p/(A Δy), the exact reaction of the grains' forces, instead of Σ_p W_jp c_p "
                "(u_j − u_p)"),

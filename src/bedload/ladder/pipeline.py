@@ -53,9 +53,14 @@ RUNG0_REPEATS = 5
 
 RECORD_FORMAT = "bedload-ladder-record"
 
-BETA_SCAN = (laws.PAPER["beta_gibilaro"], 4.0, 6.0)
+BETA_SCAN = (0.0, laws.PAPER["beta_gibilaro"], 4.0, 6.0)
 """β of the fluid-phase law (eq. 32) at which the diagnostics solve rung 0 again, beside eq. (51)'s:
-how strongly q depends on the fluid phase's viscosity in the bed (2.8: Gibilaro et al.'s value)."""
+how strongly q depends on the fluid phase's viscosity in the bed (0: the clear fluid's η_f
+alone; 2.8: Gibilaro et al.'s value)."""
+
+VARIANT_VISCOSITY = {"kernel0": 0.0, "grain_exchange": None}
+"""The kernel width whose footprint viscosity a diagnostic variant of rung 1 adds to η_f
+(``metrics.footprint_viscosity``); None: the exact-reaction exchange adds none."""
 
 PROBE_PHI = 0.3
 """φ at which the diagnostics compare rung 1's footprint viscosity with eq. (32) (Sec. IV B
@@ -307,12 +312,13 @@ def rung0_entries(case: LadderCase, fits: dict[str, Any] | None, fits_from: str 
 
 def diagnostic_entries(case: LadderCase, runs: Path) -> list[dict[str, Any]]:
     """The case's rung-1 diagnostic runs (``LadderCase.diagnostics``: flux and its interval over
-    the shortened protocol's window, wall time), rung 0 at the β of ``BETA_SCAN``, and rung 1's
+    the shortened protocol's window, wall time, the closure of the fluid's x-balance in their
+    h_g = d profiles), rung 0 at the β of ``BETA_SCAN``, and rung 1's
     footprint viscosity at φ = ``PROBE_PHI`` against eq. (32)'s."""
     from bedload.config import load_config
     from bedload.continuum import solve
     from bedload.io.runfile import open_run
-    from bedload.reproduction.pipeline import Paths, flux_plateau, simulated_end
+    from bedload.reproduction.pipeline import Paths, flux_plateau, simulated_end, upscale_all
     from bedload.scenes.continuum_1d import cell_and_laws
     from bedload.sweep.tasks import averaging_window
 
@@ -320,11 +326,23 @@ def diagnostic_entries(case: LadderCase, runs: Path) -> list[dict[str, Any]]:
         return []
     config = load_config(case.config_path())
     v_s = float(config.derived["V_s"])
-    out: list[dict[str, Any]] = []
+    unresolved = rung1_config(case, runs)["unresolved"]
+    exponent = float(unresolved["richardson_zaki"])
+
+    def rung1_viscosity(width: float | None) -> float:
+        """η_f plus the footprint viscosity at φ = PROBE_PHI, in units of η_f."""
+        return 1.0 + (0.0 if width is None else
+                      float(metrics.footprint_viscosity(PROBE_PHI, width, exponent)))
+
+    out: list[dict[str, Any]] = [{
+        "key": "rung1", "label": "rung 1 as packaged", "window": None, "wall_s": None,
+        "viscosity": rung1_viscosity(float(unresolved["kernel_width"])),
+        "note": f"h_g = {float(unresolved['kernel_width']):g} d; its q is the rung table's"}]
     for d in case.diagnostics:
         paths = Paths(runs, f"{case.rung1_name}_{d.variant}")
         entry: dict[str, Any] = {"key": d.variant, "label": d.label, "note": d.note,
-                                 "window": list(averaging_window(d.t_end))}
+                                 "window": list(averaging_window(d.t_end)),
+                                 "viscosity": rung1_viscosity(VARIANT_VISCOSITY.get(d.variant))}
         if not paths.run.exists() or simulated_end(paths.run) < d.t_end * (1 - 1e-9):
             entry["note"] += (f" — not run to t = {d.t_end:g} yet (`scripts/rung1_diagnostic.py "
                               f"{case.name} {d.variant}`)")
@@ -337,23 +355,21 @@ def diagnostic_entries(case: LadderCase, runs: Path) -> list[dict[str, Any]]:
         entry.update({"q": q["q_mean"], "q_band": [q["q_ci_low"], q["q_ci_high"]],
                       "q/(V_s d)": q["q_mean"] / v_s,
                       "wall_s": sittings_wall(sittings) if sittings else None})
+        profile_path = paths.profiles(HG)
+        if not profile_path.exists() or profile_path.stat().st_mtime < paths.run.stat().st_mtime:
+            upscale_all(paths, (HG,), tuple(entry["window"]), PAPER_SAMPLES)
+        ds = _profiles(profile_path, f"the diagnostic {d.variant} of {case.name}")
+        entry["max |zeta_b^{f,x}| / (rho_f g)"] = (float(ds.attrs["max_abs_zeta_b_f_x"])
+                                                   / float(np.linalg.norm(ds.attrs["g"])))
         out.append(entry)
     cell, paper = cell_and_laws(config)
     for beta in (paper.beta, *BETA_SCAN):
         s = solve(cell, replace(paper, beta=beta))
         out.append({"key": f"rung0_beta{beta:g}", "label": f"rung 0, β = {beta:.3g}",
                     "q": s.flux, "q/(V_s d)": s.flux / v_s, "window": None, "wall_s": None,
+                    "viscosity": (1.0 - PROBE_PHI) ** -beta,
                     "note": "the paper's laws with this β in eq. (32)"
                     + (" (eq. 51's value)" if beta == paper.beta else "")})
-    unresolved = rung1_config(case, runs)["unresolved"]
-    exponent = float(unresolved["richardson_zaki"])
-    for width in (float(unresolved["kernel_width"]), 0.0):
-        value = float(metrics.footprint_viscosity(PROBE_PHI, width, exponent))
-        out.append({"key": f"footprint_viscosity_hg{width:g}",
-                    "label": f"rung 1's footprint viscosity at φ = {PROBE_PHI:g}, h_g = {width:g} d",
-                    "value": value, "window": None, "wall_s": None,
-                    "note": f"n c σ_W²/η_f (metrics.footprint_viscosity); eq. (32) gives "
-                    f"(1 − φ)^−β = {(1.0 - PROBE_PHI) ** -paper.beta:.3g} there"})
     return out
 
 
