@@ -112,7 +112,7 @@ def resolved_cost(name: str, summary: dict[str, Any], docs: Path) -> tuple[float
     own = sittings_wall(summary.get("sittings", []))
     case = CASES.get(name)
     if case is None or case.start_from is None:
-        return own, f"the sum of its {len(summary.get('sittings', []))} sittings"
+        return own, f"the sum of its {_sittings(len(summary.get('sittings', [])))}"
     source, start = case.start_from
     source_summary = _read_summary(docs, source)
     if source_summary is None:
@@ -120,6 +120,10 @@ def resolved_cost(name: str, summary: dict[str, Any], docs: Path) -> tuple[float
     before = sittings_wall(source_summary.get("sittings", []), until=start)
     return own + before, (f"its own sittings ({own:.0f} s) and {source}'s up to t = {start:g}/Γ̇ "
                           f"({before:.0f} s, pro rata of the sitting that passes it)")
+
+
+def _sittings(count: int) -> str:
+    return f"{count} sitting" + ("" if count == 1 else "s")
 
 
 # ---------------------------------------------------------------------- inputs
@@ -254,7 +258,7 @@ def rung1_entry(case: LadderCase, runs: Path) -> tuple[dict[str, Any], Any | Non
         **_bed_height(ds, paths.run, ds["t_sample"].values),
         "wall_s": sittings_wall(sittings) if sittings else None,
         "wall_s per 1/Γ̇": sittings_wall(sittings) / reached if sittings else None,
-        "wall_note": (f"the sum of its {len(sittings)} sittings, at nice 19 beside other runs"
+        "wall_note": (f"the sum of its {_sittings(len(sittings))}, at nice 19 beside other runs"
                       if sittings else "no sittings file: cost not measured"),
         "max |zeta_b^{f,x}| / (rho_f g)": float(ds.attrs["max_abs_zeta_b_f_x"])
         / float(np.linalg.norm(ds.attrs["g"])),
