@@ -26,8 +26,7 @@ RUNG1_KIND = "bedload_unresolved"
 
 
 SHORTENED = ("Shorter than the paper's 1300/Γ̇: the ladder's runs shared two cores with the "
-             "resolved d/Δx = 10 segment (at higher priority); the rung's measured wall time per "
-             "1/Γ̇ and what the full protocol would cost at that rate are in the rung table.")
+             "resolved d/Δx = 10 segment (at higher priority) and other work (decision 73).")
 
 
 @dataclass(frozen=True)
