@@ -26,8 +26,7 @@ RUNG1_KIND = "bedload_unresolved"
 
 
 SHORTENED = ("Shorter than the paper's 1300/Γ̇: the ladder's runs shared two cores with the "
-             "resolved d/Δx = 10 segment (at higher priority); the rung's measured wall time per "
-             "1/Γ̇ and what the full protocol would cost at that rate are in the rung table.")
+             "resolved d/Δx = 10 segment (at higher priority) and other work (decision 73).")
 
 
 @dataclass(frozen=True)
@@ -92,8 +91,7 @@ CASES = {
                    resolved=("rep1_theta067_dx5", "rep1_theta067_dx10_from_dx5"),
                    diagnostics=DIAGNOSTICS),
         LadderCase("rep10_theta067", "configs/table1/rep10_theta0.67.toml",
-                   "Table I case Re_p = 10, θ = 0.67", rung1_t_end=300.0,
-                   rung1_reason=SHORTENED),
+                   "Table I case Re_p = 10, θ = 0.67"),
         LadderCase("rep1_theta033", "configs/table1/rep1_theta0.33.toml",
                    "Table I case Re_p = 1, θ = 0.33", rung1_t_end=200.0, rung1_reason=SHORTENED),
         LadderCase("rep01_theta067", "configs/table1/rep0.1_theta0.67.toml",
