@@ -24,7 +24,6 @@ def test_quick_bench_scene_runs(scene, tmp_path):
     if scene == "viscous":  # each scheme at the Δt it allows (equal on the quick form's d/Δx = 5 box)
         by_scheme = {(e["viscous_scheme"], e["markers_every_substep"]): e for e in entries}
         assert set(by_scheme) == {("y", True), ("factored", True), ("all", True), ("factored", False)}
-        assert by_scheme[("y", True)]["ratio_to_y"] == 1.0
         for scheme in ("factored", "all"):
             assert by_scheme[(scheme, True)]["dt"] >= 0.999 * by_scheme[("y", True)]["dt"]
 

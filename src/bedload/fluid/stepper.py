@@ -159,17 +159,13 @@ class ViscousSolver:
         self.implicit = implicit_axes(scheme)
         self.bounds = [unknown_bounds(grid, c) for c in range(3)]
         self.sweeps = None
-        if scheme == "y":
+        if scheme in ("y", "factored"):
             self.sweeps = [
                 TridiagonalY(np.zeros(1), np.zeros(1), int(hi[1] - lo[1]), END_CODE[axis_kind(grid, c, 1)], False)
                 for c, (lo, hi) in enumerate(self.bounds)
             ]
         self.periodic_sweeps = None
         if scheme == "factored":
-            self.sweeps = [
-                TridiagonalY(np.zeros(1), np.zeros(1), int(hi[1] - lo[1]), END_CODE[axis_kind(grid, c, 1)], False)
-                for c, (lo, hi) in enumerate(self.bounds)
-            ]
             self.periodic_sweeps = [(PeriodicSweep(0, int(hi[0] - lo[0])), PeriodicSweep(2, int(hi[2] - lo[2])))
                                     for lo, hi in self.bounds]
         self.direct = None

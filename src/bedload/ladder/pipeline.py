@@ -35,6 +35,7 @@ import numpy as np
 from bedload.errors import BedloadError
 from bedload.ladder import metrics
 from bedload.ladder.cases import PAPER_SAMPLES, RUNG1_KIND, LadderCase
+from bedload.reproduction.pipeline import Paths, json_default, run_case
 from bedload.rheology import laws
 
 LOGGER = logging.getLogger(__name__)
@@ -71,8 +72,6 @@ def rung1_config(case: LadderCase, runs: Path) -> Any:
     """The case's resolved config at rung 1: its scene kind switched (decision 55), its run
     length the case's, its output in ``runs``."""
     from bedload.config import load_config
-    from bedload.reproduction.pipeline import Paths
-
     paths = Paths(runs, case.rung1_name)
     config = load_config(case.config_path())
     changes: dict[str, dict[str, Any]] = {k: dict(v) for k, v in case.overrides.items()}
@@ -83,8 +82,6 @@ def rung1_config(case: LadderCase, runs: Path) -> Any:
 
 def run_rung1(case: LadderCase, runs: Path, wall_limit_s: float | None = None) -> dict[str, Any]:
     """Run rung 1 of ``case`` to its end (module docstring); this sitting's entry."""
-    from bedload.reproduction.pipeline import Paths, run_case
-
     return run_case(rung1_config(case, runs), Paths(runs, case.rung1_name),
                     wall_limit_s=wall_limit_s)
 
@@ -476,7 +473,7 @@ def write_record(record: dict[str, Any], docs: Path) -> Path:
     folder = docs / "ladder"
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{record['case']}.json"
-    path.write_text(json.dumps(record, indent=1, default=_json_default) + "\n")
+    path.write_text(json.dumps(record, indent=1, default=json_default) + "\n")
     return path
 
 
@@ -490,10 +487,3 @@ def read_record(path: Path) -> dict[str, Any]:
         raise BedloadError(f"{path}: not a ladder record (format {RECORD_FORMAT!r} expected)")
     return record
 
-
-def _json_default(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")

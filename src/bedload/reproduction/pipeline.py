@@ -487,12 +487,13 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     if docs is not None:
         docs.mkdir(parents=True, exist_ok=True)
         target = docs / f"{case.name}.json"
-        target.write_text(json.dumps(summary, indent=1, default=_json_default) + "\n")
+        target.write_text(json.dumps(summary, indent=1, default=json_default) + "\n")
         draw_figures(profiles, paths.fits, docs / case.name)
     return records, summary
 
 
-def _json_default(value: Any) -> Any:
+def json_default(value: Any) -> Any:
+    """``json.dumps``' ``default`` for numpy scalars and arrays (the records' numbers)."""
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, np.ndarray):

@@ -73,17 +73,13 @@ def restore_demo_bed(sim: Any) -> None:
     """``sim.restore(CHECKPOINT)`` whatever the fluid scheme of ``sim``: the checkpoint's state
     (velocity, pressure, grains) is these runs' initial condition, not a run to go on with, so
     its scheme (``y``, the cost rule's at d/Δx = 5) need not be the one under test."""
-    from bedload.io.checkpoint import load_checkpoint, save_checkpoint
+    from bedload.io.checkpoint import load_checkpoint
 
-    state = load_checkpoint(CHECKPOINT)
-    if str(state["model"]["fluid"]["scheme"]) == sim.model.fluid.scheme:
+    state = load_checkpoint(CHECKPOINT)["model"]
+    if str(state["fluid"]["scheme"]) == sim.model.fluid.scheme:
         sim.restore(CHECKPOINT)
         return
-    state["model"]["fluid"]["scheme"] = sim.model.fluid.scheme
-    with tempfile.TemporaryDirectory() as scratch:
-        path = Path(scratch) / "bed.chk.h5"
-        save_checkpoint(path, state)
-        sim.restore(path)
+    sim.model.load_state({**state, "fluid": {**state["fluid"], "scheme": sim.model.fluid.scheme}})
 
 
 def kicked_layer_response(ibm: dict[str, Any], dt: float, steps: int = STEPS,
