@@ -1,4 +1,4 @@
-"""``bedload ladder``: the fidelity ladder measured (issue 17, item 3; docs/ladder.md).
+"""``bedload ladder``: the fidelity ladder measured (docs/ladder.md).
 
 For each ``LadderCase`` (``bedload.ladder.cases``) the same Couette cell at every rung: rung 0,
 the steady continuum model (``bedload.continuum``) with the paper's laws and with the resolved

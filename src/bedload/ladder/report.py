@@ -18,7 +18,7 @@ from bedload.reproduction.cases import repository_root
 
 INTRO = (
     "The same Couette cell of a Table I case (Fry et al. 2024) at every rung of the fidelity "
-    "ladder (issue 17): rung 0, the steady 1-D continuum model (docs/continuum.md) with the "
+    "ladder: rung 0, the steady 1-D continuum model (docs/continuum.md) with the "
     "paper's laws and with the reference run's own fits; rung 1, the unresolved Euler–Lagrange "
     "model (docs/unresolved.md), run and upscaled at h_g = d; the resolved IBM–DEM runs of "
     "`bedload reproduce` (docs/reproduction.md). The finest resolved run present is the "
