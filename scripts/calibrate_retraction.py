@@ -11,9 +11,11 @@ linear interpolation between the two scanned values that bracket the published K
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from bedload.coupling import CouplingParameters
+from bedload.coupling import CONVERGED_SCHEME
 from bedload.scenes.periodic_array import drag_coefficient
 from bedload.validation.cases.ibm import zick_homsy_table
 
@@ -24,7 +26,7 @@ RETRACTIONS = np.round(np.arange(0.05, 0.125, 0.01), 2)
 
 
 def mean_drag(retraction: float) -> float:
-    params = CouplingParameters(forcing="converged", radius_shift=-retraction)
+    params = replace(CONVERGED_SCHEME, radius_shift=-retraction)
     return float(np.mean([drag_coefficient(SOLID_FRACTION, CELLS_PER_D, params, tolerance=1e-6,
                                            offset=o).K for o in OFFSETS]))
 

@@ -137,6 +137,12 @@ no projection) is unstable in the dense bed at the scene's time steps (``stabili
 docs/coupling.md "Stability"); this one is stable at every Δt of that map and is validated at
 d/Δx = 10 by ``ibm_bedload_scheme``. The validation scenes keep the paper's scheme."""
 
+CONVERGED_SCHEME = CouplingParameters(forcing="converged", forcing_subloops=1,
+                                      radius_shift=-CONVERGED_RETRACTION)
+"""The converged forcing as validated (docs/ibm.md "The converged forcing"): one increment of
+eq. (3) and one projection per substep, the frozen retraction. The ``ibm_converged_*`` cases,
+the stability maps' ``converged`` rows and ``bedload bench coupled`` run this form."""
+
 
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,
                     "thickness_min": 0.0}
@@ -295,8 +301,8 @@ class CoupledModel:
 
     def _converged_substep(self, k: int, dt: float, sub_dt: float, sums: ForcingSums) -> None:
         """Fluid part of one substep of the converged forcing (docs/ibm.md): Crank–Nicolson
-        with the carried force f_c; ``forcing_subloops`` increments f_inc = (U_d − ũ)/Δt_k of
-        eq. (3) without its leading α, applied node by node (ũ += Δt_k f_inc, f_c += f_inc),
+        with the carried force f_c; ``forcing_subloops`` increments f_inc = α (U_d − ũ)/Δt_k of
+        eq. (3), applied node by node (ũ += Δt_k f_inc, f_c += f_inc),
         each after the first preceded by a subloop projection; one projection, whose cells
         enclosed by forced faces keep the divergence of the constrained velocities (a mass
         source, ``FluidModel.set_mass_source_cells``). ``sums`` gets the substep's ∫f_c."""
@@ -313,9 +319,9 @@ class CoupledModel:
                     fluid.project_subloop(u_tilde, rhs, k, dt)
             with timed("forcing"):
                 increment = self._increment
-                # f_inc = ω (U_d − ũ)/Δt_k: eq. (3) with Δt_k/ω, so that the sums match
+                # f_inc = ω α (U_d − ũ)/Δt_k: eq. (3) with Δt_k/ω, so that the sums match
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt / self.params.relaxation,
-                                     increment, sums, weighted=False)
+                                     increment, sums)
                 self.ibm.add_increment(increment, u_tilde, self._force, sub_dt)
         with timed("projections"):
             fluid.project(u_tilde, k, dt)

@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 from conftest import advance, restarted_state_matches
 
-from bedload.coupling import CouplingParameters
+from bedload.coupling import CONVERGED_SCHEME, CouplingParameters
 from bedload.errors import ConfigError
 from bedload.grid import Grid
 from bedload.scenes._ibm_common import coupled_model
 from bedload.scenes.periodic_array import drag_coefficient
 
-CONVERGED = CouplingParameters(forcing="converged")
+CONVERGED = CONVERGED_SCHEME
 
 
 def two_settling_spheres(params=CONVERGED):
@@ -104,8 +104,7 @@ def test_the_increment_is_applied_at_the_marker_nodes_as_over_the_whole_field():
     increment = [np.zeros(grid.shape) for _ in range(3)]
     from bedload.ibm import ForcingSums
 
-    ibm.add_forcing(predictor, p.velocity, p.omega, 0.01, increment, ForcingSums.zeros(p.n),
-                    weighted=False)
+    ibm.add_forcing(predictor, p.velocity, p.omega, 0.01, increment, ForcingSums.zeros(p.n))
     force = [f.copy() for f in model._force]
     expected_u, expected_f = [a.copy() for a in predictor], [f.copy() for f in force]
     for c in range(3):

@@ -34,7 +34,7 @@ import numpy as np
 from bedload.bench import bench_scene
 from bedload.coupling import (
     BEDLOAD_SCHEME,
-    CONVERGED_RETRACTION,
+    CONVERGED_SCHEME,
     CoupledModel,
     CouplingParameters,
     reduced_gravity,
@@ -59,11 +59,6 @@ WALL_SPEED = 10.0
 REDUCED_CELLS_PER_D = 5
 """The reduced box of the d/Δx = 5 reproduction (configs/reproduction/rep1_theta067_dx5.toml):
 per cell it costs more than the reference box, so it is an entry of its own."""
-CONVERGED_SCHEME = CouplingParameters(forcing="converged", forcing_subloops=1,
-                                      radius_shift=-CONVERGED_RETRACTION)
-"""The converged forcing (docs/ibm.md "The converged forcing"): one increment and one projection
-per substep, the frozen retraction. Its entries sit beside the paper scheme's on the same run,
-the comparison of its cost with the paper's."""
 
 
 def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,

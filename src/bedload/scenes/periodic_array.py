@@ -100,21 +100,24 @@ def array_model(solid_fraction: float, cells_per_d: float, params: CouplingParam
 def drag_coefficient(solid_fraction: float, cells_per_d: float, params: CouplingParameters,
                      viscous_number: float = 0.5, tolerance: float = 1e-4,
                      max_time: float = 2.0, offset: float = 0.0) -> DragResult:
-    """Run the array to steady state (U changing by at most ``tolerance``, relative, per check
-    of every 0.01 L²/ν) and return K = F/(6π η a U) (module docstring); ``offset`` as in
-    ``array_model``."""
+    """Run the array to steady state (U and F each changing by at most ``tolerance``, relative,
+    per check of every 0.01 L²/ν) and return K = F/(6π η a U) (module docstring); ``offset`` as
+    in ``array_model``. Both are watched because either can pass an extremum on the way (the
+    converged forcing's U overshoots while its force still creeps), and one check with a small
+    change there is not a steady state."""
     model = array_model(solid_fraction, cells_per_d, params, offset)
     n = model.fluid.grid.cells[0]
     dt = viscous_number / n**2
     check_every = check_steps(dt, CHECK_INTERVAL)
-    monitor = SteadyMonitor(tolerance / (check_every * dt))
+    monitors = [SteadyMonitor(tolerance / (check_every * dt)) for _ in range(2)]
     start = time.perf_counter()
     steps, converged = 0, False
     while steps * dt < max_time:
         for _ in range(check_every):
             model.time_step(dt)
         steps += check_every
-        if monitor.steady(steps * dt, superficial_velocity(model)):
+        values = (superficial_velocity(model), float(model.loads.force[0, 0]))
+        if all([m.steady(steps * dt, v) for m, v in zip(monitors, values, strict=True)]):
             converged = True
             break
     wall = time.perf_counter() - start

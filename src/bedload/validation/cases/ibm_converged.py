@@ -9,20 +9,35 @@ Two criteria, each with its tolerance written before the runs and not changed af
    Zick & Homsy for φ <= 0.216 and 8 % for φ = 0.343 at d/Δx = 10; within 3 % for φ <= 0.216 at
    d/Δx = 20.
 
-Quantities without the retraction carry the suffix ``_no_retraction``.
+3. ``ibm_converged_moving``: the cases of ``ibm_bedload_scheme`` whose grains move or turn,
+   with the converged forcing against the same references and tolerances (the paper-scheme
+   cases' at d/Δx = 10, not re-derived): the rotating sphere, the torque-free sphere in shear
+   (r = 1), ten Cate E1–E4 and the bouncing sphere at St = 27 and 152 with eq. (D1).
+
+Quantities without the retraction carry the suffix ``_no_retraction``; those of
+``ibm_converged_moving`` the suffix ``_converged``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
-from bedload.coupling import CONVERGED_RETRACTION, CouplingParameters
+from bedload.coupling import CONVERGED_RETRACTION, CONVERGED_SCHEME, CouplingParameters
 from bedload.validation import Record, compare, validation_case
-from bedload.validation.cases.ibm import ZICK_HOMSY, zick_homsy_table
+from bedload.validation.cases.ibm import BOUNCE_SOURCE, TEN_CATE, ZICK_HOMSY, zick_homsy_table
+from bedload.validation.cases.ibm_scheme import (
+    SHEAR_SOURCE,
+    bouncing_records,
+    rotating_records,
+    settling_records,
+    shear_records,
+)
 
 TIME_STEP_CASE = "ibm_converged_time_step"
 ARRAY_CASE = "ibm_converged_periodic_array"
+MOVING_CASE = "ibm_converged_moving"
 TIME_STEP_SPREAD = 0.005
 ARRAY_TOLERANCE = {10: {"dilute": 0.05, "dense": 0.08}, 20: {"dilute": 0.03}}
 STEADY = 1e-6
@@ -30,8 +45,9 @@ STEADY = 1e-6
 
 
 def converged(retraction: float = CONVERGED_RETRACTION) -> CouplingParameters:
-    """The converged forcing with the α profile retracted by ``retraction`` cells."""
-    return CouplingParameters(forcing="converged", radius_shift=-retraction)
+    """The converged forcing (``CONVERGED_SCHEME``) with the α profile retracted by
+    ``retraction`` cells."""
+    return replace(CONVERGED_SCHEME, radius_shift=-retraction)
 
 
 @validation_case(
@@ -90,3 +106,22 @@ def periodic_array(form: Mapping[str, Any]) -> list[Record]:
                             "retraction": retraction, "steps": result.steps,
                             "converged": result.converged}))
     return records
+
+
+@validation_case(
+    MOVING_CASE,
+    title="Converged forcing: rotating, shear-free-rotating, settling and bouncing spheres at d/Δx = 10",
+    reference_source=f"Stokes: T = 8π η a³ ω; {SHEAR_SOURCE}; {TEN_CATE}; {BOUNCE_SOURCE}",
+    tolerance_note="the tolerances of the paper-scheme cases (ibm_*) at d/Δx = 10, unchanged",
+    topic="ibm",
+    quick={"rotating": True, "shear": False, "ten Cate": [], "bounce St": []},
+    full={"rotating": True, "shear": True, "ten Cate": ["E1", "E2", "E3", "E4"],
+          "bounce St": [27, 152]},
+)
+def moving(form: Mapping[str, Any]) -> list[Record]:
+    scheme, suffix = converged(), "_converged"
+    records = rotating_records(scheme, MOVING_CASE, suffix) if form["rotating"] else []
+    if form["shear"]:
+        records += shear_records(scheme, MOVING_CASE, suffix)
+    return (records + settling_records(form["ten Cate"], scheme, MOVING_CASE, suffix)
+            + bouncing_records(form["bounce St"], scheme, MOVING_CASE, suffix))

@@ -55,10 +55,10 @@ SHEAR_SOURCE = "Stokes flow: ω = Γ̇/2 (Jeffery 1922), S = (20/3)π η a³ E (
 def bedload_scheme(form: Mapping[str, Any]) -> list[Record]:
     records = _arrays(form["solid_fractions"])
     if form["rotating"]:
-        records += _rotating()
+        records += rotating_records()
     if form["shear"]:
-        records += _shear()
-    return records + _settling(form["ten Cate"]) + _bouncing(form["bounce St"])
+        records += shear_records()
+    return records + settling_records(form["ten Cate"]) + bouncing_records(form["bounce St"])
 
 
 def _arrays(fractions: list[float]) -> list[Record]:
@@ -76,31 +76,33 @@ def _arrays(fractions: list[float]) -> list[Record]:
     return records
 
 
-def _rotating() -> list[Record]:
+def rotating_records(params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
+              suffix: str = SUFFIX) -> list[Record]:
     from bedload.scenes.rotating_sphere import rotating_torque
 
-    ratio, result = rotating_torque(4.0, CELLS, BEDLOAD_SCHEME)
-    return [compare(CASE, f"torque/(8 pi eta a^3 omega){SUFFIX}", "relative", ratio, 1.0,
+    ratio, result = rotating_torque(4.0, CELLS, params)
+    return [compare(case_name, f"torque/(8 pi eta a^3 omega){suffix}", "relative", ratio, 1.0,
                     ROTATION_TOLERANCE[CELLS], "Stokes: T = 8π η a³ ω", resolution=CELLS,
                     wall_s=result.wall_s, parameters={"box_d": 4.0, "steps": result.steps,
                                                       "converged": result.converged})]
 
 
-def _shear() -> list[Record]:
+def shear_records(params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
+           suffix: str = SUFFIX) -> list[Record]:
     from bedload.scenes.shear_sphere import shear_response
 
-    omega, stresslet, result = shear_response((4.0, 5.0, 4.0), CELLS, BEDLOAD_SCHEME)
+    omega, stresslet, result = shear_response((4.0, 5.0, 4.0), CELLS, params)
     tol = SHEAR_TOLERANCE[CELLS]
     common = dict(resolution=CELLS, wall_s=result.wall_s,
                   parameters={"box_d": [4.0, 5.0, 4.0], "steps": result.steps,
                               "converged": result.converged})
-    return [compare(CASE, f"omega/(shear/2){SUFFIX}", "relative", omega, 1.0, tol["omega"],
+    return [compare(case_name, f"omega/(shear/2){suffix}", "relative", omega, 1.0, tol["omega"],
                     SHEAR_SOURCE, **common),
-            compare(CASE, f"S_xy/((20/3) pi eta a^3 E){SUFFIX}", "relative", stresslet, 1.0,
+            compare(case_name, f"S_xy/((20/3) pi eta a^3 E){suffix}", "relative", stresslet, 1.0,
                     tol["stresslet"], SHEAR_SOURCE, **common)]
 
 
-def _settling(cases: list[str], params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
+def settling_records(cases: list[str], params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
               suffix: str = SUFFIX, cells: int = CELLS, t_end: float = 6.0) -> list[Record]:
     records = []
     for case in cases:
@@ -116,7 +118,7 @@ def _settling(cases: list[str], params: CouplingParameters = BEDLOAD_SCHEME, cas
     return records
 
 
-def _bouncing(stokes_numbers: list[float], params: CouplingParameters = BEDLOAD_SCHEME,
+def bouncing_records(stokes_numbers: list[float], params: CouplingParameters = BEDLOAD_SCHEME,
               case_name: str = CASE, suffix: str = SUFFIX) -> list[Record]:
     records = []
     for stokes, reynolds in BOUNCE_CASES.items():
@@ -151,6 +153,6 @@ MARKERS_SUFFIX = "_markers_once_per_step"
 )
 def markers_once_per_step(form: Mapping[str, Any]) -> list[Record]:
     """The bounces run at d/Δx = 10 (``CELLS``), the full form's resolution."""
-    return (_settling(form["ten Cate"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX,
+    return (settling_records(form["ten Cate"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX,
                       cells=form["cells_per_d"], t_end=form["t_end"])
-            + _bouncing(form["bounce St"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX))
+            + bouncing_records(form["bounce St"], MARKERS_SCHEME, MARKERS_CASE, MARKERS_SUFFIX))
