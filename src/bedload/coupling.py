@@ -76,6 +76,15 @@ every validation record is of the default, so the default changes only with all 
 
 
 FORCING_SCHEMES = ("subloops", "converged")
+INCREMENTS = ("full", "alpha")
+"""The converged forcing's increment (``CouplingParameters.increment``): ``full`` removes the
+whole slip at every forced node, f_inc = (U_d − ũ)/Δt_k; ``alpha`` keeps eq. (3)'s leading α,
+f_inc = α (U_d − ũ)/Δt_k. Both have the fixed point ũ = U_d. ``full`` reaches it within a few
+substeps but winds up in the dense bed (its carried force and pore pressure grow together;
+``stability_kicked_bed``, ``stability_released_bed``); ``alpha`` is stable there, but a node
+at α ≪ 1 approaches its target at the rate α per substep, so a steady array takes tens of
+viscous times (``ibm_converged_time_step``), and a light free grain (r = 1) spins up
+(docs/ibm.md "The converged forcing")."""
 
 
 @dataclass(frozen=True)
@@ -110,6 +119,8 @@ class CouplingParameters:
 
     relaxation: float = CONVERGED_RELAXATION
     """ω of the converged forcing: the fraction of the slip U_d − ũ one increment removes."""
+    increment: str = "full"
+    """The converged forcing's increment, ``full`` or ``alpha`` (``INCREMENTS``)."""
     forcing: str = "subloops"
     """``subloops``: the force rebuilt from zero every substep (``forcing_subloops``,
     ``subloop_projection``); ``converged``: the force carried from substep to substep and
@@ -118,6 +129,8 @@ class CouplingParameters:
     def __post_init__(self) -> None:
         if self.forcing not in FORCING_SCHEMES:
             raise ConfigError(f"ibm.forcing = {self.forcing!r}: expected one of {', '.join(FORCING_SCHEMES)}")
+        if self.increment not in INCREMENTS:
+            raise ConfigError(f"ibm.increment = {self.increment!r}: expected one of {', '.join(INCREMENTS)}")
         if not 0.0 < self.relaxation <= 1.0:
             raise ConfigError(f"ibm.relaxation = {self.relaxation!r}: expected 0 < ω <= 1")
         if not self.thickness > 0:
@@ -301,8 +314,8 @@ class CoupledModel:
 
     def _converged_substep(self, k: int, dt: float, sub_dt: float, sums: ForcingSums) -> None:
         """Fluid part of one substep of the converged forcing (docs/ibm.md): Crank–Nicolson
-        with the carried force f_c; ``forcing_subloops`` increments f_inc = α (U_d − ũ)/Δt_k of
-        eq. (3), applied node by node (ũ += Δt_k f_inc, f_c += f_inc),
+        with the carried force f_c; ``forcing_subloops`` increments f_inc of eq. (3), with or
+        without its leading α (``increment``, ``INCREMENTS``), applied node by node (ũ += Δt_k f_inc, f_c += f_inc),
         each after the first preceded by a subloop projection; one projection, whose cells
         enclosed by forced faces keep the divergence of the constrained velocities (a mass
         source, ``FluidModel.set_mass_source_cells``). ``sums`` gets the substep's ∫f_c."""
@@ -319,9 +332,9 @@ class CoupledModel:
                     fluid.project_subloop(u_tilde, rhs, k, dt)
             with timed("forcing"):
                 increment = self._increment
-                # f_inc = ω α (U_d − ũ)/Δt_k: eq. (3) with Δt_k/ω, so that the sums match
+                # f_inc = ω [α] (U_d − ũ)/Δt_k: eq. (3) with Δt_k/ω, so that the sums match
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt / self.params.relaxation,
-                                     increment, sums)
+                                     increment, sums, weighted=self.params.increment == "alpha")
                 self.ibm.add_increment(increment, u_tilde, self._force, sub_dt)
         with timed("projections"):
             fluid.project(u_tilde, k, dt)

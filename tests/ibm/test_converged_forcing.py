@@ -149,3 +149,33 @@ def test_carried_force_of_a_sphere_in_shear_does_not_wind_up():
 def test_relaxation_outside_its_range_is_refused(relaxation):
     with pytest.raises(ConfigError, match="ibm.relaxation"):
         CouplingParameters(forcing="converged", relaxation=relaxation)
+
+
+def test_the_loads_of_a_held_dense_bed_settle():
+    """The demo bed held still (every grain at rest, so every target is feasible): the loads
+    follow the flow's slow adjustment and settle. An increment without eq. (3)'s α made the
+    carried force and the pore pressure grow together here, the largest load doubling every
+    ~40 steps (docs/ibm.md "The converged forcing")."""
+    import tempfile
+    from pathlib import Path
+
+    from bedload import build_simulation, load_config
+    from bedload.dem.particles import FREE
+    from bedload.validation.cases.stability_bed import ROOT, SCHEMES, restore_demo_bed
+
+    with tempfile.TemporaryDirectory() as scratch:
+        config = load_config(ROOT / "configs" / "demo.toml").replace(
+            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0},
+            ibm=SCHEMES["converged, α increment"])
+        sim = build_simulation(config)
+        restore_demo_bed(sim)
+    model, p = sim.model, sim.model.dem.particles
+    model.grains_held = True
+    p.velocity[:] = 0.0
+    p.omega[:] = 0.0
+    free = p.kind == FREE
+    largest = []
+    for _ in range(60):
+        model.time_step(0.005)
+        largest.append(float(np.abs(model.loads.force[free]).max()))
+    assert max(largest[40:]) <= max(largest[10:20])

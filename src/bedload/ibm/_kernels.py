@@ -699,10 +699,10 @@ def _interpolated_velocity(field, node, o0, o1, o2, rx, ry, rz, scale, b0, b1, b
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _shell_force(field, q, rx, ry, rz, radius, shell, code, s, wk, off0, off1, n2, periodic2,
-                 velocity, omega, p, c, inv_dt):
+                 velocity, omega, p, c, inv_dt, weighted):
     """f of eq. (3) at the shell entry of shell slot ``s`` (α = α_p, wrapped z index ``wk``,
     the chord's neighbour offsets ``off0``/``off1``):
-    α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k."""
+    α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k, without the leading α unless ``weighted``."""
     a = shell[s, 0]
     o0, o1, o2 = _shell_neighbours(code[s], wk, off0, off1, n2, periodic2)
     target = _rigid_velocity(velocity, omega, p, c, rx, ry, rz)
@@ -710,7 +710,7 @@ def _shell_force(field, q, rx, ry, rz, radius, shell, code, s, wk, off0, off1, n
                                           shell[s, 2], shell[s, 3], shell[s, 4], velocity, omega,
                                           p, c)
     target = a * target + (1.0 - a) * interpolated
-    return a * (target - field[q]) * inv_dt
+    return (a if weighted else 1.0) * (target - field[q]) * inv_dt
 
 
 @njit(cache=True, inline="always")
@@ -743,15 +743,17 @@ def _add_particle_sums(p, c, total, m0, m1, m2, integral, angular, moment):
 def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost, shape, chunks,
                 rows, row_entry, row_shell, row_range, row_shared, shell, code, kind,
                 sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total,
-                velocity, omega, dt, cell_volume, scratch, force, sum_force, sum_torque,
+                velocity, omega, dt, weighted, cell_volume, scratch, force, sum_force, sum_torque,
                 sum_moment):
     """IBM body force of eq. (3) on one velocity component (flat arrays), added into ``force``.
 
     f = α (U_d − ũ) / Δt_k,  U_d = α (u_p + ω_p × r) + (1 − α) U_I,  α = min(1, Σ_p α_p),
     ũ = ``field`` (the predictor), Δt_k = ``dt`` the RK substep length, U_I from
-    ``_interpolated_velocity`` with the shell factors of the build (also the converged
-    forcing's increment f_inc). Each grain's share of f is summed into ``sum_force`` (∫f),
-    ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
+    ``_interpolated_velocity`` with the shell factors of the build. Without ``weighted`` the
+    leading α is left out: f = (U_d − ũ)/Δt_k, the converged forcing's ``increment = "full"``
+    (same fixed point ũ = U_d, reached at every node in one increment instead of at the rate
+    α). Each grain's share of f is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and
+    ``sum_moment`` (∫f⊗r).
 
     SINGLE entries (α = α_p): in parallel over particles, each chord in three loops without
     per-entry branches (shell, deep run with α = 1 and U_d = u_p + ω_p × r, shell), summed in
@@ -766,7 +768,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                 of that component's node set (module docstring)
     sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total
                 the shared list (``resolve_shared``, ``nodes.SharedEntries``)
-    velocity, omega (P, 3)   u_p and ω_p;  ``dt`` Δt_k
+    velocity, omega (P, 3)   u_p and ω_p;  ``dt`` Δt_k;  ``weighted`` keep eq. (3)'s leading α
     cell_volume h³;  scratch  a zeroed flat array of the field's size
     sum_force (P, 3), sum_torque (P, 3), sum_moment (P, 3, 3)   added into
     """
@@ -799,7 +801,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                     rz = (k0 + t + offset[2]) * h - centres[p, 2]
                     f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t,
                                      wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
-                                     component, inv_dt)
+                                     component, inv_dt, weighted)
                     total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                    total, m0, m1, m2)
                 for t in range(d0, d1):
@@ -817,7 +819,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                     rz = (k0 + t + offset[2]) * h - centres[p, 2]
                     f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t,
                                      wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
-                                     component, inv_dt)
+                                     component, inv_dt, weighted)
                     total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                    total, m0, m1, m2)
             _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)
@@ -836,7 +838,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
         scratch[sh_node[s]] += sh_share[s] * target
     for s in range(S):
         q = sh_node[s]
-        f = sh_share[s] * sh_total[s] * (scratch[q] - field[q]) * inv_dt
+        f = sh_share[s] * (sh_total[s] if weighted else 1.0) * (scratch[q] - field[q]) * inv_dt
         force[q] += f
         fv = f * cell_volume
         _add_particle_sums(sh_part[s], component, fv, fv * sh_r[s, 0], fv * sh_r[s, 1],

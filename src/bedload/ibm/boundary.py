@@ -121,12 +121,13 @@ class ImmersedBoundary:
         dt: float,
         force: Sequence[np.ndarray],
         sums: ForcingSums,
+        weighted: bool = True,
     ) -> None:
         """Add f of eq. (3) for predictor ``predictor`` (u, v, w) into ``force``; sum it in ``sums``.
 
         Particles listed with ``velocity``/``omega`` (P, 3) in the order of ``place``; ``dt`` is the
-        RK substep length α_k Δt; also the converged forcing's increment (``_kernels.ibm_forcing``).
-        All arrays C-contiguous.
+        RK substep length α_k Δt. ``weighted`` False leaves out eq. (3)'s leading α (the
+        converged forcing's ``increment = "full"``, ``_kernels.ibm_forcing``). All arrays C-contiguous.
         """
         velocity = np.ascontiguousarray(velocity, dtype=np.float64)
         omega = np.ascontiguousarray(omega, dtype=np.float64)
@@ -140,7 +141,7 @@ class ImmersedBoundary:
                 row_shared=m.row_shared, shell=m.shell, code=m.code, kind=m.kind,
                 sh_part=sh.part, sh_node=sh.node, sh_r=sh.r, sh_interp=sh.interp,
                 sh_neighbour=sh.neighbour, sh_share=sh.share, sh_total=sh.total,
-                velocity=velocity, omega=omega, dt=float(dt),
+                velocity=velocity, omega=omega, dt=float(dt), weighted=weighted,
                 cell_volume=n.h ** 3, scratch=self._scratch[c], force=_flat(force[c]),
                 sum_force=sums.force, sum_torque=sums.torque, sum_moment=sums.moment,
             )

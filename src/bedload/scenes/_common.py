@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES
+from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES, INCREMENTS
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:
@@ -19,6 +19,9 @@ FORCING_KEYS = (
         choices=FORCING_SCHEMES),
     Key("relaxation", float, CONVERGED_RELAXATION, "", "ω of the converged forcing: the "
         "fraction of the slip one increment removes (docs/ibm.md)", low=0, open_low=True, high=1),
+    Key("increment", str, "full", "", "increment of the converged forcing: 'full' (the whole "
+        "slip at every forced node) or 'alpha' (eq. 3's leading α kept; stable in the dense "
+        "bed, slow where α is small; docs/ibm.md)", choices=INCREMENTS),
 )
 """The ``[ibm]`` keys choosing the forcing scheme, shared by every scene kind with an IBM."""
 

@@ -58,11 +58,15 @@ SCHEMES: dict[str, dict[str, Any]] = {
                   "virtual_mass": 0.0, "relaxation": 1.0},
     "converged, ω = 0.25": {"forcing": "converged", "forcing_subloops": 1,
                             "subloop_projection": False, "virtual_mass": 0.0, "relaxation": 0.25},
+    "converged, α increment": {"forcing": "converged", "forcing_subloops": 1,
+                               "subloop_projection": False, "virtual_mass": 0.0,
+                               "relaxation": 1.0, "increment": "alpha"},
 }
 """The schemes compared; "subloop projection, 3" is the bedload scene's (``BEDLOAD_SCHEME``),
 its "markers once per step" form the faster option of ``[ibm] markers_every_substep = false``
 (decision 34), "converged" the forcing of docs/ibm.md "The converged forcing" with each
-increment removing the whole slip (ω = 1) and a quarter of it."""
+increment removing the whole slip (ω = 1) and a quarter of it, and with eq. (3)'s α kept in the
+increment (``increment = "alpha"``)."""
 TIME_STEPS = (0.01, 0.005, 0.0025)
 QUICK = (("subloop projection, 3", 0.005), ("subloop projection, 3", 0.0025))
 SOURCE = ("criterion: healthy and the kicked layer's alternating response decays over "
