@@ -228,14 +228,32 @@ def _write_stability_md(path: Path, records: list[Record]) -> Path:
     return path
 
 
+def _map_panels(records: list[Record]) -> dict[str, list[Record]]:
+    """One panel per case; a case whose two leading parameters are numbers and whose records
+    name a ``scheme`` gets one panel per scheme (a 2-D map of each scheme)."""
+    panels: dict[str, list[Record]] = {}
+    for name, rs in _by_case(records).items():
+        leading = _parameter_names(rs)[:2]
+        if "scheme" in leading or not all("scheme" in r.parameters for r in rs):
+            panels[name] = rs
+            continue
+        for r in rs:
+            panels.setdefault(f"{name}: {r.parameters['scheme']}", []).append(r)
+    return panels
+
+
 def _stability_map(path: Path, records: list[Record]) -> Path:
     plt = _figure()
-    grouped = _by_case(records)
-    fig, axes = plt.subplots(1, max(1, len(grouped)), figsize=(5 * max(1, len(grouped)), 4),
-                             squeeze=False)
+    grouped = _map_panels(records)
+    columns = min(8, max(1, len(grouped)))
+    rows = -(-max(1, len(grouped)) // columns)
+    fig, grid = plt.subplots(rows, columns, figsize=(5 * columns, 4 * rows), squeeze=False)
+    panel_axes = list(grid.ravel())
+    for ax in panel_axes[len(grouped):]:
+        ax.set_visible(False)
     if not grouped:
-        axes[0][0].text(0.5, 0.5, "no stability records yet", ha="center", va="center")
-    for ax, (name, rs) in zip(axes[0], grouped.items(), strict=False):
+        panel_axes[0].text(0.5, 0.5, "no stability records yet", ha="center", va="center")
+    for ax, (name, rs) in zip(panel_axes, grouped.items(), strict=False):
         params = _parameter_names(rs)
         x_name = params[0] if params else None
         y_name = params[1] if len(params) > 1 else None

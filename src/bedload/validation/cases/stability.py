@@ -16,17 +16,23 @@ the code accepts and 0 for one it refuses (kind ``range`` [expected, expected]),
 fails when the code would let a user run an unstable configuration, or refuses a stable one.
 The quick form runs only configurations the code accepts; the full form maps the refused ones
 too (with the check bypassed), recorded with ``parameters["refused"] = True``.
+
+``stability_scheme_map`` runs the same column over density ratio × CFL target (the Δt the run
+takes scales with it) once per coupling scheme: the paper's, the bedload scene's, and the
+converged forcing with each increment (``SCHEME_MAP``). The guard does not know the scheme, so
+a configuration it accepts and a scheme blows up is a failing record of that scheme.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from bedload.coupling import CouplingParameters, check_stability
+from bedload.coupling import BEDLOAD_SCHEME, CONVERGED_SCHEME, CouplingParameters, check_stability
 from bedload.dem.contacts import ContactLaw
 from bedload.errors import ConfigError
 from bedload.scenes.settling_sphere import SettlingSetup, settle, settling_model
@@ -42,16 +48,27 @@ SWEEPS = {
 QUICK = {"density_ratio": [0.5, 1.16, 2.5], "cfl": [0.25], "dt_dem_over_tcol": [1 / 10],
          "ibm_thickness": [2.0]}
 SOURCE = "criterion: healthy state to t_end and no spurious kinetic-energy gain (module docstring)"
+SCHEME_MAP = {
+    "paper": CouplingParameters(),
+    "bedload scheme": BEDLOAD_SCHEME,
+    "converged": CONVERGED_SCHEME,
+    "converged, α increment": replace(CONVERGED_SCHEME, increment="alpha"),
+}
+"""The schemes of ``stability_scheme_map`` (the IBM thickness of each is the column's 1.3)."""
+MAP_DENSITY_RATIOS = (0.3, 0.5, 1.0, 1.16, 1.5, 2.5, 10.0)
+MAP_CFLS = (0.25, 0.5, 1.0)
 
 
-def stability_run(point: dict[str, float], refused: bool = False) -> tuple[bool, str | None, float]:
-    """(stable, problem, wall seconds) of the column run at ``point``."""
+def stability_run(point: dict[str, float], refused: bool = False,
+                  scheme: CouplingParameters = CouplingParameters()) -> tuple[bool, str | None, float]:
+    """(stable, problem, wall seconds) of the column run at ``point`` with the coupling
+    ``scheme`` (its thickness replaced by the point's)."""
     r = point["density_ratio"]
     nu = 0.1
     gravity = 18.0 * nu / abs(r - 1.0) if r != 1.0 else 1.0
     s = SettlingSetup(r, 1.0 / nu, gravity, (4.0, 8.0, 4.0), 3.0 if r >= 1.0 else 5.0, True)
     law = ContactLaw(restitution=0.97, t_col=0.05)
-    params = CouplingParameters(thickness=point["ibm_thickness"])
+    params = replace(scheme, thickness=point["ibm_thickness"])
     model = settling_model(s, 5, params, law, 1.0 / point["dt_dem_over_tcol"], cfl=point["cfl"],
                            refuse_unstable=not refused)
     run = settle(model, 4.0, dt_max=1.0)
@@ -104,3 +121,37 @@ _register("density_ratio", "Coupling stability against the density ratio r")
 _register("cfl", "Coupling stability against the CFL target")
 _register("dt_dem_over_tcol", "Coupling stability against Δt_DEM/t_col")
 _register("ibm_thickness", "Coupling stability against the IBM thickness Δ_α/Δx")
+
+
+@validation_case(
+    "stability_scheme_map",
+    title="Coupling stability of each scheme over density ratio × CFL target (one grain, column)",
+    reference_source=SOURCE,
+    tolerance_note="stable (1) where the code accepts the configuration, unstable (0) where it "
+    "refuses it, for every scheme; see the module docstring",
+    topic="stability",
+    quick={"schemes": list(SCHEME_MAP), "density_ratios": [1.16, 2.5], "cfls": [0.5],
+           "map_refused": False},
+    full={"schemes": list(SCHEME_MAP), "density_ratios": list(MAP_DENSITY_RATIOS),
+          "cfls": list(MAP_CFLS), "map_refused": True},
+)
+def scheme_map(form: Mapping[str, Any]) -> list[Record]:
+    records = []
+    for scheme in form["schemes"]:
+        for r in form["density_ratios"]:
+            for cfl in form["cfls"]:
+                point = dict(REFERENCE, density_ratio=r, cfl=cfl)
+                try:
+                    check_stability(r, cfl, point["dt_dem_over_tcol"], point["ibm_thickness"])
+                    refused = False
+                except ConfigError:
+                    refused = True
+                    if not form["map_refused"]:
+                        continue
+                stable, problem, wall = stability_run(point, refused, SCHEME_MAP[scheme])
+                records.append(compare(
+                    "stability_scheme_map", "stable", "range", 1.0 if stable else 0.0,
+                    [0.0, 0.0] if refused else [1.0, 1.0], None, SOURCE, resolution=5, wall_s=wall,
+                    parameters={"density_ratio": r, "cfl": cfl, "scheme": scheme,
+                                "refused": refused, "problem": problem or ""}))
+    return records
