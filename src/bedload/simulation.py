@@ -111,14 +111,21 @@ class Callback:
     func: Callable[[Simulation], None]
 
 
+COLLAPSED_DT_FRACTION = 1e-4
+"""A stable step below this fraction of ``dt_max`` stops the run as a blow-up: a grain or the
+flow moving 10⁴ times faster than the step was chosen for is an instability, and left alone the
+adaptive step shrinks towards zero and the run never ends nor fails (docs/decisions.md)."""
+
+
 class Simulation:
     """Runs a model to ``stop_time`` with adaptive Δt, callbacks and checkpoints.
 
     Δt = min(dt_max, model.stable_dt()), reduced so that steps land exactly on ``stop_time``
     and on the times of every landing schedule (``Schedule.land``: snapshots, fields,
     checkpoints, kept checkpoints), by equal steps (``next_dt``).
-    After every step the model's ``health()`` is asked; a bad state raises ``SimulationBlowup``
-    naming the last good checkpoint, which is never overwritten by a bad state.
+    After every step the model's ``health()`` is asked; a bad state, or a stable step below
+    ``COLLAPSED_DT_FRACTION`` of ``dt_max``, raises ``SimulationBlowup`` naming the last good
+    checkpoint, which is never overwritten by a bad state.
     """
 
     def __init__(
@@ -191,6 +198,11 @@ class Simulation:
         shortened step changes a load that depends on Δt (the IBM forcing) at the very step
         an output records it (docs/decisions.md)."""
         dt = min(self.dt_max, self.model.stable_dt())
+        if not dt >= COLLAPSED_DT_FRACTION * self.dt_max:
+            raise SimulationBlowup(
+                f"time step collapsed to {dt:.3g} at t = {self.model.time:.6g}, below "
+                f"{COLLAPSED_DT_FRACTION:g} of dt_max = {self.dt_max:g}: the model's stable step "
+                f"shrank without bound (an unstable coupling or contact){self._keep_note()}")
         now = self.model.time
         tol = self.slack() + 1e-12 * max(1.0, abs(now))
         target = min([self.stop_time, *(t for t in self.landing_times() if t > now + tol)])

@@ -98,6 +98,35 @@ def test_blowup_raises_and_keeps_the_last_good_checkpoint(tmp_path):
     assert state["simulation"]["time"] < sim.model.time
 
 
+class Collapsing(Toy):
+    """A toy whose stable Δt shrinks by 10 every step after ``collapse``, its state still
+    finite: the adaptive step would go to zero without the run ever failing."""
+
+    def __init__(self, collapse: float):
+        super().__init__()
+        self.collapse, self.limit = collapse, 0.05
+
+    def time_step(self, dt: float) -> None:
+        super().time_step(dt)
+        if self.time > self.collapse:
+            self.limit /= 10.0
+
+    def stable_dt(self) -> float:
+        return self.limit
+
+
+def test_a_collapsing_time_step_stops_the_run_and_keeps_the_last_good_checkpoint(tmp_path):
+    path = tmp_path / "ck.h5"
+    sim = Simulation(Collapsing(collapse=0.5), stop_time=10.0, dt_max=0.05, checkpoint_path=path,
+                     checkpoint_interval=0.2)
+    with pytest.raises(SimulationBlowup, match="time step collapsed") as info:
+        sim.run()
+    assert str(path) in str(info.value)
+    state = load_checkpoint(path)
+    assert state["simulation"]["time"] == pytest.approx(0.4)
+    assert sim.model.time < 0.6
+
+
 def test_restart_is_bit_for_bit(tmp_path):
     def simulation(checkpoint=None, interval=None):
         sim = Simulation(Toy(seed=5), stop_time=2.0, dt_max=0.07, checkpoint_path=checkpoint,
