@@ -63,6 +63,7 @@ def test_page_shows_each_record_beside_the_paper(tmp_path):
                "protocol_window": [550.0, 1300.0], "t_end": 1300.0, "t_reached": 700.0,
                "sittings": [{"started": "2026-12-20 17:38:00", "initialisation_included": True,
                              "t_from": 0.0, "t_to": 700.0, "wall_s": 7000.0}],
+               "config_changes": [{"key": "run.dt_max", "old": 1.0, "new": 0.00125, "time": 650.0}],
                "measured": measured,
                "paper_values": [{"quantity": "beta", "value": 1.71, "source": "paper"},
                                 {"quantity": "phi_m", "value": 0.622, "source": "paper"}]}
@@ -73,6 +74,7 @@ def test_page_shows_each_record_beside_the_paper(tmp_path):
     assert "| beta | 1.9 | [1.8, 2] | 1.71 | absolute 0.15 | **outside** |" in page
     assert "| phi_m | n/a |" in page
     assert "| 2026-12-20 17:38:00 | yes | 0 | 700 | 116.7 | 10 |" in page
+    assert "| 650 | run.dt_max | 1 | 0.00125 |" in page
 
 
 def test_a_reading_is_shown_only_for_a_value_outside_its_band(tmp_path, monkeypatch):

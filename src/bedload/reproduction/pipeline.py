@@ -97,6 +97,15 @@ def simulated_end(run_path: Path) -> float:
     return float(times.max()) if len(times) else -math.inf
 
 
+def config_changes(run_path: Path) -> list[dict[str, Any]]:
+    """The config changes made on resume that the run file records (``{"key", "old", "new",
+    "time"}`` each; ``bedload run --resume --allow-config-change``)."""
+    from bedload.io.runfile import open_run
+
+    with open_run(run_path) as run:
+        return json.loads(run.attrs.get("config_changes", "[]"))
+
+
 def run_case(config: Any, paths: Paths, start_from: Path | None = None,
              wall_limit_s: float | None = None) -> dict[str, Any]:
     """Run (or resume, or skip) the simulation; returns this sitting's entry of the sittings
@@ -480,6 +489,7 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
         "window": list(window), "protocol_window": list(protocol),
         "t_end": float(config["run"]["t_end"]), "t_reached": end,
         "sittings": json.loads(paths.sittings.read_text()) if paths.sittings.exists() else [],
+        "config_changes": config_changes(paths.run),
         "measured": measured,
         "paper_values": [pv.__dict__ for pv in case.paper_values],
         "derived": {k: float(v) for k, v in config.derived.items()},

@@ -71,6 +71,11 @@ def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
                   "from its last checkpoint, and the page is rebuilt at the end.", ""]
     if summary.get("sittings"):
         lines += ["Cost of the run, per sitting:", "", _sittings_table(summary["sittings"]), ""]
+    if summary.get("config_changes"):
+        lines += ["Config changes made on resume (recorded in the run file):", "",
+                  markdown_table(["from t (1/Γ̇)", "key", "was", "became"],
+                                 [(c["time"], c["key"], c["old"], c["new"])
+                                  for c in summary["config_changes"]]), ""]
     lines += [
         "### Compared with the paper",
         "",
