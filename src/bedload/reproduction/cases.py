@@ -155,12 +155,12 @@ CASES = {
                 "faster than at the paper's resolution (the maximum granular velocity below, "
                 "against the paper's at d/Δx = 10, itself above its d/Δx = 20 value), as the IBM's "
                 "drag is low at this resolution (ibm_periodic_array at d/Δx = 5, "
-                "docs/validation.md); μ(K) at large K reads that fast, dilute top of the bed. The "
-                "d/Δx = 10 segment tests this.",
+                "docs/validation.md); μ(K) at large K reads that fast, dilute top of the bed. At "
+                "d/Δx = 10 (the segment below) μ₂ is within its band.",
                 "max |zeta_b^{f,y}| / (rho_f g) away from the walls": "Just above the paper's "
                 "bound, which is its d/Δx = 10 value. At d/Δx = 5 the planes are d/5 apart and the "
-                "steep stress gradients at the bed surface have half the paper's points. A "
-                "conjecture until the d/Δx = 10 segment gives its own value.",
+                "steep stress gradients at the bed surface have half the paper's points; at "
+                "d/Δx = 10 (the segment below) the value is within the bound.",
             },
         ),
         ReproductionCase(
@@ -168,6 +168,23 @@ CASES = {
             10, "Reference case at d/Δx = 10 from the d/Δx = 5 state at t = 550/Γ̇",
             window=(600.0, 750.0), samples=31, quick_window=(4.0, 6.0), quick_samples=5,
             quick_overrides=QUICK_REFINED_OVERRIDES, start_from=("rep1_theta067_dx5", 550.0),
+            readings={
+                "beta": "Not the window: over the same window [600, 750]/Γ̇ the d/Δx = 5 run's "
+                "β is within the band (`bedload reproduce rep1_theta067_dx5 --no-run --window "
+                "600 750` on a copy of its run file), with the same h_g and fit range. So β rises "
+                "with the resolution here, away from the paper's d/Δx = 10 value; η^f and η^m at "
+                "φ = 0.3 stay within their bands, so the fit differs in the dense range. The last "
+                "14/Γ̇ of the window ran at half the scene's Δt (the config changes above; "
+                "docs/notes/2026-12-21-dx10-segment-blowup.md); what that part contributes is not "
+                "measured.",
+                "phi_c": "As at d/Δx = 5: φ_m (below) agrees with the paper's φ_c within this "
+                "band, while φ_c and b, both free, rise together and their 95 % intervals span "
+                "most of the physical range: this window's profile does not determine them "
+                "separately.",
+                "mu1": "Its 95 % interval is several times the band and contains the paper's "
+                "μ₁; over the same window the d/Δx = 5 run's μ₁ is just inside the band. The "
+                "window's 31 snapshots do not fix μ₁ to the band's width.",
+            },
         ),
     )
 }
