@@ -17,6 +17,7 @@ from bedload.ladder import metrics
 from bedload.ladder.pipeline import (
     RECORD_FORMAT,
     read_record,
+    rung1_config,
     rung_errors,
     sittings_wall,
     write_record,
@@ -206,6 +207,18 @@ def test_read_record_refuses_another_file(tmp_path: Path):
     path.write_text(json.dumps({"format": "something else"}))
     with pytest.raises(BedloadError, match="not a ladder record"):
         read_record(path)
+
+
+def test_every_cases_rung1_config_is_an_unresolved_config(tmp_path: Path):
+    """Each case's Table I config with its kind switched (decision 55) loads as a rung-1
+    config, the resolved scene's sections included, with the column of L_y · cells_per_d cells."""
+    from bedload.ladder.cases import CASES
+
+    for case in CASES.values():
+        config = rung1_config(case, tmp_path)
+        assert config["scene"]["kind"] == "bedload_unresolved", case.name
+        cells = config["geometry"]["box"][1] * config["grid"]["cells_per_d"]
+        assert config.derived["cells_y"] == round(cells), case.name
 
 
 def test_cli_refuses_report_with_a_case(capsys):

@@ -5,9 +5,10 @@ released the same way) in an x–z-averaged 1-D fluid column coupled by the pape
 Richardson–Zaki drag (App. C; ``bedload.unresolved``, docs/unresolved.md). A
 ``bedload_couette`` config runs unchanged with its kind switched: the same ``[run]``,
 ``[physics]``/``[dimensional]``, ``[geometry]``, ``[particles]``, ``[grid]`` (the column's cell
-height Δy = d/cells_per_d), ``[dem]`` and ``[init]`` keys; ``[ibm]`` is accepted and unused
-(no immersed boundary at this rung); ``[unresolved]`` holds this rung's own keys. Run files
-have the resolved layout, so ``bedload upscale`` reads them. Units: d, 1/Γ̇, ρ_f.
+height Δy = d/cells_per_d), ``[dem]`` and ``[init]`` keys; ``[fluid]`` and ``[ibm]`` are
+accepted and unused (no 3-D fluid solver, no immersed boundary at this rung); ``[unresolved]``
+holds this rung's own keys. Run files have the resolved layout, so ``bedload upscale`` reads
+them. Units: d, 1/Γ̇, ρ_f.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointin
 from bedload.scenes.bedload_couette import (
     DEM,
     DIMENSIONAL,
+    FLUID,
     GEOMETRY,
     GRID,
     IBM,
@@ -59,8 +61,8 @@ UNRESOLVED = Section(
     doc="The unresolved rung's drag law and projection (docs/unresolved.md).",
 )
 
-SECTIONS = (RUN_SECTION, PHYSICS, DIMENSIONAL, GEOMETRY, PARTICLES, GRID, DEM, IBM, INIT,
-            UNRESOLVED)
+SECTIONS = (RUN_SECTION, PHYSICS, DIMENSIONAL, GEOMETRY, PARTICLES, GRID, FLUID, DEM, IBM,
+            INIT, UNRESOLVED)
 
 _RESOLVED_ONLY = ("dx", "cells_x", "cells_y", "cells_z", "cells", "transition_width", "dt",
                   "viscous_number", "implicit_directions")
