@@ -62,7 +62,9 @@ def test_page_shows_each_record_beside_the_paper(tmp_path):
     summary = {"case": CASE.name, "config": CASE.config, "window": [550.0, 700.0],
                "protocol_window": [550.0, 1300.0], "t_end": 1300.0, "t_reached": 700.0,
                "sittings": [{"started": "2026-12-20 17:38:00", "initialisation_included": True,
-                             "t_from": 0.0, "t_to": 700.0, "wall_s": 7000.0}],
+                             "t_from": 0.0, "t_to": 700.0, "wall_s": 7000.0},
+                            {"started": "2026-12-21 08:00:00", "initialisation_included": False,
+                             "t_from": 700.0, "t_to": 800.0, "wall_s": 2000.0}],
                "config_changes": [{"key": "run.dt_max", "old": 1.0, "new": 0.00125, "time": 650.0}],
                "measured": measured,
                "paper_values": [{"quantity": "beta", "value": 1.71, "source": "paper"},
@@ -75,6 +77,8 @@ def test_page_shows_each_record_beside_the_paper(tmp_path):
     assert "| phi_m | n/a |" in page
     assert "| 2026-12-20 17:38:00 | yes | 0 | 700 | 116.7 | 10 |" in page
     assert "| 650 | run.dt_max | 1 | 0.00125 |" in page
+    # the protocol's cost from the sittings without the initialisation: 20 s per 1/Γ̇
+    assert "20 s of wall time per 1/Γ̇, the paper's 1300/Γ̇ at this resolution would take 7.22 h" in page
 
 
 def test_a_reading_is_shown_only_for_a_value_outside_its_band(tmp_path, monkeypatch):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import statistics
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +51,25 @@ def _sittings_table(sittings: list[dict[str, Any]]) -> str:
                            "wall (min)", "wall s per 1/Γ̇ (initialisation included)"], rows)
 
 
+PAPER_PROTOCOL_END = 1300.0
+"""The paper's run length in 1/Γ̇ (Sec. II C): what a segment's measured rate is scaled to."""
+
+
+def _protocol_cost(sittings: list[dict[str, Any]]) -> str | None:
+    """What the paper's whole protocol would cost at the median wall rate of the sittings that
+    ran without the initialisation (None when there are none)."""
+    rates = [s["wall_s"] / (s["t_to"] - s["t_from"]) for s in sittings
+             if not s["initialisation_included"] and s["t_to"] > s["t_from"]]
+    if not rates:
+        return None
+    median = statistics.median(rates)
+    return (f"At the sittings' median rate, {median:.3g} s of wall time per 1/Γ̇, the paper's "
+            f"{PAPER_PROTOCOL_END:g}/Γ̇ at this resolution would take "
+            f"{median * PAPER_PROTOCOL_END / 3600:.3g} h beside the fixed-bed start "
+            "(`bedload info CONFIG` estimates it before a run from the shipped benchmark; "
+            "docs/performance.md says what the step costs and what brings it down).")
+
+
 def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
                   docs: Path) -> list[str]:
     case = CASES[name]
@@ -71,6 +91,9 @@ def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
                   "from its last checkpoint, and the page is rebuilt at the end.", ""]
     if summary.get("sittings"):
         lines += ["Cost of the run, per sitting:", "", _sittings_table(summary["sittings"]), ""]
+        cost = _protocol_cost(summary["sittings"])
+        if cost is not None:
+            lines += [cost, ""]
     if summary.get("config_changes"):
         lines += ["Config changes made on resume (recorded in the run file):", "",
                   markdown_table(["from t (1/Γ̇)", "key", "was", "became"],
