@@ -14,7 +14,6 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from bedload.errors import BedloadError, ConfigError
@@ -125,6 +124,9 @@ def wall_duration(text: str) -> float:
 def cmd_run(args: argparse.Namespace) -> int:
     from bedload import build_simulation, load_config
     from bedload.config import check_machine
+    from bedload.resume import resume_changes
+    from bedload.scenes import get_kind
+    from bedload.scenes.refine import start_from
 
     config = load_config(args.config)
     if args.output:
@@ -139,9 +141,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     _check_outputs(config, args)
     simulation.wall_limit_s = args.wall_limit
     if args.start_from:
-        from bedload.scenes import get_kind
-
-        get_kind(config.kind).start_from(simulation, args.start_from)
+        start_from(simulation, get_kind(config.kind), args.start_from)
         return 0
     simulation.config_changes = (resume_changes(config, args.config, args.resume,
                                                 args.allow_config_change) if args.resume else [])
@@ -152,48 +152,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _check_outputs(config: Any, args: argparse.Namespace) -> None:
     """A fresh run neither writes into a folder nor replaces a run file or checkpoint without
     ``--overwrite``; a resume appends to its own run file."""
-    from bedload.io.paths import output_path
-    from bedload.scenes._common import checkpointing
+    from bedload.io.paths import checkpointing, output_path
 
     fresh = args.resume is None
     output_path(config["run"]["output"], "run file", args.overwrite or not fresh)
     checkpoint = checkpointing(config).get("checkpoint_path")
     if checkpoint is not None:
         output_path(checkpoint, "checkpoint", args.overwrite or not fresh)
-
-
-ALLOW_CHANGE_HINT = ("give --allow-config-change to resume anyway; the change is recorded in the "
-                     "run file")
-
-
-def resume_changes(config: Any, config_name: str, checkpoint: str | Path,
-                   allow_change: bool = False, hint: str = ALLOW_CHANGE_HINT) -> list[dict[str, Any]]:
-    """Refuse a checkpoint of another scene kind, and one whose config differs from ``config``
-    (read from ``config_name``) in a key that changes the physics unless ``allow_change``
-    (``--allow-config-change``; ``hint`` ends the refusal); the changes allowed, as
-    ``{"key", "old", "new", "time"}`` records for the run file."""
-    import json
-
-    from bedload.config import config_values, default_values, physical_changes
-    from bedload.errors import RunFileError
-    from bedload.io.checkpoint import checkpoint_attributes
-
-    attrs = checkpoint_attributes(checkpoint)
-    kind = attrs.get("scene_kind")
-    if kind is not None and kind != config.kind:
-        raise RunFileError(f"{checkpoint}: checkpoint of a {kind!r} scene; {config_name} "
-                           f"describes a {config.kind!r} scene")
-    stored = attrs.get("config_values")
-    if stored is None:  # a checkpoint written without bedload.build_simulation
-        return []
-    changes = physical_changes(json.loads(stored), config_values(config), default_values(config.kind))
-    if changes and not allow_change:
-        key, old, new = changes[0]
-        more = f" (and {len(changes) - 1} more)" if len(changes) > 1 else ""
-        raise ConfigError(
-            f"{config_name}: {key} = {new!r} differs from the checkpoint's {old!r}{more}; "
-            f"resuming {checkpoint} would change the physics of the run ({hint})")
-    return [{"key": k, "old": o, "new": n, "time": attrs["time"]} for k, o, n in changes]
 
 
 def _in_file(path: str, message: str) -> str:

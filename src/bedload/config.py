@@ -19,48 +19,13 @@ from types import MappingProxyType
 from typing import Any
 
 from bedload.errors import ConfigError
+from bedload.machine import cell_count_problem, grid_size_problem
 from bedload.scenes import get_kind
 from bedload.schema import REQUIRED, Key, Section
 
 CLOCK_STEPS = 2**52
 """Most time steps a run may need: beyond 2**53 steps of Δt, t + Δt rounds back to t in float64
 and the run loop could never reach t_end."""
-
-MAX_CELLS = 2**60
-"""Most grid cells a config may ask for: one float64 field of more cells exceeds the 2**63
-bytes numpy can address."""
-
-BYTES_PER_CELL = 200
-"""Lower bound of the memory one grid cell takes in a run: the fluid model alone holds about
-300 bytes per cell on a 16³ grid (ghost layers included), before the IBM and the solvers."""
-
-
-def machine_memory() -> int | None:
-    """Physical memory of this machine in bytes (``None`` where the OS does not say)."""
-    import os
-
-    try:
-        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
-    except (AttributeError, ValueError, OSError):
-        return None
-
-
-def _cell_count_problem(cells: float) -> str | None:
-    if cells <= MAX_CELLS:
-        return None
-    shown = f"{float(cells):.3g}" if cells < 1e300 else "more than 1e300"
-    return f"{shown} grid cells; allowed: at most 2**60 (what numpy can address)"
-
-
-def grid_size_problem(cells: float) -> str | None:
-    """Why a grid of ``cells`` cells cannot be run on this machine, or ``None`` if it can be."""
-    if (problem := _cell_count_problem(cells)) is not None:
-        return problem
-    memory = machine_memory()
-    if memory is not None and cells * BYTES_PER_CELL > memory:
-        return (f"{cells:.3g} grid cells need at least {cells * BYTES_PER_CELL / 2**30:.3g} GiB "
-                f"({BYTES_PER_CELL} bytes per cell); this machine has {memory / 2**30:.3g} GiB")
-    return None
 
 
 def check_machine(config: Config) -> None:
@@ -260,7 +225,7 @@ def _derive_problem(kind: Any, config: Config) -> dict[str, float] | str:
             symbol = kind.derived_doc.get(name, name).partition(": ")[0]
             return f"derived number {name} ({symbol}) = {value!r} is not finite"
     cells = derived.get("cells")
-    if cells is not None and (problem := _cell_count_problem(cells)) is not None:
+    if cells is not None and (problem := cell_count_problem(cells)) is not None:
         return problem
     steps = derived.get("dem_steps")
     if steps is not None and steps > CLOCK_STEPS:

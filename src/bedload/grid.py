@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bedload.errors import ConfigError
+from bedload.machine import grid_size_problem
 
 AXES = "xyz"
 
@@ -67,8 +68,6 @@ class Grid:
     def __post_init__(self) -> None:
         if len(self.cells) != 3 or any(int(n) < 1 for n in self.cells):
             raise ConfigError(f"grid cells = {self.cells!r}: expected three positive integers")
-        from bedload.config import grid_size_problem
-
         # a scene that builds its grid from keys without a derived cell count meets it here,
         # before any array is allocated
         problem = grid_size_problem(math.prod(int(n) for n in self.cells))

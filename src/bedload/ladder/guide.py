@@ -72,11 +72,12 @@ def _experiment_points(record: dict[str, Any]) -> list[dict[str, Any]]:
 
 def build_summary(records: list[dict[str, Any]], docs: Path) -> dict[str, Any]:
     """The summary of the case ``records`` and of the experiments' record under ``docs``."""
-    from bedload.ladder.experiments import read_record, record_path
+    from bedload.ladder.experiments import read_record as read_experiments_record
+    from bedload.ladder.experiments import record_path
 
     points = [_case_point(r, docs) for r in records]
     if record_path(docs).exists():
-        points += _experiment_points(read_record(record_path(docs)))
+        points += _experiment_points(read_experiments_record(record_path(docs)))
     return {"format": SUMMARY_FORMAT,
             "source": "bedload ladder --report, from docs/ladder/<case>.json and "
                       "docs/ladder/experiments/experiments.json (docs/ladder.md)",

@@ -311,13 +311,14 @@ EXPERIMENTS_MAPPING = (
 def experiments_section(docs: Path) -> list[str]:
     """docs/ladder.md's section on the experiments, from ``docs/ladder/experiments/`` (nothing
     but a pointer to the command when that record is not there yet)."""
-    from bedload.ladder.experiments import read_record, record_path
+    from bedload.ladder.experiments import read_record as read_experiments_record
+    from bedload.ladder.experiments import record_path
 
     lines = ["", "## Against experiments: laminar bedload in channel flows", ""]
     path = record_path(docs)
     if not path.exists():
         return lines + ["No experiments record yet (`bedload ladder --experiments`)."]
-    record = read_record(path)
+    record = read_experiments_record(path)
     lines += [f"Source: `docs/{path.relative_to(docs).as_posix()}` (`bedload ladder "
               "--experiments`). The laminar bedload experiments Fry et al. (2024) cite, against "
               "rung 0.", "",

@@ -106,6 +106,7 @@ def run_case(config: Any, paths: Paths, start_from: Path | None = None,
     from bedload import build_simulation
     from bedload.io.checkpoint import load_checkpoint
     from bedload.scenes import get_kind
+    from bedload.scenes.refine import start_from as start_from_checkpoint
 
     t_end = float(config["run"]["t_end"])
     reached = simulated_end(paths.run) if paths.run.exists() else -math.inf
@@ -140,7 +141,7 @@ def run_case(config: Any, paths: Paths, start_from: Path | None = None,
         LOGGER.info(f"starting {paths.run} from {start_from} at t = {t_from:g}")
     try:
         if resume is None and start_from is not None:
-            get_kind(config.kind).start_from(simulation, start_from)
+            start_from_checkpoint(simulation, get_kind(config.kind), start_from)
         else:
             simulation.run(resume=resume)
     finally:
@@ -152,8 +153,8 @@ def run_case(config: Any, paths: Paths, start_from: Path | None = None,
 def source_checkpoint(case: ReproductionCase, quick: bool, runs: Path) -> Path | None:
     """The kept checkpoint a segment starts from (running the source's quick form first in a
     quick chain); None for a case that initialises itself."""
+    from bedload.io.paths import kept_checkpoint_path
     from bedload.reproduction.cases import CASES
-    from bedload.scenes._common import kept_checkpoint_path
 
     if case.start_from is None:
         return None

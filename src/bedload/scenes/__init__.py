@@ -22,10 +22,11 @@ import importlib
 import pkgutil
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from bedload.errors import ConfigError, NotAvailableError
+from bedload.io.paths import kept_checkpoint_path
+from bedload.thread_tuning import default_tuner
 
 if TYPE_CHECKING:
     from bedload.config import Config, Section
@@ -64,26 +65,11 @@ class SceneKind:
         simulation = self.build(config)
         run = config["run"] if "run" in config.sections else {}
         if "threads" in run:
-            from bedload.thread_tuning import default_tuner
-
             simulation.thread_tuner = default_tuner(int(run["threads"]))
         if run.get("keep_checkpoints"):
-            from bedload.scenes._common import kept_checkpoint_path
-
             simulation.keep_checkpoints(list(run["keep_checkpoints"]),
                                         lambda t: kept_checkpoint_path(config, t))
         return simulation
-
-    def start_from(self, simulation: Simulation, checkpoint: str | Path) -> None:
-        """Run ``simulation`` from another run's ``checkpoint`` (``carry_state``)."""
-        from bedload.io.checkpoint import load_checkpoint
-
-        if self.carry_state is None:
-            raise ConfigError(f"scene kind {self.name!r} cannot start from another run's "
-                              "checkpoint (--start-from)")
-        state = load_checkpoint(checkpoint)["model"]
-        carry = self.carry_state
-        simulation.run(start_from=lambda sim: carry(sim.model, state))
 
 
 _KINDS: dict[str, SceneKind] = {}

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:
-    from bedload.config import Config
+    pass
 
 FORCING_KEYS = (
     Key("forcing", str, "subloops", "", "IBM forcing: 'subloops' (eq. 3 rebuilt from zero "
@@ -52,24 +51,3 @@ def apply_thread_count(run: Mapping[str, Any]) -> int:
     threads = int(run["threads"]) or numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     return numba.get_num_threads()
-
-
-def checkpointing(config: Config) -> dict[str, Any]:
-    """``Simulation`` keyword arguments for ``[run] checkpoint_interval``: checkpoints next to the
-    output, ``<output without .h5>.chk.h5`` (every scene kind)."""
-    run = config["run"]
-    if not run.get("checkpoint_interval"):  # 0 or a scene without checkpoints
-        return {}
-    return {"checkpoint_path": output_stem(config) + ".chk.h5",
-            "checkpoint_interval": run["checkpoint_interval"]}
-
-
-def output_stem(config: Config) -> str:
-    """``[run] output`` without ``.h5``: checkpoints and kept checkpoints are named from it."""
-    output = str(config["run"]["output"])
-    return output[:-3] if output.endswith(".h5") else output
-
-
-def kept_checkpoint_path(config: Config, time: float) -> Path:
-    """Where ``[run] keep_checkpoints`` keeps the checkpoint of ``time``: ``<output>.t<T>.chk.h5``."""
-    return Path(f"{output_stem(config)}.t{time:g}.chk.h5")

@@ -18,8 +18,9 @@ from bedload.fluid.stepper import SCHEMES, choose_scheme, viscous_dt_limit
 from bedload.grid import Grid
 from bedload.io.fields import cell_fields, field_layout
 from bedload.io.output import attach_run_output
+from bedload.io.paths import checkpointing
 from bedload.scenes import SceneKind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._common import RUN_SECTION, apply_thread_count
 from bedload.schema import Key, Section
 from bedload.simulation import Simulation
 

@@ -29,9 +29,10 @@ import numpy as np
 from bedload import scaling
 from bedload.errors import ConfigError
 from bedload.fluid.stepper import SCHEMES, cheapest_scheme, implicit_axes, viscous_dt_limit
+from bedload.io.paths import checkpointing
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import FORCING_KEYS, RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._common import FORCING_KEYS, RUN_SECTION, apply_thread_count
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:

@@ -15,8 +15,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from bedload.errors import ConfigError
+from bedload.io.paths import checkpointing
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._common import RUN_SECTION, apply_thread_count
 from bedload.scenes.bedload_couette import (
     DEM,
     DIMENSIONAL,

@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING
 from bedload.dem import setups
 from bedload.dem.model import DemModel
 from bedload.io.output import attach_run_output
+from bedload.io.paths import checkpointing
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._common import RUN_SECTION, apply_thread_count
 from bedload.scenes._dem import CONTACT_DERIVED_DOC, CONTACT_SECTION, contact_derived, contact_law
 from bedload.schema import Key, Section
 from bedload.simulation import Simulation

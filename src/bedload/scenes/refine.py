@@ -12,11 +12,28 @@ first steps, the transient that ``stability_refined_bed`` maps.
 
 from __future__ import annotations
 
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from bedload.errors import ConfigError
+from bedload.io.checkpoint import load_checkpoint
+
+if TYPE_CHECKING:
+    from bedload.scenes import SceneKind
+    from bedload.simulation import Simulation
+
+
+def start_from(simulation: Simulation, kind: SceneKind, checkpoint: str | Path) -> None:
+    """Run ``simulation``, of scene kind ``kind``, from another run's ``checkpoint`` through the
+    kind's ``carry_state`` (``bedload run --start-from``)."""
+    if kind.carry_state is None:
+        raise ConfigError(f"scene kind {kind.name!r} cannot start from another run's "
+                          "checkpoint (--start-from)")
+    state = load_checkpoint(checkpoint)["model"]
+    carry = kind.carry_state
+    simulation.run(start_from=lambda sim: carry(sim.model, state))
 
 
 def node_coordinates(dx: float, shape: tuple[int, ...], component: int, axis: int) -> np.ndarray:

@@ -168,8 +168,8 @@ def run_case_task(spec: CaseSpec, topic: str = EVENT_TOPIC) -> dict[str, Any]:
 
 
 def _run_case(spec: CaseSpec, reporter: Reporter) -> dict[str, Any]:
-    from bedload.cli import resume_changes
     from bedload.reproduction.pipeline import fit, run_case, simulated_end, upscale_all
+    from bedload.resume import resume_changes
 
     config = spec.config(reporter.case_threads())
     digest = config_digest(config)

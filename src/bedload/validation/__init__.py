@@ -26,6 +26,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from bedload.errors import BedloadError
+
 RecordKind = Literal["relative", "absolute", "bound", "range", "order"]
 
 
@@ -161,10 +163,9 @@ def all_cases() -> dict[str, ValidationCase]:
     """Every registered case by name (imports ``bedload.validation.cases.*`` on first call)."""
     global _LOADED
     if not _LOADED:
-        from bedload.validation import cases
-
-        for info in pkgutil.iter_modules(cases.__path__):
-            importlib.import_module(f"{cases.__name__}.{info.name}")
+        package = importlib.import_module(f"{__name__}.cases")
+        for info in pkgutil.iter_modules(package.__path__):
+            importlib.import_module(f"{package.__name__}.{info.name}")
         _LOADED = True
     return dict(sorted(_CASES.items()))
 
@@ -176,8 +177,6 @@ def records_dir() -> Path:
 
 def run_case(name: str, quick: bool) -> list[Record]:
     """Run one case; the records carry the form (quick/full) and the case's wall time."""
-    from bedload.errors import BedloadError
-
     cases = all_cases()
     if name not in cases:
         raise BedloadError(f"unknown validation case {name!r}; `bedload validate --list` lists them")
