@@ -14,8 +14,8 @@ Python API (the CLI uses the same calls)::
 
 from __future__ import annotations
 
+import json
 import os
-from importlib import metadata as _metadata
 from typing import TYPE_CHECKING, Any
 
 # OpenMP threads that spin between parallel regions lose most of their time when another
@@ -25,26 +25,18 @@ from typing import TYPE_CHECKING, Any
 # a value the user set is kept.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from bedload.config import Config, load_config  # noqa: E402
+from bedload.config import Config, config_values, load_config  # noqa: E402
+from bedload.scenes import get_kind  # noqa: E402
+from bedload.version import __version__  # noqa: E402
 
 if TYPE_CHECKING:
     from bedload.simulation import Simulation
-
-try:
-    __version__ = _metadata.version("bedload")
-except _metadata.PackageNotFoundError:  # running from a source tree that was never installed
-    __version__ = "0+unknown"
 
 __all__ = ["Config", "__version__", "build_simulation", "load_config", "open_run", "upscale"]
 
 
 def build_simulation(config: Config) -> Simulation:
     """The ``Simulation`` that ``bedload run`` would execute for ``config``."""
-    import json
-
-    from bedload.config import config_values
-    from bedload.scenes import get_kind
-
     simulation = get_kind(config.kind).build_simulation(config)
     # what a resume checks against (`bedload run --resume`, docs/hdf5.md)
     simulation.checkpoint_metadata.update(

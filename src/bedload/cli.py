@@ -16,8 +16,13 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from bedload import build_simulation, load_config
+from bedload.config import check_machine
 from bedload.errors import BedloadError, ConfigError
+from bedload.io.paths import checkpointing, output_path
 from bedload.progress import configure_cli_logging
+from bedload.scenes import get_kind
+from bedload.version import __version__
 
 # command -> (module providing add_arguments/main, one-line help)
 STAGE_COMMANDS = {
@@ -49,8 +54,6 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
         description="Particle-resolved simulation of bedload transport (IBM-DEM) and its "
         "upscaling to continuum rheology (Fry et al., Phys. Rev. Fluids 9, 024304, 2024).",
     )
-    from bedload import __version__
-
     parser.add_argument("--version", action="version", version=f"bedload {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
@@ -122,10 +125,7 @@ def wall_duration(text: str) -> float:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from bedload import build_simulation, load_config
-    from bedload.config import check_machine
     from bedload.resume import resume_changes
-    from bedload.scenes import get_kind
     from bedload.scenes.refine import start_from
 
     config = load_config(args.config)
@@ -152,8 +152,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _check_outputs(config: Any, args: argparse.Namespace) -> None:
     """A fresh run neither writes into a folder nor replaces a run file or checkpoint without
     ``--overwrite``; a resume appends to its own run file."""
-    from bedload.io.paths import checkpointing, output_path
-
     fresh = args.resume is None
     output_path(config["run"]["output"], "run file", args.overwrite or not fresh)
     checkpoint = checkpointing(config).get("checkpoint_path")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from bedload.config import SCENE_SECTION
 from bedload.reporting import GENERATED, cell, markdown_table
+from bedload.scenes import all_kinds
 from bedload.schema import REQUIRED, Key, Section
 
 
@@ -42,8 +43,6 @@ def section_doc(section: Section) -> str:
 
 def config_doc() -> str:
     """The whole reference: the [scene] section, then every kind's sections and derived numbers."""
-    from bedload.scenes import all_kinds
-
     parts = [
         "# Configuration reference",
         GENERATED.format(command="python scripts/gen_config_doc.py")

@@ -14,8 +14,15 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from bedload.bench import results_dir
 from bedload.config import Config, load_config
 from bedload.errors import BedloadError
+from bedload.io.hdf5 import SIGNATURE
+from bedload.io.runfile import open_run
+from bedload.ladder import guide
+from bedload.scenes import all_kinds, get_kind
+from bedload.scenes.bedload_couette import dimensionless
+from bedload.scenes.continuum_1d import rung0_line
 
 
 def main(args: argparse.Namespace) -> int:
@@ -41,15 +48,11 @@ HDF5_SUFFIXES = (".h5", ".hdf5")
 
 
 def _is_hdf5(path: Path) -> bool:
-    from bedload.io.hdf5 import SIGNATURE
-
     with path.open("rb") as f:
         return f.read(len(SIGNATURE)) == SIGNATURE
 
 
 def kinds_text() -> str:
-    from bedload.scenes import all_kinds
-
     kinds = all_kinds()
     width = max((len(n) for n in kinds), default=0)
     return "\n".join(f"{name:<{width}}  {kind.doc}" for name, kind in kinds.items())
@@ -76,8 +79,6 @@ def _value(value: Any) -> str:
 def config_text(config: Config, results: Path | None = None, summary: Path | None = None) -> str:
     """The report ``bedload info CONFIG`` prints (``results``: the benchmark folder, ``summary``:
     the ladder's summary; the shipped ones unless given)."""
-    from bedload.scenes import get_kind
-
     kind = get_kind(config.kind)
     lines = [f"scene kind: {kind.name} - {kind.doc}"]
     if config.path:
@@ -97,8 +98,6 @@ def config_text(config: Config, results: Path | None = None, summary: Path | Non
     lines.extend(f"  {s:<{width}} = {v:<{vwidth}}  {d}" for s, v, d in rows)
     lines.append(wall_time_text(config, results))
     if kind.name == "bedload_couette":
-        from bedload.scenes.continuum_1d import rung0_line
-
         lines.append(rung0_line(config))
     if kind.name in LADDER_KINDS:
         lines.append(ladder_text(config, summary))
@@ -113,9 +112,6 @@ def ladder_text(config: Config, summary: Path | None = None) -> str:
     """What the ladder measured nearest to the config's (Re_p, θ, r): each rung's error and cost
     at the nearest case with a reference (resolved run or experiment), how near it is, and, if a
     case without a reference is nearer, what the rungs cost there (``bedload.ladder.guide``)."""
-    from bedload.ladder import guide
-    from bedload.scenes.bedload_couette import dimensionless
-
     data = guide.load_summary(summary or guide.SUMMARY_FILE)
     if data is None:
         return ("fidelity ladder: no summary shipped (`bedload ladder --report` writes "
@@ -149,8 +145,6 @@ SYMBOLS = {"Re_p": "Re_p", "theta": "θ", "density_ratio": "r"}
 
 
 def _where(point: dict[str, Any], here: dict[str, float]) -> str:
-    from bedload.ladder import guide
-
     differ = {n: f for n, f in guide.factors(point, here).items() if abs(f - 1.0) > 1e-9}
     how = ("the same Re_p, θ and r" if not differ else "here " + " and ".join(
         f"{SYMBOLS[n]} is {f:.3g} times" for n, f in differ.items()) + " the case's")
@@ -192,8 +186,6 @@ def _percent(fraction: float) -> str:
 
 def load_benchmarks(directory: Path | None = None) -> dict[str, Any]:
     """Scene name -> content of ``src/bedload/data/benchmarks/<scene>.json`` (unreadable files skipped)."""
-    from bedload.bench import results_dir
-
     directory = directory or results_dir()
     out: dict[str, Any] = {}
     for path in sorted(directory.glob("*.json")):
@@ -206,8 +198,6 @@ def load_benchmarks(directory: Path | None = None) -> dict[str, Any]:
 
 def wall_time_text(config: Config, results: Path | None = None) -> str:
     """One line: the kind's wall-time estimate, or why there is none."""
-    from bedload.scenes import get_kind
-
     kind = get_kind(config.kind)
     if kind.estimate_wall_s is None:
         return "wall time: no estimate for this scene kind"
@@ -233,8 +223,6 @@ def _duration(seconds: float) -> str:
 
 def run_file_text(path: Path) -> str:
     """The summary ``bedload info RUN.h5`` prints."""
-    from bedload.io.runfile import open_run
-
     with open_run(path) as run:
         attrs = run.attrs
         lines = [

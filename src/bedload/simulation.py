@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from bedload.errors import BedloadError, RunFileError, SimulationBlowup
+from bedload.io.checkpoint import load_checkpoint, save_checkpoint
 from bedload.progress import Progress
 from bedload.thread_tuning import ThreadTuner
 
@@ -355,8 +356,6 @@ class Simulation:
         }
 
     def write_checkpoint(self, path: str | Path | None = None) -> Path:
-        from bedload.io.checkpoint import save_checkpoint
-
         target = Path(path) if path is not None else self.checkpoint_path
         if target is None:
             raise BedloadError("no checkpoint path configured")
@@ -369,8 +368,6 @@ class Simulation:
         return target
 
     def restore(self, path: str | Path) -> None:
-        from bedload.io.checkpoint import load_checkpoint
-
         state = load_checkpoint(path)
         try:
             self.model.load_state(state["model"])

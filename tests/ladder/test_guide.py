@@ -19,7 +19,7 @@ from bedload.scenes.bedload_couette import tiny_case
 def test_the_shipped_summary_is_what_the_committed_records_give():
     """`bedload ladder --report` regenerates it with the page; a record changed without it fails
     here."""
-    from bedload.ladder.pipeline import read_record
+    from bedload.ladder.records import read_record
     from bedload.ladder.report import record_paths
 
     docs = ROOT / "docs"

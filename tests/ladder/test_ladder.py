@@ -14,13 +14,8 @@ import pytest
 from bedload.cli import main
 from bedload.errors import BedloadError
 from bedload.ladder import metrics
-from bedload.ladder.pipeline import (
-    RECORD_FORMAT,
-    read_record,
-    rung_errors,
-    sittings_wall,
-    write_record,
-)
+from bedload.ladder.pipeline import rung_errors, sittings_wall, write_record
+from bedload.ladder.records import RECORD_FORMAT, read_record
 
 
 def test_profile_error_on_a_hand_made_profile():

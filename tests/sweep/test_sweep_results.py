@@ -242,7 +242,7 @@ def test_report_and_plot_commands(record, sweep_folder, tmp_path, monkeypatch, c
     families here, for time; every family it names is registered)."""
     pytest.importorskip("matplotlib")
     import bedload.plots.sweep as sweep_plots
-    import bedload.reproduction.cases as cases
+    import bedload.sweep.command as sweep_command
     from bedload.plots import all_families
 
     assert {f for f, _ in sweep_plots.SWEEP_FIGURES} <= set(all_families())
@@ -251,7 +251,7 @@ def test_report_and_plot_commands(record, sweep_folder, tmp_path, monkeypatch, c
     (tmp_path / "docs" / "sweep" / "stale.png").write_bytes(b"")
     page = tmp_path / "docs" / "sweep.md"
     page.write_text(f"# Sweep\n\n{results.SECTION_BEGIN}\nold\n{results.SECTION_END}\n")
-    monkeypatch.setattr(cases, "repository_root", lambda: tmp_path)
+    monkeypatch.setattr(sweep_command, "repository_root", lambda: tmp_path)
     assert main(["sweep", "--report", "--runs", str(sweep_folder)]) == 0
     text = page.read_text()
     drawn = sorted(f.name for f in (tmp_path / "docs" / "sweep").glob("*.png"))

@@ -22,6 +22,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from bedload.errors import BedloadError
+
 BenchFunc = Callable[[bool], list[dict[str, Any]]]
 _SCENES: dict[str, BenchFunc] = {}
 _LOADED = False
@@ -106,8 +108,6 @@ def run_bench(
     directory: Path | None = None,
 ) -> dict[str, Any]:
     """Run benchmark scenes, write one result file per scene and optionally a combined file."""
-    from bedload.errors import BedloadError
-
     scenes = all_scenes()
     names = names or list(scenes)
     for n in names:

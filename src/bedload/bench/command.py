@@ -5,12 +5,11 @@ from __future__ import annotations
 import argparse
 
 from bedload.bench import run_bench
+from bedload.bench.report import write_report
 
 
 def main(args: argparse.Namespace) -> int:
     if args.report and not args.scenes:
-        from bedload.bench.report import write_report
-
         print(f"wrote {write_report()}")
         return 0
     result = run_bench(args.scenes or None, json_path=args.json, quick=args.quick)
@@ -21,7 +20,5 @@ def main(args: argparse.Namespace) -> int:
         label = entry.get("label", "")
         print(f"{entry['scene']} {label} (threads {entry.get('threads', '?')}): {numbers}")
     if args.report:
-        from bedload.bench.report import write_report
-
         write_report()
     return 0

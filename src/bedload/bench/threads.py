@@ -22,6 +22,8 @@ import time
 from typing import Any
 
 from bedload.bench import bench_scene
+from bedload.bench.coupled import reference_model
+from bedload.coupling import BEDLOAD_SCHEME
 
 STEPS = 15
 ROUNDS = 3
@@ -37,9 +39,6 @@ COMPETITOR = "while True: pass"
 def _child(threads: int, steps: int) -> dict[str, Any]:
     """Runs in the fresh process: the median step of the reduced box, in ms."""
     import numba
-
-    from bedload.bench.coupled import reference_model
-    from bedload.coupling import BEDLOAD_SCHEME
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     model = reference_model(5, params=BEDLOAD_SCHEME)

@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 
 from bedload.bench import bench_scene, median_time
+from bedload.upscaling import upscale, write_profiles
+from bedload.upscaling.synthetic import sheared_bed
 
 TARGET_S = 30.0
 CELLS = 40 * 200 * 40
@@ -24,9 +26,6 @@ CELLS = 40 * 200 * 40
 
 @bench_scene("upscale")
 def run(quick: bool) -> list[dict[str, Any]]:
-    from bedload.upscaling import upscale, write_profiles
-    from bedload.upscaling.synthetic import sheared_bed
-
     snapshots = 20 if quick else 150
     repeats = 1 if quick else 3
     out = []

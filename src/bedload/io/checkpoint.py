@@ -27,6 +27,7 @@ import numpy as np
 
 from bedload.errors import RunFileError
 from bedload.io.hdf5 import describe, open_hdf5
+from bedload.io.provenance import provenance
 
 FORMAT = "bedload-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -36,8 +37,6 @@ _INT64 = np.iinfo(np.int64)
 def save_checkpoint(path: str | Path, state: Mapping[str, Any],
                     metadata: Mapping[str, Any] | None = None) -> Path:
     """Write ``state`` (nested dict) atomically to ``path``; ``metadata`` adds root attributes."""
-    from bedload.io.provenance import provenance
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")

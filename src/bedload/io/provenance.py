@@ -8,6 +8,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from bedload.version import __version__
+
 _SOURCE = Path(__file__).resolve().parents[3]
 
 
@@ -40,8 +42,6 @@ def provenance() -> dict[str, Any]:
     import numba
     import numpy
     import scipy
-
-    from bedload import __version__
 
     return {
         "package_version": __version__,

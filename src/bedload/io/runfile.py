@@ -35,6 +35,7 @@ import numpy as np
 
 from bedload.errors import RunFileError
 from bedload.io.hdf5 import describe, open_hdf5
+from bedload.io.provenance import provenance
 
 FORMAT = "bedload-run"
 SCHEMA_VERSION = 1
@@ -97,8 +98,6 @@ class RunWriter:
         series: Iterable[str] = (),
     ) -> RunWriter:
         """Create a run file with its whole layout (overwrites ``path``)."""
-        from bedload.io.provenance import provenance
-
         path = Path(path)
         layout = {
             "static": sorted(static or {}),

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from bedload.reproduction.cases import repository_root
+from bedload.sweep.tasks import averaging_window
 
 PAPER_T_END = 1300.0
 """The paper's run length, in 1/Γ̇ (Sec. II C)."""
@@ -78,8 +79,6 @@ class LadderCase:
 
     def rung1_window(self) -> tuple[float, float]:
         """The averaging window of rung 1 (decision 38)."""
-        from bedload.sweep.tasks import averaging_window
-
         return averaging_window(self.rung1_t_end)
 
 

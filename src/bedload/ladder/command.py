@@ -6,13 +6,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bedload.cli import wall_duration
 from bedload.errors import BedloadError
+from bedload.ladder import experiments
+from bedload.ladder.cases import CASES
+from bedload.ladder.guide import SUMMARY_FILE
+from bedload.ladder.pipeline import build_record, run_rung1, write_record
+from bedload.ladder.report import write_report
+from bedload.reproduction.cases import repository_root
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from bedload.cli import wall_duration
-    from bedload.ladder.cases import CASES
-
     parser.description = (
         "Measure the fidelity ladder of a case: rung 0 (continuum), rung 1 (unresolved "
         "Euler-Lagrange, run with --run) and the resolved runs of `bedload reproduce`, each "
@@ -41,13 +45,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from bedload.ladder import experiments
-    from bedload.ladder.cases import CASES
-    from bedload.ladder.guide import SUMMARY_FILE
-    from bedload.ladder.pipeline import build_record, run_rung1, write_record
-    from bedload.ladder.report import write_report
-    from bedload.reproduction.cases import repository_root
-
     docs = repository_root() / "docs"
     if args.report or args.experiments:
         if args.cases or args.run or (args.report and args.experiments):

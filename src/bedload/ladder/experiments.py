@@ -31,10 +31,12 @@ from typing import Any
 
 import numpy as np
 
+from bedload.continuum import Cell, MixtureLaws, bed_fluxes
 from bedload.data import REFERENCE_DIR
 from bedload.errors import BedloadError
-from bedload.ladder.pipeline import RUNG0_REPEATS
-from bedload.ladder.pipeline import read_record as read_ladder_record
+from bedload.ladder.records import RUNG0_REPEATS
+from bedload.ladder.records import read_record as read_ladder_record
+from bedload.rheology import laws
 
 DATA_FILE = REFERENCE_DIR / "aussillous_2013_steady_cases.csv"
 
@@ -104,9 +106,6 @@ def rung0_velocity_flux(theta: float, ga: float, density_ratio: float, repeats: 
     """Rung 0 under the bed shear stress of Shields number ``theta`` (module docstring): Re_p, β,
     q_v/ν (= ∫ u dy over φ ≥ ``phi_edge``, in units of ν), q/ν and the median wall time of
     ``repeats`` solves."""
-    from bedload.continuum import Cell, MixtureLaws, bed_fluxes
-    from bedload.rheology import laws
-
     re_p = theta * ga**2
     eta_f = 1.0 / re_p
     weight = 1.0 / (theta * re_p)      # (ρ_p − ρ_f) g in units ρ_f Γ̇² / d

@@ -16,6 +16,12 @@ import math
 from pathlib import Path
 from typing import Any
 
+from bedload.config import load_config
+from bedload.ladder.experiments import read_record as read_experiments_record
+from bedload.ladder.experiments import record_path
+from bedload.ladder.records import read_record
+from bedload.scenes.bedload_couette import dimensionless
+
 SUMMARY_FILE = Path(__file__).resolve().parents[1] / "data" / "ladder" / "summary.json"
 """``bedload/data/ladder/summary.json``: shipped with the package, like the benchmark results."""
 
@@ -26,9 +32,6 @@ NEAR = {"Re_p": 2.0, "theta": 1.25, "density_ratio": 1.1}
 
 
 def _case_point(record: dict[str, Any], docs: Path) -> dict[str, Any]:
-    from bedload.config import load_config
-    from bedload.scenes.bedload_couette import dimensionless
-
     config = load_config(docs.parent / record["config"])
     numbers, _ = dimensionless(config)
     rungs = {e["key"]: e for e in record["rungs"]}
@@ -72,9 +75,6 @@ def _experiment_points(record: dict[str, Any]) -> list[dict[str, Any]]:
 
 def build_summary(records: list[dict[str, Any]], docs: Path) -> dict[str, Any]:
     """The summary of the case ``records`` and of the experiments' record under ``docs``."""
-    from bedload.ladder.experiments import read_record as read_experiments_record
-    from bedload.ladder.experiments import record_path
-
     points = [_case_point(r, docs) for r in records]
     if record_path(docs).exists():
         points += _experiment_points(read_experiments_record(record_path(docs)))
@@ -92,8 +92,6 @@ def write_summary(summary: dict[str, Any], path: Path = SUMMARY_FILE) -> Path:
 
 def load_summary(path: Path = SUMMARY_FILE) -> dict[str, Any] | None:
     """The shipped summary, None where there is none; ``BedloadError`` if it is not one."""
-    from bedload.ladder.pipeline import read_record
-
     return read_record(path, SUMMARY_FORMAT) if path.exists() else None
 
 

@@ -32,11 +32,26 @@ from typing import Any
 
 import numpy as np
 
+from bedload.config import load_config
+from bedload.continuum import solve
 from bedload.errors import BedloadError
+from bedload.io.runfile import open_run
 from bedload.ladder import metrics
 from bedload.ladder.cases import PAPER_SAMPLES, RUNG1_KIND, LadderCase
-from bedload.reproduction.pipeline import Paths, json_default, run_case
+from bedload.ladder.records import RECORD_FORMAT, RUNG0_REPEATS
+from bedload.reproduction.cases import CASES
+from bedload.reproduction.pipeline import (
+    Paths,
+    flux_plateau,
+    json_default,
+    run_case,
+    simulated_end,
+    upscale_all,
+)
 from bedload.rheology import laws
+from bedload.scenes.continuum_1d import cell_and_laws
+from bedload.sweep.tasks import averaging_window
+from bedload.upscaling.profiles_file import open_profiles
 
 LOGGER = logging.getLogger(__name__)
 
@@ -48,11 +63,6 @@ FIT_NAMES = ("beta", "phi_c", "b", "mu1", "mu2", "sqrt_k0")
 
 PROFILE_NAMES = ("phi", "u_p", "u_f")
 """The profiles of the ladder: φ (eq. 13), ⟨u_px⟩^p (eq. 17), ⟨u_x⟩^f (eq. 16)."""
-
-RUNG0_REPEATS = 5
-"""Rung 0 is timed as the median of this many solves (each a fraction of a second)."""
-
-RECORD_FORMAT = "bedload-ladder-record"
 
 BETA_SCAN = (0.0, laws.PAPER["beta_gibilaro"], 4.0, 6.0)
 """β of the fluid-phase law (eq. 32) at which the diagnostics solve rung 0 again, beside eq. (51)'s:
@@ -71,7 +81,6 @@ quotes η_eq^f there)."""
 def rung1_config(case: LadderCase, runs: Path) -> Any:
     """The case's resolved config at rung 1: its scene kind switched (decision 55), its run
     length the case's, its output in ``runs``."""
-    from bedload.config import load_config
     paths = Paths(runs, case.rung1_name)
     config = load_config(case.config_path())
     changes: dict[str, dict[str, Any]] = {k: dict(v) for k, v in case.overrides.items()}
@@ -104,8 +113,6 @@ def sittings_wall(sittings: list[dict[str, Any]], until: float | None = None) ->
 def resolved_cost(name: str, summary: dict[str, Any], docs: Path) -> tuple[float, str]:
     """Wall time of the resolved run ``name`` and how it was had: its sittings, and for a
     segment started from another case's state, that case's sittings up to the start."""
-    from bedload.reproduction.cases import CASES
-
     own = sittings_wall(summary.get("sittings", []))
     case = CASES.get(name)
     if case is None or case.start_from is None:
@@ -130,8 +137,6 @@ def _read_summary(docs: Path, name: str) -> dict[str, Any] | None:
 
 
 def _profiles(path: Path, what: str) -> Any:
-    from bedload.upscaling.profiles_file import open_profiles
-
     if not path.exists():
         raise BedloadError(f"{path}: no profiles file of {what}")
     return open_profiles(path)
@@ -141,8 +146,6 @@ def snapshot_bed_height(run_path: Path, times: np.ndarray) -> dict[str, float] |
     """The flux barycentre Σ V_p y_p u_p / Σ V_p u_p of the mobile grains at each snapshot of
     ``times`` in the run file, as ``metrics.block_interval``: the bed height's 95 % interval
     (None when the run file is not here or lacks those snapshots)."""
-    from bedload.io.runfile import open_run
-
     if not run_path.exists():
         return None
     try:
@@ -227,8 +230,6 @@ def _bed_height(ds: Any, run_path: Path, times: np.ndarray) -> dict[str, Any]:
 
 def rung1_entry(case: LadderCase, runs: Path) -> tuple[dict[str, Any], Any | None]:
     """Rung 1's entry (without errors) and its profiles (None while its run is not done)."""
-    from bedload.reproduction.pipeline import Paths, flux_plateau, simulated_end, upscale_all
-
     paths = Paths(runs, case.rung1_name)
     window = case.rung1_window()
     entry: dict[str, Any] = {"key": "rung1", "rung": "1", "label": "rung 1, unresolved",
@@ -266,10 +267,6 @@ def rung1_entry(case: LadderCase, runs: Path) -> tuple[dict[str, Any], Any | Non
 def rung0_entries(case: LadderCase, fits: dict[str, Any] | None, fits_from: str | None,
                   y: np.ndarray) -> list[dict[str, Any]]:
     """Rung 0 with the paper's laws and, given the reference run's ``fits``, with those."""
-    from bedload.config import load_config
-    from bedload.continuum import solve
-    from bedload.scenes.continuum_1d import cell_and_laws
-
     cell, paper = cell_and_laws(load_config(case.config_path()))
     variants = [("rung0_paper", "rung 0, the paper's laws", paper,
                  "the paper's all-case values (Sec. IV B, eqs. 37, 38), β from eq. (51)")]
@@ -316,13 +313,6 @@ def diagnostic_entries(case: LadderCase, runs: Path) -> list[dict[str, Any]]:
     the shortened protocol's window, wall time, the closure of the fluid's x-balance in their
     h_g = d profiles), rung 0 at the β of ``BETA_SCAN``, and rung 1's
     footprint viscosity at φ = ``PROBE_PHI`` against eq. (32)'s."""
-    from bedload.config import load_config
-    from bedload.continuum import solve
-    from bedload.io.runfile import open_run
-    from bedload.reproduction.pipeline import Paths, flux_plateau, simulated_end, upscale_all
-    from bedload.scenes.continuum_1d import cell_and_laws
-    from bedload.sweep.tasks import averaging_window
-
     if not case.diagnostics:
         return []
     config = load_config(case.config_path())
@@ -429,8 +419,6 @@ def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Pa
         near_wall = grid_ds["near_wall"].values.astype(bool)
         v_s = _stokes_velocity(grid_ds.attrs)
     else:
-        from bedload.config import load_config
-
         config = load_config(case.config_path())
         box = config["geometry"]["box"]
         step = 1.0 / config["grid"]["cells_per_d"]
@@ -475,15 +463,3 @@ def write_record(record: dict[str, Any], docs: Path) -> Path:
     path = folder / f"{record['case']}.json"
     path.write_text(json.dumps(record, indent=1, default=json_default) + "\n")
     return path
-
-
-def read_record(path: Path, fmt: str = RECORD_FORMAT) -> dict[str, Any]:
-    """A ladder record (of format ``fmt``); ``BedloadError`` (one line) if it is not one."""
-    try:
-        record = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise BedloadError(f"{path}: not a readable ladder record ({exc})") from None
-    if not isinstance(record, dict) or record.get("format") != fmt:
-        raise BedloadError(f"{path}: not a ladder record (format {fmt!r} expected)")
-    return record
-

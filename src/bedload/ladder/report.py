@@ -12,7 +12,12 @@ from pathlib import Path
 from typing import Any
 
 from bedload.ladder.cases import CASES, PAPER_T_END
-from bedload.ladder.pipeline import read_record
+from bedload.ladder.experiments import read_record as read_experiments_record
+from bedload.ladder.experiments import record_path
+from bedload.ladder.guide import build_summary, write_summary
+from bedload.ladder.records import read_record
+from bedload.plots.ladder import draw_ladder, draw_ladder_profiles
+from bedload.plots.ladder_experiments import draw_ladder_experiments
 from bedload.reporting import GENERATED, markdown_table
 from bedload.reproduction.cases import repository_root
 
@@ -251,7 +256,6 @@ def write_report(docs: Path | None = None, summary_file: Path | None = None) -> 
     import matplotlib
 
     matplotlib.use("Agg")
-    from bedload.plots.ladder import draw_ladder, draw_ladder_profiles
 
     docs = docs or repository_root() / "docs"
     paths = record_paths(docs)
@@ -284,8 +288,6 @@ def write_report(docs: Path | None = None, summary_file: Path | None = None) -> 
             lines += case_section(r)
     lines += experiments_section(docs)
     if summary_file is not None:
-        from bedload.ladder.guide import build_summary, write_summary
-
         write_summary(build_summary(records, docs), summary_file)
     path = docs / "ladder.md"
     path.write_text("\n".join(lines) + "\n")
@@ -311,9 +313,6 @@ EXPERIMENTS_MAPPING = (
 def experiments_section(docs: Path) -> list[str]:
     """docs/ladder.md's section on the experiments, from ``docs/ladder/experiments/`` (nothing
     but a pointer to the command when that record is not there yet)."""
-    from bedload.ladder.experiments import read_record as read_experiments_record
-    from bedload.ladder.experiments import record_path
-
     lines = ["", "## Against experiments: laminar bedload in channel flows", ""]
     path = record_path(docs)
     if not path.exists():
@@ -355,7 +354,6 @@ def experiments_section(docs: Path) -> list[str]:
                   f"{100 * min(tail):.2g} to {100 * max(tail):.2g} % to its q_v. Re_p here is "
                   "below that of the paper's cases, where eq. (51) was fitted. Rung 0's wall "
                   f"time: {record['wall_note']}.", ""]
-    from bedload.plots.ladder_experiments import draw_ladder_experiments
 
     draw_ladder_experiments([path], docs / "ladder")
     lines += ["![rung 0 against the experiments](ladder/experiments.png)"]

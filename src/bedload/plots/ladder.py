@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from bedload.ladder.records import read_record
 from bedload.plots import figure_family
 
 MARKERS = {"rung0_paper": "v", "rung0_fits": "^", "rung1": "s", "dx5": "o", "dx10": "D"}
@@ -26,8 +27,6 @@ LINES = {"rung0_paper": ":", "rung0_fits": "-.", "rung1": "--", "dx5": "-", "dx1
 
 
 def _records(paths: Sequence[Path]) -> list[dict[str, Any]]:
-    from bedload.ladder.pipeline import read_record
-
     return [read_record(Path(p)) for p in paths]
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from bedload.ladder.experiments import read_record
 from bedload.plots import figure_family
 
 
@@ -20,8 +21,6 @@ from bedload.plots import figure_family
                help="rung 0's q_v against the Shields number beside the experiments' values")
 def draw_ladder_experiments(paths: Sequence[Path], output: Path) -> list[Path]:
     import matplotlib.pyplot as plt
-
-    from bedload.ladder.experiments import read_record
 
     fig, ax = plt.subplots(figsize=(6.0, 4.2))
     for path in paths:

@@ -20,6 +20,7 @@ from bedload.plots import figure_family
 from bedload.rheology import laws
 from bedload.rheology.command import FITS_FORMAT, read_json_file
 from bedload.rheology.profiles import Profiles, read_profiles
+from bedload.sweep.results import RECORD_FORMAT, plot_inputs
 
 P = laws.PAPER
 MARKERS = {0.11: "+", 0.22: "x", 0.33: "*", 0.4: "o", 0.5: "s", 0.67: "D"}
@@ -27,8 +28,6 @@ COLOURS = {0.1: "black", 1.0: "tab:blue", 10.0: "tab:red"}
 
 
 def _inputs(paths: Sequence[Path]) -> tuple[list[Profiles], dict[str, Any] | None]:
-    from bedload.sweep.results import RECORD_FORMAT, plot_inputs
-
     profiles = [read_profiles(p) for p in paths if p.suffix != ".json"]
     documents = [p for p in paths if p.suffix == ".json"]
     if len(documents) > 1:

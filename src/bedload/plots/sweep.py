@@ -10,6 +10,8 @@ from pathlib import Path
 
 from bedload.errors import BedloadError
 from bedload.plots import all_families, figure_family
+from bedload.rheology.command import read_json_file
+from bedload.sweep.results import RECORD_FORMAT
 
 LOGGER = logging.getLogger(__name__)
 
@@ -21,9 +23,6 @@ SWEEP_FIGURES = (("fluid-viscosity", "Fig. 8(a)"), ("beta", "Fig. 8(b, c)"), ("g
 
 @figure_family("sweep", help="Figs. 8, 11, 13, 14, 16 from a sweep record (<runs>/sweep.json)")
 def draw_sweep(paths: Sequence[Path], output: Path) -> list[Path]:
-    from bedload.rheology.command import read_json_file
-    from bedload.sweep.results import RECORD_FORMAT
-
     if len(paths) != 1 or paths[0].suffix != ".json":
         raise BedloadError("figure family 'sweep' takes one sweep record (<runs>/sweep.json)")
     read_json_file(paths[0], "sweep record", (RECORD_FORMAT,))

@@ -18,11 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from bedload.plots import figure_family
+from bedload.upscaling import open_profiles
 
 
 def _open(path: Path):
-    from bedload.upscaling import open_profiles
-
     return open_profiles(path)
 
 

@@ -5,13 +5,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bedload.cli import wall_duration
 from bedload.errors import BedloadError
+from bedload.reproduction.cases import CASES, repository_root
+from bedload.reproduction.pipeline import reproduce
+from bedload.reproduction.report import write_report
+from bedload.validation import write_records
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from bedload.cli import wall_duration
-    from bedload.reproduction.cases import CASES
-
     parser.description = (
         "Run a reproduction case of the paper end to end: the simulation (resumed from its "
         "checkpoint when an earlier sitting left one), upscaling at h_g = d, d/2, d/4, d/10, the "
@@ -40,11 +42,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from bedload.reproduction.cases import CASES, repository_root
-    from bedload.reproduction.pipeline import reproduce
-    from bedload.reproduction.report import write_report
-    from bedload.validation import write_records
-
     if args.report:
         print(f"wrote {write_report()}")
         return 0

@@ -30,8 +30,23 @@ from typing import Any
 
 import numpy as np
 
+from bedload import build_simulation
+from bedload.config import load_config
+from bedload.continuum import solve
 from bedload.errors import BedloadError
-from bedload.reproduction.cases import PAPER, ReproductionCase
+from bedload.io.checkpoint import load_checkpoint
+from bedload.io.paths import kept_checkpoint_path
+from bedload.io.runfile import open_run
+from bedload.plots import all_families
+from bedload.reproduction.cases import CASES, PAPER, ReproductionCase
+from bedload.rheology.command import FitSettings, fit_cases
+from bedload.rheology.profiles import read_profiles
+from bedload.scenes import get_kind
+from bedload.scenes.continuum_1d import cell_and_laws
+from bedload.scenes.refine import start_from as start_from_checkpoint
+from bedload.upscaling.pipeline import upscale
+from bedload.upscaling.profiles_file import open_profiles
+from bedload.upscaling.timestats import f_conv
 from bedload.validation import Record, compare
 
 LOGGER = logging.getLogger(__name__)
@@ -77,8 +92,6 @@ class Paths:
 
 def case_config(case: ReproductionCase, quick: bool, paths: Paths) -> Any:
     """The case's config (the quick form's overrides applied), writing to ``paths.run``."""
-    from bedload.config import load_config
-
     config = load_config(case.config_path())
     changes: dict[str, dict[str, Any]] = {k: dict(v) for k, v in case.quick_overrides.items()} if quick else {}
     changes.setdefault("run", {})["output"] = str(paths.run)
@@ -87,8 +100,6 @@ def case_config(case: ReproductionCase, quick: bool, paths: Paths) -> Any:
 
 def simulated_end(run_path: Path) -> float:
     """The last time a run file holds in its series or snapshots (−inf if none or unreadable)."""
-    from bedload.io.runfile import open_run
-
     try:
         with open_run(run_path) as run:
             times = np.concatenate([run.series["t"], run.snapshot_times])
@@ -103,11 +114,6 @@ def run_case(config: Any, paths: Paths, start_from: Path | None = None,
     file, which is rewritten at every checkpoint (a killed sitting keeps its entry up to its
     last checkpoint) and at the end. ``start_from``: a first sitting starts from this other
     run's checkpoint instead of initialising."""
-    from bedload import build_simulation
-    from bedload.io.checkpoint import load_checkpoint
-    from bedload.scenes import get_kind
-    from bedload.scenes.refine import start_from as start_from_checkpoint
-
     t_end = float(config["run"]["t_end"])
     reached = simulated_end(paths.run) if paths.run.exists() else -math.inf
     if reached >= t_end * (1 - 1e-9):
@@ -153,9 +159,6 @@ def run_case(config: Any, paths: Paths, start_from: Path | None = None,
 def source_checkpoint(case: ReproductionCase, quick: bool, runs: Path) -> Path | None:
     """The kept checkpoint a segment starts from (running the source's quick form first in a
     quick chain); None for a case that initialises itself."""
-    from bedload.io.paths import kept_checkpoint_path
-    from bedload.reproduction.cases import CASES
-
     if case.start_from is None:
         return None
     source_name, time_full = case.start_from
@@ -188,9 +191,6 @@ def upscale_all(paths: Paths, hgs: tuple[float, ...], window: tuple[float, float
     """Profiles files at every h_g over ``window`` (at most ``samples`` snapshots, fewer when the
     window holds fewer); an h_g below the run's grid spacing (d/10 at d/Δx = 5) is left out
     with a log line, as ``upscale`` refuses it."""
-    from bedload.io.runfile import open_run
-    from bedload.upscaling.pipeline import upscale
-
     with open_run(paths.run) as run:
         times = run.snapshot_times
         dy = float(run.geometry["dx"])
@@ -210,9 +210,6 @@ def upscale_all(paths: Paths, hgs: tuple[float, ...], window: tuple[float, float
 
 def fit(profiles: Path, target: Path) -> dict[str, Any]:
     """The per-case fits of ``bedload fit`` on one profiles file (failed fits kept as errors)."""
-    from bedload.rheology.command import FitSettings, fit_cases
-    from bedload.rheology.profiles import read_profiles
-
     result = fit_cases([read_profiles(profiles)], FitSettings(keep_going=True))
     target.write_text(json.dumps(result, indent=1) + "\n")
     return result
@@ -238,8 +235,6 @@ def flux_plateau(t: np.ndarray, q: np.ndarray, window: tuple[float, float]) -> d
     time down to which q_conv stays inside that interval (the paper reads its plateau the same
     way, from t_max towards t = 0)."""
     from scipy import stats
-
-    from bedload.upscaling.timestats import f_conv
 
     inside = (t >= window[0]) & (t <= window[1])
     qs, ts = q[inside], t[inside]
@@ -335,9 +330,6 @@ def rung0_beside(config: Any, measured: dict[str, Any], profiles: Any) -> dict[s
     import time
     from dataclasses import replace
 
-    from bedload.continuum import solve
-    from bedload.scenes.continuum_1d import cell_and_laws
-
     cell, paper_law = cell_and_laws(config)
     laws_by_name = {"paper's laws": paper_law}
     fitted = {k: measured.get(k) for k in ("beta", "phi_c", "b", "mu1", "mu2", "sqrt_k0")}
@@ -392,8 +384,6 @@ def plumbing_records(case: ReproductionCase, profiles: Any, expected_samples: in
       series q at the same times (two writers of the run file, one selection of the window);
     - the number of snapshots averaged is the number the window holds at the snapshot spacing.
     """
-    from bedload.io.runfile import open_run
-
     name = case.validation_name
     t_sample = profiles["t_sample"].values
     with open_run(profiles.attrs["source_run"]) as run:
@@ -415,8 +405,6 @@ def plumbing_records(case: ReproductionCase, profiles: Any, expected_samples: in
 def draw_figures(paths_by_hg: dict[float, Path], fits_path: Path, output: Path) -> list[Path]:
     """Every figure family of ``FIGURE_FAMILIES`` into ``output`` (failures logged, not fatal:
     a figure that needs data the run lacks is a result to show, not a reason to stop)."""
-    from bedload.plots import all_families
-
     families = all_families()
     d_file = paths_by_hg[min(paths_by_hg, key=lambda h: abs(h - 1.0))]
     written: list[Path] = []
@@ -442,8 +430,6 @@ def reproduce(case: ReproductionCase, quick: bool, runs: Path, docs: Path | None
     ``window`` replaces the case's averaging window (an interim analysis); ``wall_limit_s``
     stops the run with a checkpoint before that much wall time (then nothing is averaged, and
     the summary says ``stopped_at_wall_limit``: run the chain again to go on)."""
-    from bedload.upscaling.profiles_file import open_profiles
-
     paths = Paths(runs, case.name + ("_quick" if quick else ""))
     config = case_config(case, quick, paths)
     if run:

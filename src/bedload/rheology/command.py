@@ -17,8 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from bedload.errors import BedloadError, RunFileError
+from bedload.io.paths import output_path
 from bedload.rheology import fits, laws
 from bedload.rheology.profiles import Profiles, read_profiles
+from bedload.version import __version__
 
 FITS_FORMAT = "bedload-fits"
 FITS_VERSION = 1
@@ -52,8 +54,6 @@ def _attempt(name: str, func: Callable[[], fits.FitResult], settings: FitSetting
 
 def fit_cases(cases: Sequence[Profiles], settings: FitSettings = FitSettings()) -> dict[str, Any]:
     """Every fit of every case and the fits across cases, as the fits-file dictionary."""
-    from bedload import __version__
-
     if not cases:
         raise BedloadError("bedload fit: no profiles files given")
     cl = settings.correlation_length
@@ -152,8 +152,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from bedload.io.paths import output_path
-
     out = output_path(args.output, "fits file", args.overwrite)
     settings = FitSettings(
         tuple(args.beta_phi), tuple(args.phi_m_phi), tuple(args.granular_phi),

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from bedload.errors import RunFileError
+from bedload.io.hdf5 import describe, open_hdf5
 
 REQUIRED_ATTRS = ("Re_p", "theta", "density_ratio")
 KIND = "bedload-profiles"  # root attribute ``kind`` of the files ``bedload upscale`` writes
@@ -101,8 +102,6 @@ def from_dataset(dataset: Any, source: str = "<dataset>") -> Profiles:
 def read_profiles(path: str | Path) -> Profiles:
     """Read a profiles HDF5 file (root datasets on ``y``, root attrs)."""
     import h5py
-
-    from bedload.io.hdf5 import describe, open_hdf5
 
     path = Path(path)
     if not path.exists():

@@ -24,8 +24,10 @@ from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
+from bedload.io.output import attach_run_output
 from bedload.scenes._common import FORCING_KEYS, RUN_SECTION
 from bedload.schema import Key, Section
+from bedload.simulation import Schedule, Simulation
 
 if TYPE_CHECKING:
     from bedload.config import Config
@@ -119,8 +121,6 @@ def viscous_step_simulation(config: Config, model: CoupledModel, dt: float) -> A
     """A ``Simulation`` of ``model`` at the fixed step ``dt`` (capped by dt_max) that ends on
     the first whole step at or after t_end: a steady load depends on Δt, so a shortened last
     step would change the value the run ends with (docs/decisions.md)."""
-    from bedload.simulation import Simulation
-
     run = config["run"]
     dt = min(dt, run["dt_max"])
     steps = math.ceil(run["t_end"] / dt * (1 - 1e-9))
@@ -201,9 +201,6 @@ def attach_scene_output(simulation: Any, config: Config, series: Mapping[str, Me
     ``[run] steady_tolerance`` > 0 the run stops at the first check at which the value
     changed by less than that per unit time since the previous check; checks are
     ``check_steps`` fixed steps apart, as in the validation runs."""
-    from bedload.io.output import attach_run_output
-    from bedload.simulation import Schedule
-
     model: CoupledModel = simulation.model
     run = config["run"]
     monitor = None

@@ -27,13 +27,22 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload import scaling
+from bedload.coupling import CoupledModel, CouplingParameters, reduced_gravity
+from bedload.dem import packing
+from bedload.dem.contacts import ContactLaw
+from bedload.dem.particles import FIXED, FREE
 from bedload.errors import ConfigError
+from bedload.fluid.model import FluidModel
 from bedload.fluid.stepper import SCHEMES, cheapest_scheme, implicit_axes, viscous_dt_limit
+from bedload.grid import Grid
+from bedload.io.output import attach_run_output
 from bedload.io.paths import checkpointing
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import FORCING_KEYS, RUN_SECTION, apply_thread_count
+from bedload.scenes.refine import carry_coupled_state
 from bedload.schema import Key, Section
+from bedload.simulation import Simulation
 
 if TYPE_CHECKING:
     from bedload.config import Config
@@ -530,8 +539,6 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
 
 def carry_state(model: Any, state: dict[str, Any]) -> None:
     """Another run's coupled state on this config's grid (``bedload.scenes.refine``)."""
-    from bedload.scenes.refine import carry_coupled_state
-
     carry_coupled_state(model, state)
 
 
@@ -548,12 +555,6 @@ def build_bedload_simulation(config: Any) -> Any:
     Output: the run file of ``[run] output`` (series, snapshots with particles and planes) and
     checkpoints (``[run] checkpoint_interval``).
     """
-    # the solver stack (numba kernels) is imported when a run is built, not for `bedload info`
-    from bedload.coupling import CoupledModel, CouplingParameters
-    from bedload.fluid.model import FluidModel
-    from bedload.grid import Grid
-    from bedload.simulation import Simulation
-
     derived, run = config.derived, config["run"]
     apply_thread_count(run)
     dem_cfg = config["dem"]
@@ -590,10 +591,6 @@ def loose_bed(config: Config) -> Any:
     """The ``DemSystem`` of the scene before settling (``bedload.dem.packing.loose_bed``: the
     rough wall of fixed half-grains and the grains in a loose random state, ``[run] seed``),
     integrating the reduced gravity (1 − ρ_f/ρ_p) g: the fluid's buoyancy is explicit."""
-    from bedload.coupling import reduced_gravity
-    from bedload.dem import packing
-    from bedload.dem.contacts import ContactLaw
-
     derived, dem_cfg, particles = config.derived, config["dem"], config["particles"]
     box = config["geometry"]["box"]
     law = ContactLaw(dem_cfg["restitution"], derived["t_col"], dem_cfg["stiffness_ratio"],
@@ -624,8 +621,6 @@ def initialise_bedload(model: Any, config: Any) -> None:
 def settle_dry(dem: Any, config: Any) -> None:
     """Phase 1: the grains settle on the rough wall under full g, without fluid (no buoyancy,
     no added inertia); the DEM's reduced gravity and virtual mass are restored after."""
-    from bedload.dem import packing
-
     g, init = config.derived["g"], config["init"]
     reduced, virtual = dem.gravity.copy(), dem.virtual_mass.copy()
     normal = gravity_components(g, config["geometry"]["slope_deg"])[1]
@@ -642,8 +637,6 @@ def settle_dry(dem: Any, config: Any) -> None:
 
 def bed_top(particles: Any) -> float:
     """Height of the highest point of a free grain (0 without free grains)."""
-    from bedload.dem.particles import FREE
-
     free = particles.kind == FREE
     if not free.any():
         return 0.0
@@ -661,8 +654,6 @@ def hold_until_steady_then_release(model: Any, config: Any) -> None:
     then released with their DEM history restarted from the current forces; every clock is
     set to 0. ``model`` has ``dem``, ``fluid`` (``time``, ``iteration``, ``velocity``,
     ``stable_dt()``), ``grains_held``, ``time``, ``iteration`` and ``time_step``."""
-    from bedload.dem.particles import FIXED, FREE
-
     fluid, dem, derived, init = model.fluid, model.dem, config.derived, config["init"]
     p = dem.particles
     free = p.kind == FREE
@@ -703,8 +694,6 @@ def steady_couette(model: Any, tolerance: float, max_time: float) -> float:
 def attach_run_file(sim: Any, model: Any, config: Any) -> None:
     """Series and snapshot callbacks writing ``[run] output`` (docs/hdf5.md);
     a run resumed from a checkpoint reopens the file at the checkpoint's time."""
-    from bedload.io.output import attach_run_output
-
     # the planes hold the full pressure; force_hydro lacks the buoyancy (reduced gravity)
     scales = {**run_scales(config), "hydrostatic_in_pressure": True,
               "hydrostatic_reference": tuple(model.hydrostatic_reference),

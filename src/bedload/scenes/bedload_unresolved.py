@@ -41,11 +41,13 @@ from bedload.scenes.bedload_couette import (
 )
 from bedload.scenes.bedload_couette import DERIVED_DOC as RESOLVED_DERIVED_DOC
 from bedload.schema import Key, Section
-from bedload.unresolved.drag import PAPER_EXPONENT
+from bedload.simulation import Simulation
+from bedload.unresolved.column import FluidColumn
+from bedload.unresolved.drag import PAPER_EXPONENT, DragLaw
+from bedload.unresolved.model import UnresolvedModel
 
 if TYPE_CHECKING:
     from bedload.config import Config
-    from bedload.simulation import Simulation
 
 UNRESOLVED = Section(
     "unresolved",
@@ -113,12 +115,6 @@ def build_unresolved_simulation(config: Config) -> Simulation:
     """The ``bedload_unresolved`` simulation, initialised by ``Simulation.prepare`` as the
     resolved scene is (``initialise_unresolved``); output: the run file of ``[run] output``
     in the resolved layout, and checkpoints."""
-    # the solver stack (numba kernels) is imported when a run is built, not for `bedload info`
-    from bedload.simulation import Simulation
-    from bedload.unresolved.column import FluidColumn
-    from bedload.unresolved.drag import DragLaw
-    from bedload.unresolved.model import UnresolvedModel
-
     derived, run, unresolved = config.derived, config["run"], config["unresolved"]
     apply_thread_count(run)
     box = config["geometry"]["box"]

@@ -27,6 +27,7 @@ import numpy as np
 
 from bedload.coupling import CouplingParameters
 from bedload.dem.contacts import ContactLaw
+from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION
 from bedload.scenes._ibm_common import (
@@ -37,6 +38,7 @@ from bedload.scenes._ibm_common import (
 )
 from bedload.scenes.settling_sphere import HISTORY, settle
 from bedload.schema import Key, Section
+from bedload.simulation import Simulation
 
 if TYPE_CHECKING:
     from bedload.config import Config
@@ -74,8 +76,6 @@ def bouncing_model(stokes: float, reynolds: float, box, start_gap: float, cells_
                    restitution: float, t_col: float, params: CouplingParameters,
                    lubrication_cutoff: float = 0.0):
     """The coupled model of the module docstring (``lubrication_cutoff`` in Δx, 0: eq. D1)."""
-    from bedload.grid import Grid
-
     r = 9.0 * stokes / reynolds
     nu = 1.0 / reynolds
     g = 18.0 * nu * (1.0 + 0.15 * reynolds**0.687) / (r - 1.0)
@@ -116,8 +116,6 @@ def bounce_measures(down: np.ndarray, height: np.ndarray, stokes: float, wall_s:
 
 
 def build(config: Config):
-    from bedload.simulation import Simulation
-
     b = config["bounce"]
     model = bouncing_model(b["stokes"], b["reynolds"], b["box"], b["start_gap"], b["cells_per_d"],
                            b["restitution"], b["t_col"], coupling_parameters(config),

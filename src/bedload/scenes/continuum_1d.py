@@ -18,7 +18,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload import scaling
-from bedload.errors import ConfigError
+from bedload.continuum import Cell, MixtureLaws, solve
+from bedload.errors import BedloadError, ConfigError
 from bedload.rheology import laws
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes.bedload_couette import (
@@ -30,6 +31,7 @@ from bedload.scenes.bedload_couette import (
     fluid_thickness,
 )
 from bedload.schema import Key, Section
+from bedload.upscaling.profiles_file import write_profiles
 
 if TYPE_CHECKING:
     from bedload.config import Config
@@ -63,8 +65,6 @@ RHEOLOGY = Section(
 def cell_and_laws(config: Config) -> tuple[Any, Any]:
     """The ``Cell`` and ``MixtureLaws`` of a config (units d, 1/Γ̇, ρ_f); a config without
     ``[rheology]`` (a ``bedload_couette`` one) gets the section's defaults."""
-    from bedload.continuum import Cell, MixtureLaws
-
     if config["geometry"]["slope_deg"] != 0.0:
         raise ConfigError(f"geometry.slope_deg = {config['geometry']['slope_deg']:g}: rung 0 "
                           "models a horizontal bed (slope_deg = 0)")
@@ -152,9 +152,6 @@ def rung0_line(config: Config) -> str:
     """What rung 0 says about a config of the same cell (``bedload info`` of a resolved scene)."""
     import time
 
-    from bedload.continuum import solve
-    from bedload.errors import BedloadError
-
     try:
         cell, law = cell_and_laws(config)
         clock = time.perf_counter()
@@ -179,9 +176,6 @@ class ContinuumRun:
 
     def run(self, resume: Any = None) -> None:
         import time
-
-        from bedload.continuum import solve
-        from bedload.upscaling.profiles_file import write_profiles
 
         if resume is not None:
             raise ConfigError("a continuum_1d solve has nothing to resume (--resume)")

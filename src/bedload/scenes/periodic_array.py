@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from bedload.coupling import CouplingParameters
+from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
@@ -88,8 +89,6 @@ def array_model(solid_fraction: float, cells_per_d: float, params: CouplingParam
                 offset: float = 0.0):
     """The coupled model of the module docstring at rest; the sphere sits ``offset`` Δx along
     ``OFFSET_DIRECTION`` off the centre of the cell (0: centred on a cell corner's node)."""
-    from bedload.grid import Grid
-
     n, diameter = array_geometry(solid_fraction, cells_per_d)
     grid = Grid((n, n, n), 1.0 / n, (True, True, True))
     centre = 0.5 + offset / n * OFFSET_DIRECTION

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload.errors import ConfigError
+from bedload.fluid import operators as ops
 from bedload.io.checkpoint import load_checkpoint
 
 if TYPE_CHECKING:
@@ -47,8 +48,6 @@ def carry_coupled_state(model: Any, state: dict[str, Any]) -> None:
     """Load the coupled ``state`` (a checkpoint's ``model``) into ``model`` built on another
     grid of the same box (module docstring)."""
     from scipy.interpolate import RegularGridInterpolator
-
-    from bedload.fluid import operators as ops
 
     if "fluid" not in state or "dem" not in state:
         raise ConfigError("the checkpoint is not of a coupled (bedload_couette) run")

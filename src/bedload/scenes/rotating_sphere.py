@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from bedload.coupling import CouplingParameters
+from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
@@ -62,8 +63,6 @@ class SteadyLoad:
 
 
 def _cube(box: float, cells_per_d: int):
-    from bedload.grid import Grid
-
     n = round(box * cells_per_d)
     return Grid((n, n, n), 1.0 / cells_per_d, (True, True, True))
 

@@ -27,6 +27,7 @@ from bedload.coupling import CouplingParameters
 from bedload.data import REFERENCE_DIR
 from bedload.dem.contacts import ContactLaw
 from bedload.errors import ConfigError, SimulationBlowup
+from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION
 from bedload.scenes._ibm_common import (
@@ -36,6 +37,7 @@ from bedload.scenes._ibm_common import (
     coupling_parameters,
 )
 from bedload.schema import Key, Section
+from bedload.simulation import Simulation
 
 if TYPE_CHECKING:
     from bedload.config import Config
@@ -95,8 +97,6 @@ def setup(settling) -> SettlingSetup:
 
 def settling_model(s: SettlingSetup, cells_per_d: int, params: CouplingParameters, law: ContactLaw,
                    steps_per_contact: float, cfl: float = 0.5, refuse_unstable: bool = True):
-    from bedload.grid import Grid
-
     cells = tuple(max(4, round(b * cells_per_d)) for b in s.box)
     periodic = (s.periodic_sides, False, s.periodic_sides)
     grid = Grid(cells, 1.0 / cells_per_d, periodic)
@@ -160,8 +160,6 @@ def settle(model, t_end: float, dt_max: float = 0.05) -> SettlingRun:
 
 
 def build(config: Config):
-    from bedload.simulation import Simulation
-
     st = config["settling"]
     law = ContactLaw(restitution=0.97, t_col=st["t_col"])
     model = settling_model(setup(st), st["cells_per_d"], coupling_parameters(config), law,

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from bedload.coupling import CouplingParameters
+from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
@@ -56,8 +57,6 @@ def symmetric_traceless(s: np.ndarray) -> np.ndarray:
 
 
 def shear_model(box, cells_per_d: int, viscosity: float, params: CouplingParameters):
-    from bedload.grid import Grid
-
     cells = tuple(round(b * cells_per_d) for b in box)
     height = cells[1] / cells_per_d
     wall = 0.5 * height

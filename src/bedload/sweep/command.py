@@ -24,7 +24,17 @@ from typing import Any, TextIO
 
 from bedload.errors import BedloadError
 from bedload.progress import format_duration
+from bedload.reproduction.cases import repository_root
+from bedload.sweep import plan
 from bedload.sweep.engine import JOB_CLUSTERS, EngineOptions, open_engine
+from bedload.sweep.results import (
+    RECORD_NAME,
+    build_record,
+    draw_figures,
+    read_record,
+    write_record,
+    write_section,
+)
 from bedload.sweep.tasks import EVENT_TOPIC, CaseSpec, case_spec, config_digest, finished, run_case_task
 
 LOGGER = logging.getLogger("bedload.sweep")
@@ -238,9 +248,6 @@ def sweep(specs: Sequence[CaseSpec], options: EngineOptions, retries: int = 2,
 
 def plan_main(args: argparse.Namespace) -> int:
     """``bedload sweep CONFIG_DIR --plan``: the plan record and its docs section."""
-    from bedload.reproduction.cases import repository_root
-    from bedload.sweep import plan
-
     configs = select_configs(Path(args.config_dir), args.only)
     docs = repository_root() / "docs"
     record = plan.build_plan(
@@ -255,16 +262,6 @@ def plan_main(args: argparse.Namespace) -> int:
 
 
 def main(args: argparse.Namespace) -> int:
-    from bedload.reproduction.cases import repository_root
-    from bedload.sweep.results import (
-        RECORD_NAME,
-        build_record,
-        draw_figures,
-        read_record,
-        write_record,
-        write_section,
-    )
-
     runs = Path(args.runs)
     if runs.exists() and not runs.is_dir():
         raise BedloadError(f"--runs {runs}: not a folder")

@@ -39,12 +39,18 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from bedload.data import PAPER_VALUES_FILE, published, published_for_case
 from bedload.errors import BedloadError, RunFileError
-from bedload.reporting import replace_section
-from bedload.rheology.command import FitSettings
+from bedload.plots import all_families
+from bedload.reporting import markdown_table, replace_section
+from bedload.reproduction.cases import PAPER_VALUES, REFERENCE_CASE
+from bedload.rheology import fits, laws
+from bedload.rheology.command import FitSettings, fit_across, read_fits_file, read_json_file
+from bedload.rheology.comparison import ModelParameters, compare_models
+from bedload.rheology.profiles import read_profiles
+from bedload.version import __version__
 
 if TYPE_CHECKING:
-    from bedload.rheology.comparison import ModelParameters
     from bedload.rheology.profiles import Profiles
 
 LOGGER = logging.getLogger(__name__)
@@ -80,8 +86,6 @@ TABLE_II_READING = {
 
 def granular_theta() -> float:
     """θ at and below which a case is left out of the granular fits across cases (Fig. 11)."""
-    from bedload.data import published
-
     return published("granular_theta_excluded").value
 
 
@@ -99,10 +103,6 @@ def _located(path: str | None, runs: Path | None) -> Path | None:
 def case_entry(outcome: dict[str, Any], runs: Path | None = None) -> dict[str, Any]:
     """A case's part of the record from its task's outcome and its sittings and fits files; a
     file that cannot be read is a line of ``problems``, not an exception."""
-    from bedload.data import published_for_case
-    from bedload.rheology import laws
-    from bedload.rheology.command import read_fits_file
-
     entry: dict[str, Any] = {k: outcome.get(k) for k in
                              ("case", "config", "state", "reason", "t_end", "t_reached")}
     entry["problems"] = []
@@ -143,8 +143,6 @@ def case_entry(outcome: dict[str, Any], runs: Path | None = None) -> dict[str, A
 
 
 def _phi_m_across(fitted: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    from bedload.rheology import fits
-
     with_phi_m = [c for c in fitted if c["fits"]["phi_m"] is not None]
     values = [c["fits"]["phi_m"]["value"] for c in with_phi_m]
     try:
@@ -157,9 +155,6 @@ def _phi_m_across(fitted: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def _sweep_parameters(across: dict[str, Any], phi_m: dict[str, Any]) -> ModelParameters | None:
     """The Table II parameters fitted by the sweep; None while any of them is missing."""
-    from bedload.rheology import laws
-    from bedload.rheology.comparison import ModelParameters
-
     entries = [across.get(n, {}) for n in ("beta_scaling", "phi_k", "mu_k")] + [phi_m]
     if any("parameters" not in e for e in entries):
         return None
@@ -174,12 +169,6 @@ def build_record(outcomes: Sequence[dict[str, Any]],
     """The sweep record (module docstring) of the tasks' ``outcomes``; ``runs`` is where to
     look for a case's files whose recorded path is gone. Fits across cases need at least two
     cases with fits (and eq. (51) four with a β)."""
-    from bedload import __version__
-    from bedload.rheology import fits
-    from bedload.rheology.command import fit_across
-    from bedload.rheology.comparison import compare_models
-    from bedload.rheology.profiles import read_profiles
-
     cases = [case_entry(o, runs) for o in outcomes]
     fitted = [c for c in cases if "fits" in c]
     errors: list[str] = []
@@ -246,8 +235,6 @@ def check_version(record: dict[str, Any], path: Path) -> dict[str, Any]:
 
 def read_record(path: Path) -> dict[str, Any]:
     """A sweep record written by ``bedload sweep`` (checked format and layout)."""
-    from bedload.rheology.command import read_json_file
-
     record = read_json_file(path, "sweep record", (RECORD_FORMAT,), "; run `bedload sweep` first")
     return check_version(record, path)
 
@@ -257,9 +244,6 @@ def plot_inputs(record: dict[str, Any], path: Path) -> tuple[list[Profiles], dic
     fits files, and a fits dictionary in ``bedload fit``'s layout for ``bedload plot``: each
     case's own fits, the fits across cases, and ``granular_cases`` ((Re_p, θ) of the cases of
     the granular fits, which Fig. 11 draws)."""
-    from bedload.rheology.command import read_fits_file
-    from bedload.rheology.profiles import read_profiles
-
     check_version(record, path)
     runs = path.parent
     profiles, fits_cases, skipped = [], [], []
@@ -300,15 +284,11 @@ def _number(value: Any, digits: int = 4) -> str:
 
 
 def _paper(key: str) -> str:
-    from bedload.data import published
-
     v = published(key)
     return f"{v.value:g}" + (f" ± {v.spread:g}" if v.spread is not None else "")
 
 
 def _cases_tables(cases: Sequence[dict[str, Any]]) -> list[str]:
-    from bedload.reporting import markdown_table
-
     rows = []
     for c in cases:
         state = c["state"] if c["state"] != "failed" else f"failed: {c.get('reason')}"
@@ -331,9 +311,6 @@ def _cases_tables(cases: Sequence[dict[str, Any]]) -> list[str]:
 
 
 def _across_table(record: dict[str, Any]) -> list[str]:
-    from bedload.data import published
-    from bedload.reporting import markdown_table
-
     across, used = record["global"], record["global_cases"]
     rows = []
     for fit, name, law in GLOBAL_ROWS:
@@ -359,9 +336,6 @@ def _across_table(record: dict[str, Any]) -> list[str]:
 
 
 def _models_table(record: dict[str, Any]) -> list[str]:
-    from bedload.reporting import markdown_table
-    from bedload.rheology import laws
-
     models = record["models"]
     done = {label: m for label, m in models.items() if "models" in m}
     lines = ["### Table II: the mixture models against the measured η_eq^m (Fig. 16)", ""]
@@ -399,10 +373,6 @@ def _models_table(record: dict[str, Any]) -> list[str]:
 def markdown_section(record: dict[str, Any], figures: Sequence[str] = ()) -> str:
     """The generated section of docs/sweep.md (module docstring); ``figures``: paths of the
     figure files relative to the page."""
-    from bedload.data import PAPER_VALUES_FILE
-    from bedload.reporting import markdown_table
-    from bedload.reproduction.cases import PAPER_VALUES, REFERENCE_CASE
-
     cases = record["cases"]
     finished = sum(c["state"] in ("done", "skipped") for c in cases)
     lines = [f"Sweep record written {record['written']} by bedload {record['bedload_version']}; "
@@ -440,8 +410,6 @@ def draw_figures(record_path: Path, folder: Path) -> list[Path]:
     """The figures of the record (the ``sweep`` family of ``bedload plot``) into ``folder``,
     whose earlier ``.png`` files are removed first."""
     import matplotlib
-
-    from bedload.plots import all_families
 
     matplotlib.use("Agg")
     folder.mkdir(parents=True, exist_ok=True)

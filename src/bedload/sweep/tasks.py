@@ -36,9 +36,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from bedload.config import Config
+from bedload.config import Config, config_values, load_config
 from bedload.errors import BedloadError
-from bedload.reproduction.pipeline import Paths
+from bedload.reproduction.pipeline import Paths, fit, run_case, simulated_end, upscale_all
+from bedload.resume import resume_changes
+from bedload.rheology.command import FitSettings
 from bedload.sweep.engine import CASE_RESOURCE
 
 EVENT_TOPIC = "bedload-sweep"
@@ -83,8 +85,6 @@ class CaseSpec:
     def config(self, threads: int | None = None) -> Config:
         """The effective config: the sweep's overrides, outputs in the runs folder, and
         ``threads`` numba threads (None: the config's own)."""
-        from bedload.config import load_config
-
         return _overridden(load_config(self.config_path), self.runs, self.name, self.resolution,
                            self.t_end, threads)
 
@@ -95,8 +95,6 @@ def case_spec(config_path: str | Path, runs: str | Path, resolution: int | None 
     that the d/Δx = 5 and 10 runs of a case share a runs folder), with absolute paths (the
     workers share the file system); ``ConfigError`` if the config, or the config with the
     overrides, is not valid."""
-    from bedload.config import load_config
-
     config = _overridden(load_config(config_path), str(runs), "probe", resolution, t_end, None)
     stem = Path(config_path).stem
     name = f"{stem}_dx{config['grid']['cells_per_d']:g}" if "grid" in config.sections else stem
@@ -126,16 +124,12 @@ def averaging_window(t_end: float) -> tuple[float, float]:
 
 def protocol(config: Config) -> dict[str, Any]:
     """What is done with a case's run: h_g, window, snapshots averaged, fit windows."""
-    from bedload.rheology.command import FitSettings
-
     return {"hg": SWEEP_HG, "window": list(averaging_window(float(config["run"]["t_end"]))),
             "samples": PAPER_SAMPLES, "fits": dataclasses.asdict(FitSettings(keep_going=True))}
 
 
 def config_digest(config: Config) -> str:
     """SHA-256 of the effective config's values (``IGNORED_KEYS`` left out) and the protocol."""
-    from bedload.config import config_values
-
     values = {k: v for k, v in config_values(config).items() if k not in IGNORED_KEYS}
     text = json.dumps({"config": values, "protocol": protocol(config)}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -168,9 +162,6 @@ def run_case_task(spec: CaseSpec, topic: str = EVENT_TOPIC) -> dict[str, Any]:
 
 
 def _run_case(spec: CaseSpec, reporter: Reporter) -> dict[str, Any]:
-    from bedload.reproduction.pipeline import fit, run_case, simulated_end, upscale_all
-    from bedload.resume import resume_changes
-
     config = spec.config(reporter.case_threads())
     digest = config_digest(config)
     done = finished(spec, digest)

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from bedload.io.paths import output_path
+from bedload.upscaling import upscale
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
@@ -33,9 +36,6 @@ def default_output(run: Path, hg: float | None) -> Path:
 
 
 def main(args: argparse.Namespace) -> int:
-    from bedload.io.paths import output_path
-    from bedload.upscaling import upscale
-
     run = Path(args.run)
     output = output_path(args.output or default_output(run, args.hg), "profiles file",
                          args.overwrite)

@@ -30,6 +30,7 @@ from bedload.upscaling.averages import (
 )
 from bedload.upscaling.balances import momentum_balances, near_wall_mask
 from bedload.upscaling.kernels import plane_weights
+from bedload.upscaling.profiles_file import write_profiles
 from bedload.upscaling.rheology_inputs import rheology_inputs, static_mask
 from bedload.upscaling.source import RunSource, open_source
 from bedload.upscaling.stresses import (
@@ -183,8 +184,6 @@ def upscale(
             samples_derived[name], central[name])
     ds = _dataset(src, y, central, bands, indices, flux, hg, t0, t1, h_bed, h_bed_method)
     if output is not None:
-        from bedload.upscaling.profiles_file import write_profiles
-
         write_profiles(ds, output)
     return ds
 

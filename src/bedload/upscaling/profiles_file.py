@@ -10,12 +10,15 @@ booleans. Dataset attributes are root attributes.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import h5py
 import numpy as np
-import xarray as xr
 
 from bedload.errors import RunFileError
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 KIND = "bedload-profiles"
 VERSION = 1
@@ -51,6 +54,10 @@ def write_profiles(ds: xr.Dataset, path: str | Path) -> Path:
 
 def open_profiles(path: str | Path) -> xr.Dataset:
     """Read a profiles file written by ``write_profiles`` into an ``xarray.Dataset``."""
+    # xarray (about 0.8 s of start-up) only here: every config load imports the rung-0 scene
+    # kind, which writes profiles files through this module
+    import xarray as xr
+
     path = Path(path)
     if not path.exists():
         raise RunFileError(f"{path}: no such file")

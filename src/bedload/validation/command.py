@@ -9,6 +9,7 @@ from pathlib import Path
 from bedload.errors import BedloadError
 from bedload.progress import Progress
 from bedload.validation import all_cases, run_case, write_records
+from bedload.validation.report import write_report
 
 
 def main(args: argparse.Namespace) -> int:
@@ -18,8 +19,6 @@ def main(args: argparse.Namespace) -> int:
             print(name)
         return 0
     if args.report and not args.cases:
-        from bedload.validation.report import write_report
-
         for path in write_report():
             print(f"wrote {path}")
         return 0
@@ -50,8 +49,6 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps([r.to_json() for r in all_records], indent=1) + "\n")
     if args.report:
-        from bedload.validation.report import write_report
-
         write_report()
     print(f"{len(names) - len(failed)} passed, {len(failed)} failed")
     return 1 if failed else 0

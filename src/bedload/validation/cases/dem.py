@@ -15,9 +15,11 @@ from typing import Any
 
 import numpy as np
 
+from bedload import build_simulation, load_config
 from bedload.dem import packing, reference, setups
 from bedload.dem._kernels import FREE
 from bedload.dem.contacts import ContactLaw
+from bedload.io.checkpoint import load_checkpoint, save_checkpoint
 from bedload.validation import Record, compare, validation_case
 
 PAPER = "Fry et al. 2024, Sec. II B"
@@ -289,8 +291,6 @@ def run_integrator_order(form: Mapping[str, Any]) -> list[Record]:
 def run_bed(form: Mapping[str, Any]) -> list[Record]:
     import tempfile
 
-    from bedload import build_simulation, load_config
-
     config = load_config(ROOT / "configs" / "validation" / "dem_bed.toml")
     with tempfile.TemporaryDirectory() as tmp:
         simulation = build_simulation(config.replace(
@@ -363,8 +363,6 @@ def _round_trip(state: dict) -> dict:
     """The state written to a checkpoint file and read back (``bedload.io.checkpoint``)."""
     import tempfile
     from pathlib import Path
-
-    from bedload.io.checkpoint import load_checkpoint, save_checkpoint
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "dem.chk"

@@ -16,6 +16,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from bedload.bench.fluid import reference_model
 from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
 from bedload.io.checkpoint import load_checkpoint, save_checkpoint
@@ -448,8 +449,6 @@ def restart(form: Mapping[str, Any]) -> list[Record]:
 
 
 def _restart_records(form: Mapping[str, Any]) -> list[Record]:
-    from bedload.bench.fluid import reference_model
-
     case = "fluid_restart"
     cells, steps = tuple(form["cells"]), form["steps"]
     start = time.perf_counter()

@@ -18,7 +18,13 @@ from typing import Any
 
 from bedload.coupling import CALIBRATED_RADIUS_SHIFT, CouplingParameters
 from bedload.data import REFERENCE_DIR
-from bedload.validation import Record, compare, validation_case
+from bedload.dem.contacts import ContactLaw
+from bedload.scenes.bouncing_sphere import bounce
+from bedload.scenes.periodic_array import drag_coefficient
+from bedload.scenes.rotating_sphere import rotating_torque
+from bedload.scenes.settling_sphere import settle, settling_model, setup
+from bedload.scenes.shear_sphere import shear_response
+from bedload.validation import Record, compare, records_dir, validation_case
 
 ZICK_HOMSY = "Zick & Homsy (1982), J. Fluid Mech. 115, 13-26, Table 2"
 
@@ -65,8 +71,6 @@ def _variants(cells: int, corrected_at: list[int]) -> list[tuple[str, CouplingPa
 def periodic_array(form: Mapping[str, Any]) -> list[Record]:
     """``solid_fractions``: those of the table to run ("all": every one); ``smallest_phi_at``:
     per d/Δx, the smallest φ run there (d/Δx = 20 costs eight times d/Δx = 10)."""
-    from bedload.scenes.periodic_array import drag_coefficient
-
     table = zick_homsy_table()
     wanted = form["solid_fractions"]
     records = []
@@ -100,8 +104,6 @@ def periodic_array(form: Mapping[str, Any]) -> list[Record]:
     full={"cells_per_d": [5, 10], "radius_corrected_at": [5, 10]},
 )
 def rotating_sphere(form: Mapping[str, Any]) -> list[Record]:
-    from bedload.scenes.rotating_sphere import rotating_torque
-
     records = []
     for cells in form["cells_per_d"]:
         for suffix, params in _variants(cells, form["radius_corrected_at"]):
@@ -127,8 +129,6 @@ def rotating_sphere(form: Mapping[str, Any]) -> list[Record]:
     full={"cells_per_d": [5, 10], "radius_corrected_at": [5, 10]},
 )
 def shear_sphere(form: Mapping[str, Any]) -> list[Record]:
-    from bedload.scenes.shear_sphere import shear_response
-
     source = "Stokes flow: ω = Γ̇/2 (Jeffery 1922), S = (20/3)π η a³ E (Batchelor & Green 1972)"
     records = []
     for cells in form["cells_per_d"]:
@@ -188,17 +188,12 @@ def settling_sphere(form: Mapping[str, Any]) -> list[Record]:
 def settling_run(case: str, cells: int, params: CouplingParameters, t_end: float) -> tuple[Any, Any]:
     """(setup, run) of ten Cate case ``case`` at d/Δx = ``cells``: dry restitution 0.97,
     t_col = 0.05, 50 DEM steps per contact, run to ``t_end``."""
-    from bedload.dem.contacts import ContactLaw
-    from bedload.scenes.settling_sphere import settle, settling_model, setup
-
     s = setup({"case": case})
     return s, settle(settling_model(s, cells, params, ContactLaw(0.97, 0.05), 50.0), t_end)
 
 
 def _write_history(case: str, cells: int, run) -> None:
     """docs/validation/settling_sphere_<case>_d<cells>.csv: t u_inf/d, u/u_inf, height/d."""
-    from bedload.validation import records_dir
-
     path = records_dir().parent / f"settling_sphere_{case}_d{cells}.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
     lines = ["# bedload ibm_settling_sphere: settling velocity history (units d, u_inf)", "t,u,height"]
@@ -262,7 +257,5 @@ def bounce_run(stokes: float, reynolds: float, cells: int, params: CouplingParam
     """One bounce of the case (3.5 d/u_in, fluid step ``dt``, contact duration ``t_col``, both
     in d/u_in) with ``params`` (lubrication on) and the lubrication cut-off ``cutoff`` (Δx;
     0 = eq. D1)."""
-    from bedload.scenes.bouncing_sphere import bounce
-
     return bounce(stokes, reynolds, cells_per_d=cells, t_end=3.5, dt_max=dt, t_col=t_col,
                   params=params, lubrication_cutoff=cutoff)

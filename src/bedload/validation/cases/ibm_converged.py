@@ -18,6 +18,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from bedload.coupling import CONVERGED_RETRACTION, CouplingParameters
+from bedload.scenes.periodic_array import drag_coefficient
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import ZICK_HOMSY, zick_homsy_table
 
@@ -45,8 +46,6 @@ def converged(retraction: float = CONVERGED_RETRACTION) -> CouplingParameters:
     full={"cells_per_d": 10, "viscous_numbers": [0.5, 0.25, 0.125]},
 )
 def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
-    from bedload.scenes.periodic_array import drag_coefficient
-
     cells, numbers = form["cells_per_d"], form["viscous_numbers"]
     results = [drag_coefficient(0.125, cells, converged(), viscous_number=s, tolerance=STEADY)
                for s in numbers]
@@ -72,8 +71,6 @@ def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
           + [[phi, 20] for phi in (0.064, 0.125, 0.216)], "without retraction": True},
 )
 def periodic_array(form: Mapping[str, Any]) -> list[Record]:
-    from bedload.scenes.periodic_array import drag_coefficient
-
     table = zick_homsy_table()
     variants = [("", CONVERGED_RETRACTION)]
     if form["without retraction"]:

@@ -18,6 +18,9 @@ from dataclasses import replace
 from typing import Any
 
 from bedload.coupling import BEDLOAD_SCHEME, CouplingParameters
+from bedload.scenes.periodic_array import drag_coefficient
+from bedload.scenes.rotating_sphere import rotating_torque
+from bedload.scenes.shear_sphere import shear_response
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import (
     ARRAY_TOLERANCE,
@@ -62,8 +65,6 @@ def bedload_scheme(form: Mapping[str, Any]) -> list[Record]:
 
 
 def _arrays(fractions: list[float]) -> list[Record]:
-    from bedload.scenes.periodic_array import drag_coefficient
-
     table = zick_homsy_table()
     records = []
     for phi in fractions:
@@ -77,8 +78,6 @@ def _arrays(fractions: list[float]) -> list[Record]:
 
 
 def _rotating() -> list[Record]:
-    from bedload.scenes.rotating_sphere import rotating_torque
-
     ratio, result = rotating_torque(4.0, CELLS, BEDLOAD_SCHEME)
     return [compare(CASE, f"torque/(8 pi eta a^3 omega){SUFFIX}", "relative", ratio, 1.0,
                     ROTATION_TOLERANCE[CELLS], "Stokes: T = 8π η a³ ω", resolution=CELLS,
@@ -87,8 +86,6 @@ def _rotating() -> list[Record]:
 
 
 def _shear() -> list[Record]:
-    from bedload.scenes.shear_sphere import shear_response
-
     omega, stresslet, result = shear_response((4.0, 5.0, 4.0), CELLS, BEDLOAD_SCHEME)
     tol = SHEAR_TOLERANCE[CELLS]
     common = dict(resolution=CELLS, wall_s=result.wall_s,

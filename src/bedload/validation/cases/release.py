@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from bedload import build_simulation, load_config
 from bedload.scenes.bedload_couette import tiny_case
 from bedload.validation import Record, compare, validation_case
 
@@ -47,8 +48,6 @@ def release_profile(reynolds: float, cells_per_d: int, couette_max_time: float,
     started: its derived ``dt``, at most ``dt_max``) after the initialisation of the scene's
     tiny case (``bedload.scenes.bedload_couette.tiny_case``) at Re_p = ``reynolds`` with the
     ``[ibm] forcing`` scheme ``forcing``."""
-    from bedload import build_simulation, load_config
-
     with tempfile.TemporaryDirectory() as scratch:
         path = Path(scratch) / "release.toml"
         path.write_text(tiny_case(

@@ -36,7 +36,10 @@ from typing import Any
 
 import numpy as np
 
+from bedload import build_simulation, load_config
 from bedload.coupling import BEDLOAD_SCHEME
+from bedload.io.checkpoint import load_checkpoint
+from bedload.scenes.refine import carry_coupled_state
 from bedload.validation import Record, compare, validation_case
 
 ROOT = Path(__file__).resolve().parents[4]
@@ -73,8 +76,6 @@ def restore_demo_bed(sim: Any) -> None:
     """``sim.restore(CHECKPOINT)`` whatever the fluid scheme of ``sim``: the checkpoint's state
     (velocity, pressure, grains) is these runs' initial condition, not a run to go on with, so
     its scheme (``y``, the cost rule's at d/Δx = 5) need not be the one under test."""
-    from bedload.io.checkpoint import load_checkpoint
-
     state = load_checkpoint(CHECKPOINT)["model"]
     if str(state["fluid"]["scheme"]) == sim.model.fluid.scheme:
         sim.restore(CHECKPOINT)
@@ -87,8 +88,6 @@ def kicked_layer_response(ibm: dict[str, Any], dt: float, steps: int = STEPS,
     """(a_n, problem) of the demo bed's top layer kicked vertically (module docstring), with
     the ``[ibm]`` settings ``ibm``, the fluid scheme ``viscous`` and a fixed Δt ``dt``;
     ``problem`` is the model's health message if a run went unhealthy (a_n then stops there)."""
-    from bedload import build_simulation, load_config
-
     with tempfile.TemporaryDirectory() as scratch:
         config = load_config(ROOT / "configs" / "demo.toml").replace(
             run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm,
@@ -171,10 +170,6 @@ def refined_bed_run(ibm: dict[str, Any], dt: float, duration: float = 1.0,
     pressure zero, stepped for ``duration`` (1/Γ̇) with the fixed Δt ``dt`` and the ``[ibm]``
     settings ``ibm`` (the fluid scheme ``viscous``). The finer fluid adapts to the grains in the first steps: the transient
     that the paper's subloop does not survive (docs/coupling.md "Stability")."""
-    from bedload import build_simulation, load_config
-    from bedload.io.checkpoint import load_checkpoint
-    from bedload.scenes.refine import carry_coupled_state
-
     state = load_checkpoint(CHECKPOINT)["model"]
     demo = load_config(ROOT / "configs" / "demo.toml")
     with tempfile.TemporaryDirectory() as scratch:
@@ -235,8 +230,6 @@ def released_bed_loads(ibm: dict[str, Any], dt: float, steps: int,
     """(largest |F_hydro| over the grains after each step, problem) of the demo bed stepped from
     its checkpoint at t = 54.5 with a fixed Δt ``dt``, the ``[ibm]`` settings ``ibm`` and the
     fluid scheme ``viscous``."""
-    from bedload import build_simulation, load_config
-
     with tempfile.TemporaryDirectory() as scratch:
         config = load_config(ROOT / "configs" / "demo.toml").replace(
             run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm,
