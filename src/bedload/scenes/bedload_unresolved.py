@@ -16,8 +16,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from bedload.errors import ConfigError
+from bedload.io.paths import checkpointing
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._common import RUN_SECTION, apply_thread_count
 from bedload.scenes.bedload_couette import (
     DEM,
     DIMENSIONAL,
@@ -42,11 +43,13 @@ from bedload.scenes.bedload_couette import (
 )
 from bedload.scenes.bedload_couette import DERIVED_DOC as RESOLVED_DERIVED_DOC
 from bedload.schema import Key, Section
-from bedload.unresolved.drag import PAPER_EXPONENT
+from bedload.simulation import Simulation
+from bedload.unresolved.column import FluidColumn
+from bedload.unresolved.drag import PAPER_EXPONENT, DragLaw
+from bedload.unresolved.model import UnresolvedModel
 
 if TYPE_CHECKING:
     from bedload.config import Config
-    from bedload.simulation import Simulation
 
 UNRESOLVED = Section(
     "unresolved",
@@ -114,12 +117,6 @@ def build_unresolved_simulation(config: Config) -> Simulation:
     """The ``bedload_unresolved`` simulation, initialised by ``Simulation.prepare`` as the
     resolved scene is (``initialise_unresolved``); output: the run file of ``[run] output``
     in the resolved layout, and checkpoints."""
-    # the solver stack (numba kernels) is imported when a run is built, not for `bedload info`
-    from bedload.simulation import Simulation
-    from bedload.unresolved.column import FluidColumn
-    from bedload.unresolved.drag import DragLaw
-    from bedload.unresolved.model import UnresolvedModel
-
     derived, run, unresolved = config.derived, config["run"], config["unresolved"]
     apply_thread_count(run)
     box = config["geometry"]["box"]
