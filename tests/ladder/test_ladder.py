@@ -14,13 +14,8 @@ import pytest
 from bedload.cli import main
 from bedload.errors import BedloadError
 from bedload.ladder import metrics
-from bedload.ladder.pipeline import (
-    RECORD_FORMAT,
-    read_record,
-    rung_errors,
-    sittings_wall,
-    write_record,
-)
+from bedload.ladder.pipeline import rung1_config, rung_errors, sittings_wall, write_record
+from bedload.ladder.records import RECORD_FORMAT, read_record
 
 
 def test_profile_error_on_a_hand_made_profile():
@@ -206,6 +201,18 @@ def test_read_record_refuses_another_file(tmp_path: Path):
     path.write_text(json.dumps({"format": "something else"}))
     with pytest.raises(BedloadError, match="not a ladder record"):
         read_record(path)
+
+
+def test_every_cases_rung1_config_is_an_unresolved_config(tmp_path: Path):
+    """Each case's Table I config with its kind switched (decision 55) loads as a rung-1
+    config, the resolved scene's sections included, with the column of L_y · cells_per_d cells."""
+    from bedload.ladder.cases import CASES
+
+    for case in CASES.values():
+        config = rung1_config(case, tmp_path)
+        assert config["scene"]["kind"] == "bedload_unresolved", case.name
+        cells = config["geometry"]["box"][1] * config["grid"]["cells_per_d"]
+        assert config.derived["cells_y"] == round(cells), case.name
 
 
 def test_cli_refuses_report_with_a_case(capsys):

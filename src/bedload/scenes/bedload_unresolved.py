@@ -5,9 +5,10 @@ released the same way) in an x–z-averaged 1-D fluid column coupled by the pape
 Richardson–Zaki drag (App. C; ``bedload.unresolved``, docs/unresolved.md). A
 ``bedload_couette`` config runs unchanged with its kind switched: the same ``[run]``,
 ``[physics]``/``[dimensional]``, ``[geometry]``, ``[particles]``, ``[grid]`` (the column's cell
-height Δy = d/cells_per_d), ``[dem]`` and ``[init]`` keys; ``[ibm]`` is accepted and unused
-(no immersed boundary at this rung); ``[unresolved]`` holds this rung's own keys. Run files
-have the resolved layout, so ``bedload upscale`` reads them. Units: d, 1/Γ̇, ρ_f.
+height Δy = d/cells_per_d), ``[dem]`` and ``[init]`` keys; ``[fluid]`` and ``[ibm]`` are
+accepted and unused (no 3-D fluid solver, no immersed boundary at this rung); ``[unresolved]``
+holds this rung's own keys. Run files have the resolved layout, so ``bedload upscale`` reads
+them. Units: d, 1/Γ̇, ρ_f.
 """
 
 from __future__ import annotations
@@ -15,11 +16,13 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from bedload.errors import ConfigError
+from bedload.io.paths import checkpointing
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION, apply_thread_count, checkpointing
+from bedload.scenes._common import RUN_SECTION, apply_thread_count
 from bedload.scenes.bedload_couette import (
     DEM,
     DIMENSIONAL,
+    FLUID,
     GEOMETRY,
     GRID,
     IBM,
@@ -40,11 +43,13 @@ from bedload.scenes.bedload_couette import (
 )
 from bedload.scenes.bedload_couette import DERIVED_DOC as RESOLVED_DERIVED_DOC
 from bedload.schema import Key, Section
-from bedload.unresolved.drag import PAPER_EXPONENT
+from bedload.simulation import Simulation
+from bedload.unresolved.column import FluidColumn
+from bedload.unresolved.drag import PAPER_EXPONENT, DragLaw
+from bedload.unresolved.model import UnresolvedModel
 
 if TYPE_CHECKING:
     from bedload.config import Config
-    from bedload.simulation import Simulation
 
 UNRESOLVED = Section(
     "unresolved",
@@ -59,8 +64,8 @@ UNRESOLVED = Section(
     doc="The unresolved rung's drag law and projection (docs/unresolved.md).",
 )
 
-SECTIONS = (RUN_SECTION, PHYSICS, DIMENSIONAL, GEOMETRY, PARTICLES, GRID, DEM, IBM, INIT,
-            UNRESOLVED)
+SECTIONS = (RUN_SECTION, PHYSICS, DIMENSIONAL, GEOMETRY, PARTICLES, GRID, FLUID, DEM, IBM,
+            INIT, UNRESOLVED)
 
 _RESOLVED_ONLY = ("dx", "cells_x", "cells_y", "cells_z", "cells", "transition_width", "dt",
                   "viscous_number", "implicit_directions")
@@ -112,12 +117,6 @@ def build_unresolved_simulation(config: Config) -> Simulation:
     """The ``bedload_unresolved`` simulation, initialised by ``Simulation.prepare`` as the
     resolved scene is (``initialise_unresolved``); output: the run file of ``[run] output``
     in the resolved layout, and checkpoints."""
-    # the solver stack (numba kernels) is imported when a run is built, not for `bedload info`
-    from bedload.simulation import Simulation
-    from bedload.unresolved.column import FluidColumn
-    from bedload.unresolved.drag import DragLaw
-    from bedload.unresolved.model import UnresolvedModel
-
     derived, run, unresolved = config.derived, config["run"], config["unresolved"]
     apply_thread_count(run)
     box = config["geometry"]["box"]

@@ -18,6 +18,9 @@ from dataclasses import replace
 from typing import Any
 
 from bedload.coupling import BEDLOAD_SCHEME, CouplingParameters
+from bedload.scenes.periodic_array import drag_coefficient
+from bedload.scenes.rotating_sphere import rotating_torque
+from bedload.scenes.shear_sphere import shear_response
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import (
     ARRAY_TOLERANCE,
@@ -62,8 +65,6 @@ def bedload_scheme(form: Mapping[str, Any]) -> list[Record]:
 
 
 def _arrays(fractions: list[float]) -> list[Record]:
-    from bedload.scenes.periodic_array import drag_coefficient
-
     table = zick_homsy_table()
     records = []
     for phi in fractions:
@@ -77,9 +78,7 @@ def _arrays(fractions: list[float]) -> list[Record]:
 
 
 def rotating_records(params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
-              suffix: str = SUFFIX) -> list[Record]:
-    from bedload.scenes.rotating_sphere import rotating_torque
-
+                     suffix: str = SUFFIX) -> list[Record]:
     ratio, result = rotating_torque(4.0, CELLS, params)
     return [compare(case_name, f"torque/(8 pi eta a^3 omega){suffix}", "relative", ratio, 1.0,
                     ROTATION_TOLERANCE[CELLS], "Stokes: T = 8π η a³ ω", resolution=CELLS,
@@ -88,9 +87,7 @@ def rotating_records(params: CouplingParameters = BEDLOAD_SCHEME, case_name: str
 
 
 def shear_records(params: CouplingParameters = BEDLOAD_SCHEME, case_name: str = CASE,
-           suffix: str = SUFFIX) -> list[Record]:
-    from bedload.scenes.shear_sphere import shear_response
-
+                  suffix: str = SUFFIX) -> list[Record]:
     omega, stresslet, result = shear_response((4.0, 5.0, 4.0), CELLS, params)
     tol = SHEAR_TOLERANCE[CELLS]
     common = dict(resolution=CELLS, wall_s=result.wall_s,
