@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 from conftest import advance, restarted_state_matches
 
-from bedload.coupling import CouplingParameters
+from bedload.coupling import CONVERGED_SCHEME, CouplingParameters
 from bedload.errors import ConfigError
 from bedload.grid import Grid
 from bedload.scenes._ibm_common import coupled_model
 from bedload.scenes.periodic_array import drag_coefficient
 
-CONVERGED = CouplingParameters(forcing="converged")
+CONVERGED = CONVERGED_SCHEME
 
 
 def two_settling_spheres(params=CONVERGED):
@@ -104,8 +104,7 @@ def test_the_increment_is_applied_at_the_marker_nodes_as_over_the_whole_field():
     increment = [np.zeros(grid.shape) for _ in range(3)]
     from bedload.ibm import ForcingSums
 
-    ibm.add_forcing(predictor, p.velocity, p.omega, 0.01, increment, ForcingSums.zeros(p.n),
-                    weighted=False)
+    ibm.add_forcing(predictor, p.velocity, p.omega, 0.01, increment, ForcingSums.zeros(p.n))
     force = [f.copy() for f in model._force]
     expected_u, expected_f = [a.copy() for a in predictor], [f.copy() for f in force]
     for c in range(3):
@@ -150,3 +149,33 @@ def test_carried_force_of_a_sphere_in_shear_does_not_wind_up():
 def test_relaxation_outside_its_range_is_refused(relaxation):
     with pytest.raises(ConfigError, match="ibm.relaxation"):
         CouplingParameters(forcing="converged", relaxation=relaxation)
+
+
+def test_the_loads_of_a_held_dense_bed_settle():
+    """The demo bed held still (every grain at rest, so every target is feasible): the loads
+    follow the flow's slow adjustment and settle. An increment without eq. (3)'s α made the
+    carried force and the pore pressure grow together here, the largest load doubling every
+    ~40 steps (docs/ibm.md "The converged forcing")."""
+    import tempfile
+    from pathlib import Path
+
+    from bedload import build_simulation, load_config
+    from bedload.dem.particles import FREE
+    from bedload.validation.cases.stability_bed import ROOT, SCHEMES, restore_demo_bed
+
+    with tempfile.TemporaryDirectory() as scratch:
+        config = load_config(ROOT / "configs" / "demo.toml").replace(
+            run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0},
+            ibm=SCHEMES["converged, α increment"])
+        sim = build_simulation(config)
+        restore_demo_bed(sim)
+    model, p = sim.model, sim.model.dem.particles
+    model.grains_held = True
+    p.velocity[:] = 0.0
+    p.omega[:] = 0.0
+    free = p.kind == FREE
+    largest = []
+    for _ in range(60):
+        model.time_step(0.005)
+        largest.append(float(np.abs(model.loads.force[free]).max()))
+    assert max(largest[40:]) <= max(largest[10:20])

@@ -750,9 +750,10 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
     f = α (U_d − ũ) / Δt_k,  U_d = α (u_p + ω_p × r) + (1 − α) U_I,  α = min(1, Σ_p α_p),
     ũ = ``field`` (the predictor), Δt_k = ``dt`` the RK substep length, U_I from
     ``_interpolated_velocity`` with the shell factors of the build. Without ``weighted`` the
-    leading α is left out: f = (U_d − ũ)/Δt_k, the increment of the converged forcing (same
-    fixed point ũ = U_d, reached at every node in one increment instead of at the rate α; a
-    node with α ≪ 1 otherwise takes ~1/α substeps). Each grain's share of f is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and ``sum_moment`` (∫f⊗r).
+    leading α is left out: f = (U_d − ũ)/Δt_k, the converged forcing's ``increment = "full"``
+    (same fixed point ũ = U_d, reached at every node in one increment instead of at the rate
+    α). Each grain's share of f is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and
+    ``sum_moment`` (∫f⊗r).
 
     SINGLE entries (α = α_p): in parallel over particles, each chord in three loops without
     per-entry branches (shell, deep run with α = 1 and U_d = u_p + ω_p × r, shell), summed in

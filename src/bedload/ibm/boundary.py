@@ -127,7 +127,7 @@ class ImmersedBoundary:
 
         Particles listed with ``velocity``/``omega`` (P, 3) in the order of ``place``; ``dt`` is the
         RK substep length α_k Δt. ``weighted`` False leaves out eq. (3)'s leading α (the
-        converged forcing's increment, ``_kernels.ibm_forcing``). All arrays C-contiguous.
+        converged forcing's ``increment = "full"``, ``_kernels.ibm_forcing``). All arrays C-contiguous.
         """
         velocity = np.ascontiguousarray(velocity, dtype=np.float64)
         omega = np.ascontiguousarray(omega, dtype=np.float64)
@@ -174,8 +174,8 @@ class ImmersedBoundary:
 
     def add_increment(self, increment: Sequence[np.ndarray], predictor: Sequence[np.ndarray],
                       force: Sequence[np.ndarray], dt: float) -> None:
-        """The converged forcing's increment ``increment`` (u, v, w arrays, from ``add_forcing``
-        with ``weighted`` False) applied at the marker nodes: ũ += Δt_k f_inc into
+        """The converged forcing's increment ``increment`` (u, v, w arrays, from ``add_forcing``)
+        applied at the marker nodes: ũ += Δt_k f_inc into
         ``predictor``, f_c += f_inc into ``force``; ``increment`` is left zero
         (``_kernels.add_increment``). Every marker node is an unknown of its component (the
         wall nodes are never markers, ``_kernels._index_range``)."""
