@@ -234,7 +234,10 @@ def _map_panels(records: list[Record]) -> dict[str, list[Record]]:
     panels: dict[str, list[Record]] = {}
     for name, rs in _by_case(records).items():
         leading = _parameter_names(rs)[:2]
-        if "scheme" in leading or not all("scheme" in r.parameters for r in rs):
+        numeric = len(leading) == 2 and all(
+            isinstance(r.parameters.get(k), (int, float)) and not isinstance(r.parameters.get(k), bool)
+            for r in rs for k in leading)
+        if not numeric or not all("scheme" in r.parameters for r in rs):
             panels[name] = rs
             continue
         for r in rs:
