@@ -113,9 +113,11 @@ class Callback:
 
 
 COLLAPSED_DT_FRACTION = 1e-4
-"""A stable step below this fraction of ``dt_max`` stops the run as a blow-up: a grain or the
-flow moving 10⁴ times faster than the step was chosen for is an instability, and left alone the
-adaptive step shrinks towards zero and the run never ends nor fails (docs/decisions.md)."""
+"""A stable step below this fraction of the largest step the run has taken stops it as a
+blow-up: a grain or the flow moving 10⁴ times faster than it already did is an instability,
+and left alone the adaptive step shrinks towards zero and the run never ends nor fails
+(docs/decisions.md). Measured against the steps taken, not ``dt_max``: a start-up ramp begins
+far below ``dt_max`` and grows."""
 
 
 class Simulation:
@@ -125,7 +127,7 @@ class Simulation:
     and on the times of every landing schedule (``Schedule.land``: snapshots, fields,
     checkpoints, kept checkpoints), by equal steps (``next_dt``).
     After every step the model's ``health()`` is asked; a bad state, or a stable step below
-    ``COLLAPSED_DT_FRACTION`` of ``dt_max``, raises ``SimulationBlowup`` naming the last good
+    ``COLLAPSED_DT_FRACTION`` of the largest step taken so far, raises ``SimulationBlowup`` naming the last good
     checkpoint, which is never overwritten by a bad state.
     """
 
@@ -153,6 +155,8 @@ class Simulation:
         self.checkpoint_path = Path(checkpoint_path) if checkpoint_path else None
         self.last_good_checkpoint: Path | None = None
         self.dt = math.nan
+        self.largest_dt = 0.0
+        """The largest stable step of this sitting (``next_dt``), the scale of a collapse."""
         self.show_progress = True
         """Report progress (``bedload.progress``) while running; the model may add its own
         fields through an optional ``progress_fields() -> dict``."""
@@ -199,11 +203,13 @@ class Simulation:
         shortened step changes a load that depends on Δt (the IBM forcing) at the very step
         an output records it (docs/decisions.md)."""
         dt = min(self.dt_max, self.model.stable_dt())
-        if not dt >= COLLAPSED_DT_FRACTION * self.dt_max:
+        if not dt >= COLLAPSED_DT_FRACTION * self.largest_dt:
             raise SimulationBlowup(
                 f"time step collapsed to {dt:.3g} at t = {self.model.time:.6g}, below "
-                f"{COLLAPSED_DT_FRACTION:g} of dt_max = {self.dt_max:g}: the model's stable step "
-                f"shrank without bound (an unstable coupling or contact){self._keep_note()}")
+                f"{COLLAPSED_DT_FRACTION:g} of the run's largest step {self.largest_dt:.3g}: the "
+                "model's stable step shrank without bound (an unstable coupling or contact)"
+                f"{self._keep_note()}")
+        self.largest_dt = max(self.largest_dt, dt)
         now = self.model.time
         tol = self.slack() + 1e-12 * max(1.0, abs(now))
         target = min([self.stop_time, *(t for t in self.landing_times() if t > now + tol)])

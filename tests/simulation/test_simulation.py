@@ -127,6 +127,22 @@ def test_a_collapsing_time_step_stops_the_run_and_keeps_the_last_good_checkpoint
     assert sim.model.time < 0.6
 
 
+def test_a_step_growing_from_far_below_dt_max_is_not_a_collapse():
+    """A start-up ramp: the first steps are 10⁻⁶ of dt_max and grow tenfold per step."""
+    model = Collapsing(collapse=math.inf)
+    model.limit = 1e-6
+    grow = Collapsing.time_step
+
+    def time_step(dt: float) -> None:
+        grow(model, dt)
+        model.limit = min(0.05, model.limit * 10.0)
+
+    model.time_step = time_step
+    sim = Simulation(model, stop_time=1.0, dt_max=1.0)
+    sim.run()
+    assert sim.model.time == pytest.approx(1.0)
+
+
 def test_restart_is_bit_for_bit(tmp_path):
     def simulation(checkpoint=None, interval=None):
         sim = Simulation(Toy(seed=5), stop_time=2.0, dt_max=0.07, checkpoint_path=checkpoint,
