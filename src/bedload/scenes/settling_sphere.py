@@ -37,7 +37,7 @@ from bedload.scenes._ibm_common import (
     coupling_parameters,
 )
 from bedload.schema import Key, Section
-from bedload.simulation import Simulation
+from bedload.simulation import COLLAPSED_DT_FRACTION, Simulation
 
 if TYPE_CHECKING:
     from bedload.config import Config
@@ -137,12 +137,20 @@ HISTORY = {"velocity": settling_velocity, "height": height}
 
 
 def settle(model, t_end: float, dt_max: float = 0.05) -> SettlingRun:
-    """Advance to ``t_end`` recording the history; stops at the first unhealthy state."""
+    """Advance to ``t_end`` recording the history; stops at the first unhealthy state, or when
+    the stable step collapses (below ``COLLAPSED_DT_FRACTION`` of the largest step taken, as
+    in ``Simulation``)."""
     t, v, y = [0.0], [settling_velocity(model)], [height(model)]
     start = time.perf_counter()
     problem = None
+    largest = 0.0
     while model.time < t_end * (1 - 1e-12):
-        dt = min(model.stable_dt(), dt_max, t_end - model.time)
+        stable = min(model.stable_dt(), dt_max)
+        if not stable >= COLLAPSED_DT_FRACTION * largest:
+            problem = f"time step collapsed to {stable:.3g} (largest {largest:.3g}): unstable"
+            break
+        largest = max(largest, stable)
+        dt = min(stable, t_end - model.time)
         try:
             model.time_step(dt)
         except (FloatingPointError, SimulationBlowup) as exc:
