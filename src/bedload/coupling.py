@@ -158,17 +158,30 @@ the stability maps' ``converged`` rows and ``bedload bench coupled`` run this fo
 
 
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,
-                    "thickness_min": 0.0}
+                    "thickness_min": 0.0, "density_ratio_min_iterated": 1.0}
 """Limits outside which the coupling is known to be unstable (docs/stability.md, generated from
-the ``stability_*`` validation cases); ``check_stability`` refuses such configurations."""
+the ``stability_*`` validation cases); ``check_stability`` refuses such configurations.
+``density_ratio_min_iterated`` is that of the schemes that iterate the forcing with
+projections or carry it (the subloop projection, the converged forcing): in
+``stability_scheme_map`` they blow up for every rising grain tried (r = 0.3, 0.5) and hold from
+r = 1."""
 
 
-def check_stability(density_ratio: float, cfl: float, dt_dem_over_tcol: float, thickness: float) -> None:
-    """Raise ``ConfigError`` for a configuration in a known-unstable region (``STABILITY_LIMITS``)."""
+def density_ratio_min(params: CouplingParameters) -> float:
+    """The smallest density ratio ``check_stability`` accepts with the scheme ``params``."""
+    iterated = params.subloop_projection or params.forcing == "converged"
+    return STABILITY_LIMITS["density_ratio_min_iterated" if iterated else "density_ratio_min"]
+
+
+def check_stability(density_ratio: float, cfl: float, dt_dem_over_tcol: float, thickness: float,
+                    params: CouplingParameters | None = None) -> None:
+    """Raise ``ConfigError`` for a configuration in a known-unstable region (``STABILITY_LIMITS``)
+    of the scheme ``params`` (default: the paper's)."""
     lim = STABILITY_LIMITS
-    if density_ratio < lim["density_ratio_min"]:
-        raise ConfigError(f"density ratio {density_ratio:g} < {lim['density_ratio_min']:g}: the "
-                          "explicit IBM-DEM coupling is unstable there (docs/stability.md)")
+    minimum = density_ratio_min(params if params is not None else CouplingParameters())
+    if density_ratio < minimum:
+        raise ConfigError(f"density ratio {density_ratio:g} < {minimum:g}: the explicit IBM-DEM "
+                          "coupling is unstable there with this scheme (docs/stability.md)")
     if cfl > lim["cfl_max"]:
         raise ConfigError(f"run.cfl = {cfl:g} > {lim['cfl_max']:g}: unstable (docs/stability.md)")
     if dt_dem_over_tcol > lim["dt_dem_over_tcol_max"]:
@@ -221,7 +234,7 @@ class CoupledModel:
             free = p.kind == FREE
             ratios = p.mass[free] / (fluid.density * np.pi / 6.0 * p.diameter[free] ** 3)
             check_stability(float(ratios.min()) if free.any() else 1.0, fluid.cfl,
-                            dem.dt_dem / dem.law.t_col, params.thickness)
+                            dem.dt_dem / dem.law.t_col, params.thickness, params)
         self.gravity = np.asarray(gravity, dtype=np.float64)
         self.hydrostatic_reference = np.asarray(hydrostatic_reference, dtype=np.float64)
         grid = fluid.grid

@@ -19,8 +19,8 @@ too (with the check bypassed), recorded with ``parameters["refused"] = True``.
 
 ``stability_scheme_map`` runs the same column over density ratio × CFL target (the Δt the run
 takes scales with it) once per coupling scheme: the paper's, the bedload scene's, and the
-converged forcing with each increment (``SCHEME_MAP``). The guard does not know the scheme, so
-a configuration it accepts and a scheme blows up is a failing record of that scheme.
+converged forcing with each increment (``SCHEME_MAP``). A configuration the guard (told the scheme)
+accepts and the scheme blows up in is a failing record of that scheme.
 """
 
 from __future__ import annotations
@@ -142,7 +142,8 @@ def scheme_map(form: Mapping[str, Any]) -> list[Record]:
             for cfl in form["cfls"]:
                 point = dict(REFERENCE, density_ratio=r, cfl=cfl)
                 try:
-                    check_stability(r, cfl, point["dt_dem_over_tcol"], point["ibm_thickness"])
+                    check_stability(r, cfl, point["dt_dem_over_tcol"], point["ibm_thickness"],
+                                    SCHEME_MAP[scheme])
                     refused = False
                 except ConfigError:
                     refused = True
