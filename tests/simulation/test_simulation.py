@@ -85,15 +85,21 @@ def test_steps_land_on_the_times_of_landing_schedules_in_equal_steps():
     assert after == [min(t for t in steps if t >= k * 0.1 - 1e-12) for k in range(11)]
 
 
-def test_blowup_raises_and_keeps_the_last_good_checkpoint(tmp_path):
-    path = tmp_path / "ck.h5"
-    sim = Simulation(Toy(blowup=0.7), stop_time=10.0, dt_max=0.05, checkpoint_path=path,
+def blown_up(model, path, match: str) -> tuple[Simulation, dict]:
+    """Run ``model`` to its blow-up (the message matching ``match``), checkpointing to ``path``
+    every 0.2; the simulation and the checkpoint it kept, which the message names."""
+    sim = Simulation(model, stop_time=10.0, dt_max=0.05, checkpoint_path=path,
                      checkpoint_interval=0.2)
-    with pytest.raises(SimulationBlowup, match="x is not finite") as info:
+    with pytest.raises(SimulationBlowup, match=match) as info:
         sim.run()
     assert str(path) in str(info.value)
+    return sim, load_checkpoint(path)
+
+
+def test_blowup_raises_and_keeps_the_last_good_checkpoint(tmp_path):
+    path = tmp_path / "ck.h5"
+    sim, state = blown_up(Toy(blowup=0.7), path, "x is not finite")
     assert sim.last_good_checkpoint == path
-    state = load_checkpoint(path)
     assert np.isfinite(state["model"]["x"]).all()
     assert state["simulation"]["time"] < sim.model.time
 
@@ -116,13 +122,7 @@ class Collapsing(Toy):
 
 
 def test_a_collapsing_time_step_stops_the_run_and_keeps_the_last_good_checkpoint(tmp_path):
-    path = tmp_path / "ck.h5"
-    sim = Simulation(Collapsing(collapse=0.5), stop_time=10.0, dt_max=0.05, checkpoint_path=path,
-                     checkpoint_interval=0.2)
-    with pytest.raises(SimulationBlowup, match="time step collapsed") as info:
-        sim.run()
-    assert str(path) in str(info.value)
-    state = load_checkpoint(path)
+    sim, state = blown_up(Collapsing(collapse=0.5), tmp_path / "ck.h5", "time step collapsed")
     assert state["simulation"]["time"] == pytest.approx(0.4)
     assert sim.model.time < 0.6
 

@@ -82,20 +82,26 @@ def stability_run(point: dict[str, float], refused: bool = False,
     return True, None, run.wall_s
 
 
+def refused_by_guard(point: Mapping[str, float],
+                     scheme: CouplingParameters = CouplingParameters()) -> bool:
+    """Whether ``check_stability`` refuses the column run at ``point`` with ``scheme``."""
+    try:
+        check_stability(point["density_ratio"], point["cfl"], point["dt_dem_over_tcol"],
+                        point["ibm_thickness"], scheme)
+    except ConfigError:
+        return True
+    return False
+
+
 def _sweep(name: str, form: Mapping[str, Any]) -> list[Record]:
     """The runs along ``form[name]``; the configurations the code refuses are run (with the
     check bypassed) only with ``form["map_refused"]``."""
     records = []
     for value in form[name]:
         point = dict(REFERENCE, **{name: value})
-        refused = False
-        try:
-            check_stability(point["density_ratio"], point["cfl"], point["dt_dem_over_tcol"],
-                            point["ibm_thickness"])
-        except ConfigError:
-            refused = True
-            if not form["map_refused"]:
-                continue
+        refused = refused_by_guard(point)
+        if refused and not form["map_refused"]:
+            continue
         stable, problem, wall = stability_run(point, refused)
         ordered = {name: value, **{k: v for k, v in point.items() if k != name}}
         expected = 0.0 if refused else 1.0
@@ -141,14 +147,9 @@ def scheme_map(form: Mapping[str, Any]) -> list[Record]:
         for r in form["density_ratios"]:
             for cfl in form["cfls"]:
                 point = dict(REFERENCE, density_ratio=r, cfl=cfl)
-                try:
-                    check_stability(r, cfl, point["dt_dem_over_tcol"], point["ibm_thickness"],
-                                    SCHEME_MAP[scheme])
-                    refused = False
-                except ConfigError:
-                    refused = True
-                    if not form["map_refused"]:
-                        continue
+                refused = refused_by_guard(point, SCHEME_MAP[scheme])
+                if refused and not form["map_refused"]:
+                    continue
                 stable, problem, wall = stability_run(point, refused, SCHEME_MAP[scheme])
                 records.append(compare(
                     "stability_scheme_map", "stable", "range", 1.0 if stable else 0.0,
