@@ -22,7 +22,7 @@ from conftest import run_file_datasets, tiny_text
 from bedload.cli import main
 from bedload.errors import BedloadError
 from bedload.sweep import engine, tasks
-from bedload.sweep.command import SummaryTable, sweep
+from bedload.sweep.command import SummaryTable, select_configs, sweep
 
 # the interrupted task below travels to worker processes by value, not as an import of this file
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -190,3 +190,12 @@ def test_engine_walltime_and_job_scripts(monkeypatch):
         script = cluster.job_script()
     assert "--resources case=1" in script and f"--lifetime {43200 - 300}s" in script
     assert "--nthreads 16" in script and "#SBATCH -t 12:00:00" in script
+
+
+def test_only_takes_several_globs(tmp_path):
+    folder = tmp_path / "configs"
+    folder.mkdir()
+    for stem in ("rep1_theta0.67", "rep1_theta0.33", "rep0.1_theta0.67", "rep10_theta0.67"):
+        (folder / f"{stem}.toml").write_text("")
+    chosen = select_configs(folder, ["rep1_theta0.67", "rep0.1_*"])
+    assert [p.stem for p in chosen] == ["rep0.1_theta0.67", "rep1_theta0.67"]

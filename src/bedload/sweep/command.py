@@ -79,7 +79,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--t-end", type=_positive_float, metavar="T",
                         help="run to t = T (1/Γ̇) instead of each config's t_end; the averaging "
                         "window keeps the paper's share of the run (docs/sweep.md)")
-    parser.add_argument("--only", metavar="GLOB", help="only the configs whose name matches, e.g. 'rep1_*'")
+    parser.add_argument("--only", metavar="GLOB", nargs="+",
+                        help="only the configs whose name matches one of these, e.g. 'rep1_*' "
+                             "'rep0.1_theta0.67'")
     parser.add_argument("--runs", metavar="DIR", default="runs/sweep",
                         help="folder of the run, checkpoint, profiles, fits and record files "
                         "(default: runs/sweep)")
@@ -127,15 +129,17 @@ def engine_options(args: argparse.Namespace) -> EngineOptions:
                          args.cores, args.memory, args.walltime)
 
 
-def select_configs(folder: Path, only: str | None) -> list[Path]:
-    """The ``*.toml`` of ``folder`` whose name (with or without ``.toml``) matches ``only``."""
+def select_configs(folder: Path, only: list[str] | None) -> list[Path]:
+    """The ``*.toml`` of ``folder`` whose name (with or without ``.toml``) matches one of the
+    globs ``only``."""
     if not folder.is_dir():
         raise BedloadError(f"{folder}: no such folder of case configs")
     configs = sorted(folder.glob("*.toml"))
     if only is not None:
-        configs = [p for p in configs if fnmatch.fnmatch(p.stem, only) or fnmatch.fnmatch(p.name, only)]
+        configs = [p for p in configs
+                   if any(fnmatch.fnmatch(p.stem, g) or fnmatch.fnmatch(p.name, g) for g in only)]
     if not configs:
-        matching = f" matching --only {only!r}" if only is not None else ""
+        matching = f" matching --only {' '.join(repr(g) for g in only)}" if only is not None else ""
         raise BedloadError(f"{folder}: no *.toml case configs{matching}")
     return configs
 
