@@ -79,12 +79,6 @@ def test_block_interval_of_two_blocks():
     assert out["blocks"] == 2.0
 
 
-def test_footprint_viscosity_at_the_probe():
-    """φ = 0.3, h_g = d, l = 4.65: 18 · 0.3 · 0.7^−2.65 · (1/2 + 1/20) = 7.643; h_g = 0: 0.6948."""
-    assert float(metrics.footprint_viscosity(0.3, 1.0, 4.65)) == pytest.approx(7.643, rel=1e-3)
-    assert float(metrics.footprint_viscosity(0.3, 0.0, 4.65)) == pytest.approx(0.6948, rel=1e-3)
-
-
 def test_on_heights_keeps_gaps_and_range():
     y = np.array([0.0, 1.0, 2.0, 3.0])
     out = metrics.on_heights([0.5, 1.5, 2.5, 4.0], y, [0.0, 1.0, np.nan, 3.0])
@@ -98,7 +92,6 @@ def test_on_heights_keeps_gaps_and_range():
     (lambda: metrics.scalar_error(1.0, 1.0, (2.0, 1.0)), "low <= high"),
     (lambda: metrics.block_interval([1.0, 2.0], [1.0, 1.0]), "at least 4 snapshots"),
     (lambda: metrics.on_heights([0.5], [1.0, 0.0], [0.0, 1.0]), "strictly increasing"),
-    (lambda: metrics.footprint_viscosity(1.0, 1.0, 4.65), "[0, 1)"),
 ])
 def test_bad_input_is_one_clear_error(call, message):
     with pytest.raises(BedloadError, match=re.escape(message)):
@@ -151,7 +144,7 @@ def synthetic_record() -> dict:
     return {"format": RECORD_FORMAT, "case": "synthetic", "title": "Synthetic case",
             "config": "configs/none.toml", "reference": "dx5", "reference_case": "synthetic_dx5",
             "V_s": 0.1, "hg": 1.0, "y": lst(y), "near_wall": [bool(v) for v in near_wall],
-            "rungs": [rung, reference], "diagnostics": []}
+            "rungs": [rung, reference]}
 
 
 def test_rung_errors_of_the_synthetic_record():
@@ -226,19 +219,21 @@ def test_cli_refuses_an_unknown_case(capsys):
     assert len(err) == 1 and "unknown ladder case 'nosuch'" in err[0]
 
 
-def test_rung1_reading_reads_its_numbers_from_the_record():
-    """Rung 1 at q = 0.3 against q_ref = 1.0 → 0.3 q_ref; kernel 0 at 0.9 → 0.9 q_ref; the
-    viscosities are the record's (8.64, 1.88, 1.69)."""
-    from bedload.ladder.report import rung1_reading
+
+
+def test_a_resolved_entry_without_its_profiles_file_is_carried_from_the_record(tmp_path: Path):
+    """The synthetic record's reference, its profiles file absent: the entry comes back as the
+    record holds it, without its errors, saying where it came from; with no record, the one-line
+    error of the missing file."""
+    from bedload.ladder.pipeline import resolved_entry
 
     record = synthetic_record()
-    record["rungs"].append({"key": "rung1", "label": "rung 1, unresolved", "q": 0.3})
-    record["diagnostics"] = [
-        {"key": "rung1", "label": "rung 1 as packaged", "viscosity": 8.64},
-        {"key": "kernel0", "label": "rung 1, kernel_width = 0", "viscosity": 1.69, "q": 0.9},
-        {"key": "rung0_beta1.76", "label": "rung 0, β = 1.76", "viscosity": 1.88, "q": 1.4,
-         "note": "the paper's laws with this β in eq. (32) (eq. 51's value)"}]
-    text = rung1_reading(record)[0]
-    assert "8.64 η_f" in text and "eq. (32) 1.88 η_f" in text
-    assert "its q is 0.3 q_ref" in text and "1.69 η_f and 0.9 q_ref" in text
-    assert "exact-reaction" not in text
+    record["generated"] = "2026-12-21 08:00:00"
+    record["rungs"][1]["errors"] = {"q": {}}
+    summary = {"resolution": 5}
+    entry, ds = resolved_entry("synthetic_dx5", summary, tmp_path / "runs", tmp_path, record)
+    assert ds is None and "errors" not in entry
+    assert entry["profiles"] == record["rungs"][1]["profiles"] and entry["q"] == 1.0
+    assert "docs/ladder/synthetic.json of 2026-12-21 08:00:00" in entry["carried_from"]
+    with pytest.raises(BedloadError, match="no profiles file of the resolved run synthetic_dx5"):
+        resolved_entry("synthetic_dx5", summary, tmp_path / "runs", tmp_path, None)

@@ -1,6 +1,7 @@
 """The unresolved rung (``bedload_unresolved``, docs/unresolved.md): a settling grain at its
-drag-law terminal velocity, the grain–fluid exchange conserving momentum, the grain-free
-Couette profile, a resumed run equal bit for bit to the uninterrupted one, `bedload upscale`
+drag-law terminal velocity, the grain–fluid exchange conserving momentum, the steady column's
+sink equal to the reaction of the grains' forces, the grain-free Couette profile (uniform and
+layered viscosity), eq. (51)'s β by default, a resumed run equal bit for bit to the uninterrupted one, `bedload upscale`
 reading the run file, and one-line errors for bad keys."""
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ KIND = "bedload_unresolved"
 
 def column_model(positions: np.ndarray, density_ratio: float, gravity: float, area_side: float,
                  height: float, kernel_width: float, lid: float = 0.0,
-                 t_col: float = 1e-3) -> UnresolvedModel:
+                 t_col: float = 1e-3, fluid_beta: float = 0.0) -> UnresolvedModel:
     """Unit grains at ``positions`` in a column of cells d/10, η_f = ρ_f = 1, no rough wall."""
     particles = Particles(np.ones(len(positions)), positions, density_ratio)
     g = (0.0, -gravity, 0.0)
@@ -40,7 +41,7 @@ def column_model(positions: np.ndarray, density_ratio: float, gravity: float, ar
                     period_z=area_side, walls=(FlatWall(0.0, "bottom"),))
     column = FluidColumn(round(10 * height), 0.1, 1.0, 1.0, (lid, 0.0, 0.0))
     return UnresolvedModel(column, dem, DragLaw(1.0), area_side**2, kernel_width, gravity=g,
-                           hydrostatic_reference=(0.0, height, 0.0))
+                           hydrostatic_reference=(0.0, height, 0.0), fluid_beta=fluid_beta)
 
 
 def test_a_settling_grain_reaches_the_drag_law_terminal_velocity():
@@ -65,11 +66,13 @@ def test_a_settling_grain_reaches_the_drag_law_terminal_velocity():
     assert velocity[0] == 0.0 and velocity[2] == 0.0 and not model.fluid.velocity.any()
 
 
-def test_the_grain_fluid_exchange_conserves_momentum():
+@pytest.mark.parametrize("fluid_beta", [0.0, 1.76])
+def test_the_grain_fluid_exchange_conserves_momentum(fluid_beta):
     rng = np.random.default_rng(3)
     positions = np.column_stack([np.full(6, 2.0), [1.0, 2.5, 4.0, 5.5, 7.0, 8.5],
                                  np.full(6, 2.0)])
-    model = column_model(positions, 2.5, 0.0, 4.0, 10.0, kernel_width=1.0, lid=3.0)
+    model = column_model(positions, 2.5, 0.0, 4.0, 10.0, kernel_width=1.0, lid=3.0,
+                         fluid_beta=fluid_beta)
     model.fluid.velocity[0] = 0.3 * np.arange(100) / 100.0
     model.fluid.velocity[2] = 0.1 * np.sin(np.arange(100) / 10.0)
     p = model.dem.particles
@@ -96,6 +99,54 @@ def test_the_grain_fluid_exchange_conserves_momentum():
         assert abs(fluid_after[c] - fluid_before[c] - (impulse[c] - exchanged[c])) < 1e-12 * scale
         assert abs(grains_after[c] - grains_before[c] - exchanged[c]) < 1e-12 * scale
         assert abs(exchanged[c]) > 1e-3 * scale  # the grains did exchange momentum
+
+
+def test_the_steady_sink_is_the_reaction_of_the_grains_forces():
+    """Held grains in a sheared column, stepped to steady: on every cell the stress
+    divergence equals the reaction of the grains' drag, Σ_p W_jp f_p/(A Δy). A sink built
+    from each cell's own velocity fails this by the momentum it moves across a grain's
+    weights (decision 98)."""
+    heights = np.array([0.5, 1.3, 1.6, 2.2, 2.9, 3.1, 3.8])
+    positions = np.column_stack([np.linspace(0.5, 3.5, 7), heights, np.linspace(3.5, 0.5, 7)])
+    model = column_model(positions, 2.5, 0.0, 4.0, 10.0, kernel_width=1.0, lid=3.0,
+                         fluid_beta=1.76)
+    model.grains_held = True
+    for _ in range(400):  # implicit: Δt = 1 is many viscous times of a cell, a few of the column
+        model.time_step(1.0)
+    faces = model.fluid.face_stress()[0]
+    reaction = model.projection.spread(model.force)[:, 0]
+    divergence = (faces[1:] - faces[:-1]) / model.fluid.dy
+    # round-off of a converged state: 1e-9 of the largest reaction, fixed before the run
+    np.testing.assert_allclose(divergence, reaction, rtol=0, atol=1e-9 * np.abs(reaction).max())
+    assert np.abs(reaction).max() > 1e-2  # the grains do load the fluid
+
+
+def test_couette_flow_through_layered_viscosity():
+    """Steady Couette flow with η piecewise constant between centres: the stress is uniform,
+    τ = U / Σ h_i/η_i over the intervals (h = Δy between centres, Δy/2 at each wall), and u
+    rises by τ h_i/η_i across each."""
+    cells, dy, top = 30, 0.1, 2.0
+    column = FluidColumn(cells, dy, 1.0, 1.0, (top, 0.0, 0.0))
+    eta = 1.0 + 4.0 * np.exp(-(((np.arange(cells + 1) * dy) - 1.0) / 0.5) ** 2)
+    column.face_viscosity[:] = eta
+    for _ in range(200):
+        column.step(1.0, np.ones(cells), np.zeros(cells), np.zeros((cells, 3)))
+    spans = np.full(cells + 1, dy)
+    spans[[0, -1]] = 0.5 * dy
+    tau = top / np.sum(spans / eta)
+    expected = np.cumsum(tau * spans / eta)[:-1]
+    np.testing.assert_allclose(column.velocity[0], expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(column.face_stress()[0], tau, rtol=1e-12)
+
+
+def test_the_fluid_phase_beta_defaults_to_eq51(write_config):
+    """β of eq. (32) is eq. (51) with the paper's β₀ = 0.565 and a = 0.85 at r θ √Re_p."""
+    body = '[scene]\nkind = "bedload_unresolved"\n[run]\nt_end = 1.0\n'
+    physics = "[physics]\ndensity_ratio = 2.5\nreynolds = 1\nshields = 0.67\n"
+    derived = load_config(write_config(body + physics)).derived
+    assert derived["beta_fluid"] == pytest.approx(0.565 + 0.85 * (2.5 * 0.67) ** (2 / 3), rel=1e-12)
+    clear = load_config(write_config(body + physics + '[unresolved]\nfluid_viscosity = "clear"\n'))
+    assert clear.derived["beta_fluid"] == 0.0
 
 
 def test_couette_flow_without_grains_is_linear():

@@ -26,31 +26,8 @@ PAPER_SAMPLES = 150
 RUNG1_KIND = "bedload_unresolved"
 
 
-SHORTENED = ("Shorter than the paper's 1300/Γ̇: the ladder's runs shared two cores with the "
-             "resolved d/Δx = 10 segment (at higher priority) and other work (decision 73).")
-
-
-@dataclass(frozen=True)
-class Diagnostic:
-    """A short rung-1 variant run by ``scripts/rung1_diagnostic.py CASE VARIANT`` into
-    ``<runs>/<case>_rung1_<variant>.h5``; the ladder records its flux when the run is there."""
-
-    variant: str
-    t_end: float
-    label: str
-    note: str
-
-
-DIAGNOSTICS = (
-    Diagnostic("kernel0", 150.0, "rung 1, kernel_width = 0",
-               "the package's rung 1 with each grain's weights its exact sphere–slab shares "
-               "(no eq. (11) smoothing): σ_W² = d²/20 instead of about d²/2"),
-    Diagnostic("grain_exchange", 150.0, "rung 1, exact-reaction exchange",
-               "a diagnostic script, not the package's model: the column's sink is −Σ_p W_jp "
-               "f_p/(A Δy), the exact reaction of the grains' forces, instead of Σ_p W_jp c_p "
-               "(u_j − u_p)"),
-)
-"""The diagnostics of the reference case (docs/ladder.md, "Why rung 1's flux is low")."""
+SHORTENED = ("Shorter than the paper's 1300/Γ̇: the ladder's rung-1 runs shared the two cores "
+             "of one sitting with the Table I sweep's runs (decision 98).")
 
 
 @dataclass(frozen=True)
@@ -67,7 +44,6 @@ class LadderCase:
     rung1_reason: str = ""
     """Why rung 1 runs shorter than the paper's protocol, with the measured cost behind it."""
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
-    diagnostics: tuple[Diagnostic, ...] = ()
 
     def config_path(self) -> Path:
         return repository_root() / self.config
@@ -88,13 +64,14 @@ CASES = {
         LadderCase("rep1_theta067", "configs/table1/rep1_theta0.67.toml",
                    "Reference case Re_p = 1, θ = 0.67",
                    resolved=("rep1_theta067_dx5", "rep1_theta067_dx10_from_dx5"),
-                   diagnostics=DIAGNOSTICS),
+                   rung1_t_end=200.0, rung1_reason=SHORTENED),
         LadderCase("rep10_theta067", "configs/table1/rep10_theta0.67.toml",
-                   "Table I case Re_p = 10, θ = 0.67"),
+                   "Table I case Re_p = 10, θ = 0.67", rung1_t_end=300.0,
+                   rung1_reason=SHORTENED),
         LadderCase("rep1_theta033", "configs/table1/rep1_theta0.33.toml",
-                   "Table I case Re_p = 1, θ = 0.33", rung1_t_end=200.0, rung1_reason=SHORTENED),
+                   "Table I case Re_p = 1, θ = 0.33", rung1_t_end=100.0, rung1_reason=SHORTENED),
         LadderCase("rep01_theta067", "configs/table1/rep0.1_theta0.67.toml",
-                   "Table I case Re_p = 0.1, θ = 0.67", rung1_t_end=100.0,
+                   "Table I case Re_p = 0.1, θ = 0.67", rung1_t_end=50.0,
                    rung1_reason=SHORTENED),
     )
 }

@@ -15,8 +15,6 @@ means of its flux series (``bedload.reproduction.pipeline.flux_plateau``).
 - ``surface_height``: where φ falls, coming down from the clear fluid, to half its largest value:
   the bed surface, the same definition for every rung (a symmetric kernel keeps a step's
   half-height where it is);
-- ``footprint_viscosity``: the fluid-phase viscosity that rung 1's cell-local drag sink adds
-  (docs/ladder.md, "Why rung 1's flux is low");
 - ``block_interval``: mean and 95 % interval of a ratio of sums over snapshots by block means
   (Student's t), the form ``flux_plateau`` uses for q.
 """
@@ -160,16 +158,3 @@ def block_interval(numerators: ArrayLike, denominators: ArrayLike) -> dict[str, 
     return {"value": value, "low": value - half, "high": value + half, "blocks": float(blocks)}
 
 
-def footprint_viscosity(phi: ArrayLike, kernel_width: float, exponent: float) -> np.ndarray:
-    """n c σ_W² / η_f: the viscosity (in units of η_f) of the momentum flux that rung 1's drag
-    sink Σ_p W_jp c_p (u_j − u_p) carries across a grain's weights in a shear γ̇ (expanding
-    u_j = ū_p + (y_j − y_p) γ̇: the sink's first moment is c_p σ_W² γ̇ per grain). With
-    n c_p = 18 η_f φ (1 − φ)^−(l−2) / d² (eq. C2 over n = φ/V_p grains) and σ_W² = h_g²/2 + d²/20
-    (the variance of eq. (11)'s Gaussian, std h_g/√2, plus a sphere's own volume along y, R²/5),
-    d = 1: 18 φ (1 − φ)^−(l−2) (h_g²/2 + 1/20)."""
-    phi = np.asarray(phi, dtype=float)
-    if np.any((phi < 0.0) | (phi >= 1.0)):
-        raise BedloadError("solid fractions must lie in [0, 1)")
-    if kernel_width < 0.0:
-        raise BedloadError(f"kernel width {kernel_width:g} < 0")
-    return 18.0 * phi * (1.0 - phi) ** (2.0 - exponent) * (0.5 * kernel_width**2 + 0.05)

@@ -13,7 +13,8 @@ record (``docs/ladder/<case>.json``; the layout is ``record_entry``'s):
   ``flux_plateau``) and its sittings' wall time;
 - each resolved run whose reproduction summary exists (``docs/reproduction/<name>.json``: q, its
   95 % interval, the fits, the sittings), with its h_g = d profiles and run file from
-  ``reproduction_runs``. The finest one present is the reference.
+  ``reproduction_runs``, or, where its profiles file is not there, its entry in the case's
+  previous record (``carried_entry``). The finest one present is the reference.
 
 Every rung's profiles φ, ⟨u_p⟩^p, ⟨u⟩^f are put on the reference's heights (or rung 1's when the
 case has no resolved run), and its errors against the reference are ``bedload.ladder.metrics``'.
@@ -38,7 +39,7 @@ from bedload.errors import BedloadError
 from bedload.io.runfile import open_run
 from bedload.ladder import metrics
 from bedload.ladder.cases import PAPER_SAMPLES, RUNG1_KIND, LadderCase
-from bedload.ladder.records import RECORD_FORMAT, RUNG0_REPEATS
+from bedload.ladder.records import RECORD_FORMAT, RUNG0_REPEATS, read_record
 from bedload.reproduction.cases import CASES
 from bedload.reproduction.pipeline import (
     Paths,
@@ -48,9 +49,7 @@ from bedload.reproduction.pipeline import (
     simulated_end,
     upscale_all,
 )
-from bedload.rheology import laws
 from bedload.scenes.continuum_1d import cell_and_laws
-from bedload.sweep.tasks import averaging_window
 from bedload.upscaling.profiles_file import open_profiles
 
 LOGGER = logging.getLogger(__name__)
@@ -63,20 +62,6 @@ FIT_NAMES = ("beta", "phi_c", "b", "mu1", "mu2", "sqrt_k0")
 
 PROFILE_NAMES = ("phi", "u_p", "u_f")
 """The profiles of the ladder: φ (eq. 13), ⟨u_px⟩^p (eq. 17), ⟨u_x⟩^f (eq. 16)."""
-
-BETA_SCAN = (0.0, laws.PAPER["beta_gibilaro"], 4.0, 6.0)
-"""β of the fluid-phase law (eq. 32) at which the diagnostics solve rung 0 again, beside eq. (51)'s:
-how strongly q depends on the fluid phase's viscosity in the bed (0: the clear fluid's η_f
-alone; 2.8: Gibilaro et al.'s value)."""
-
-VARIANT_VISCOSITY = {"kernel0": 0.0, "grain_exchange": None}
-"""The kernel width whose footprint viscosity a diagnostic variant of rung 1 adds to η_f
-(``metrics.footprint_viscosity``); None: the exact-reaction exchange adds none."""
-
-PROBE_PHI = 0.3
-"""φ at which the diagnostics compare rung 1's footprint viscosity with eq. (32) (Sec. IV B
-quotes η_eq^f there)."""
-
 
 def rung1_config(case: LadderCase, runs: Path) -> Any:
     """The case's resolved config at rung 1: its scene kind switched (decision 55), its run
@@ -191,11 +176,40 @@ def _array(values: list[float | None] | None) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- the rungs
+def previous_record(docs: Path, case: LadderCase) -> dict[str, Any] | None:
+    """The case's record as last written (``docs/ladder/<case>.json``), or None."""
+    path = docs / "ladder" / f"{case.name}.json"
+    return read_record(path) if path.exists() else None
+
+
+def carried_entry(previous: dict[str, Any] | None, key: str,
+                  reproduction_runs: Path) -> dict[str, Any] | None:
+    """A resolved run's entry of the ``previous`` record (its profiles on that record's
+    heights, its q and h_bed with their intervals), for when the run's profiles file is not in
+    ``reproduction_runs``: the resolved runs take hours to days, their records are the source
+    (decision 99). None if the previous record has no such entry."""
+    if previous is None:
+        return None
+    entry = next((e for e in previous["rungs"] if e.get("key") == key and "profiles" in e), None)
+    if entry is None:
+        return None
+    carried = {k: v for k, v in entry.items() if k != "errors"}
+    carried["carried_from"] = (f"docs/ladder/{previous['case']}.json of {previous['generated']} "
+                               f"(its profiles file is not in {reproduction_runs})")
+    return carried
+
+
 def resolved_entry(name: str, summary: dict[str, Any], reproduction_runs: Path,
-                   docs: Path) -> tuple[dict[str, Any], Any]:
-    """A resolved run's entry (without errors) and its profiles dataset."""
-    ds = _profiles(reproduction_runs / f"{name}_profiles_hg{HG:g}.h5",
-                   f"the resolved run {name} (give --reproduction-runs DIR)")
+                   docs: Path, previous: dict[str, Any] | None = None
+                   ) -> tuple[dict[str, Any], Any | None]:
+    """A resolved run's entry (without errors) and its profiles dataset; the ``previous``
+    record's entry and None when the profiles file is not there (``carried_entry``)."""
+    path = reproduction_runs / f"{name}_profiles_hg{HG:g}.h5"
+    if not path.exists():
+        carried = carried_entry(previous, f"dx{summary['resolution']}", reproduction_runs)
+        if carried is not None:
+            return carried, None
+    ds = _profiles(path, f"the resolved run {name} (give --reproduction-runs DIR)")
     m = summary["measured"]
     wall, how = resolved_cost(name, summary, docs)
     times = ds["t_sample"].values
@@ -308,63 +322,6 @@ def rung0_entries(case: LadderCase, fits: dict[str, Any] | None, fits_from: str 
     return out
 
 
-def diagnostic_entries(case: LadderCase, runs: Path) -> list[dict[str, Any]]:
-    """The case's rung-1 diagnostic runs (``LadderCase.diagnostics``: flux and its interval over
-    the shortened protocol's window, wall time, the closure of the fluid's x-balance in their
-    h_g = d profiles), rung 0 at the β of ``BETA_SCAN``, and rung 1's
-    footprint viscosity at φ = ``PROBE_PHI`` against eq. (32)'s."""
-    if not case.diagnostics:
-        return []
-    config = load_config(case.config_path())
-    v_s = float(config.derived["V_s"])
-    unresolved = rung1_config(case, runs)["unresolved"]
-    exponent = float(unresolved["richardson_zaki"])
-
-    def rung1_viscosity(width: float | None) -> float:
-        """η_f plus the footprint viscosity at φ = PROBE_PHI, in units of η_f."""
-        return 1.0 + (0.0 if width is None else
-                      float(metrics.footprint_viscosity(PROBE_PHI, width, exponent)))
-
-    out: list[dict[str, Any]] = [{
-        "key": "rung1", "label": "rung 1 as packaged", "window": None, "wall_s": None,
-        "viscosity": rung1_viscosity(float(unresolved["kernel_width"])),
-        "note": f"h_g = {float(unresolved['kernel_width']):g} d; its q is the rung table's"}]
-    for d in case.diagnostics:
-        paths = Paths(runs, f"{case.rung1_name}_{d.variant}")
-        entry: dict[str, Any] = {"key": d.variant, "label": d.label, "note": d.note,
-                                 "window": list(averaging_window(d.t_end)),
-                                 "viscosity": rung1_viscosity(VARIANT_VISCOSITY.get(d.variant))}
-        if not paths.run.exists() or simulated_end(paths.run) < d.t_end * (1 - 1e-9):
-            entry["note"] += (f" — not run to t = {d.t_end:g} yet (`scripts/rung1_diagnostic.py "
-                              f"{case.name} {d.variant}`)")
-            out.append(entry)
-            continue
-        with open_run(paths.run) as run:
-            series = run.series
-        q = flux_plateau(series["t"], series["q"], tuple(entry["window"]))
-        sittings = json.loads(paths.sittings.read_text()) if paths.sittings.exists() else []
-        entry.update({"q": q["q_mean"], "q_band": [q["q_ci_low"], q["q_ci_high"]],
-                      "q/(V_s d)": q["q_mean"] / v_s,
-                      "wall_s": sittings_wall(sittings) if sittings else None})
-        profile_path = paths.profiles(HG)
-        if not profile_path.exists() or profile_path.stat().st_mtime < paths.run.stat().st_mtime:
-            upscale_all(paths, (HG,), tuple(entry["window"]), PAPER_SAMPLES)
-        ds = _profiles(profile_path, f"the diagnostic {d.variant} of {case.name}")
-        entry["max |zeta_b^{f,x}| / (rho_f g)"] = (float(ds.attrs["max_abs_zeta_b_f_x"])
-                                                   / float(np.linalg.norm(ds.attrs["g"])))
-        out.append(entry)
-    cell, paper = cell_and_laws(config)
-    for beta in (paper.beta, *BETA_SCAN):
-        s = solve(cell, replace(paper, beta=beta))
-        out.append({"key": f"rung0_beta{beta:g}", "label": f"rung 0, β = {beta:.3g}",
-                    "q": s.flux, "q/(V_s d)": s.flux / v_s, "window": None, "wall_s": None,
-                    "viscosity": (1.0 - PROBE_PHI) ** -beta,
-                    "note": "the paper's laws with this β in eq. (32)"
-                    + (" (eq. 51's value)" if beta == paper.beta else "")})
-    return out
-
-
-# ---------------------------------------------------------------------- errors
 def rung_errors(entry: dict[str, Any], reference: dict[str, Any], near_wall: np.ndarray) -> dict[str, Any]:
     """``entry``'s errors against ``reference`` (both record entries on the same heights):
     q and h_bed with the reference's intervals, the surface (half-φ height) without one; φ over the heights away from the walls, u_p
@@ -400,21 +357,27 @@ def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Pa
         resolved.append((name, summary))
     reference_name = resolved[-1][0] if resolved else None
     rung1, rung1_ds = rung1_entry(case, runs)
+    previous = previous_record(docs, case)
     datasets = []
     entries: list[dict[str, Any]] = []
     for name, summary in resolved:
-        entry, ds = resolved_entry(name, summary, reproduction_runs, docs)
+        entry, ds = resolved_entry(name, summary, reproduction_runs, docs, previous)
         entries.append(entry)
-        datasets.append((entry, ds))
+        if ds is not None:
+            datasets.append((entry, ds))
     if rung1_ds is not None:
         datasets.append((rung1, rung1_ds))
+    grid_ds = None
     if reference_name is not None:
-        grid_ds = datasets[len(resolved) - 1][1]
+        if "carried_from" not in entries[-1]:
+            grid_ds = next(ds for entry, ds in datasets if entry is entries[-1])
     elif rung1_ds is not None:
         grid_ds = rung1_ds
-    else:
-        grid_ds = None
-    if grid_ds is not None:
+    if reference_name is not None and grid_ds is None:  # the reference carried: its heights
+        y = np.asarray(previous["y"], dtype=float)
+        near_wall = np.asarray(previous["near_wall"], dtype=bool)
+        v_s = float(previous["V_s"])
+    elif grid_ds is not None:
         y = grid_ds["y"].values.astype(float)
         near_wall = grid_ds["near_wall"].values.astype(bool)
         v_s = _stokes_velocity(grid_ds.attrs)
@@ -425,6 +388,11 @@ def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Pa
         y = (np.arange(round(box[1] / step)) + 0.5) * step
         near_wall = np.zeros_like(y, dtype=bool)
         v_s = float(config.derived["V_s"])
+    if any("carried_from" in e for e in entries) and not np.array_equal(
+            y, np.asarray(previous["y"], dtype=float)):
+        raise BedloadError(f"{case.name}: a resolved run's profiles are carried from the "
+                           "previous record on other heights than the reference's; give "
+                           "--reproduction-runs with its profiles file")
     for entry, ds in datasets:
         entry["profiles"] = _profile_values(ds, y)
         interior = ~ds["near_wall"].values.astype(bool)
@@ -445,7 +413,6 @@ def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Pa
         "y": _list(y), "near_wall": [bool(v) for v in near_wall],
         "generated": time.strftime("%Y-%m-%d %H:%M:%S"),
         "rungs": rungs,
-        "diagnostics": diagnostic_entries(case, runs),
     }
 
 

@@ -54,55 +54,6 @@ METHOD = [
     "(decision 38).",
 ]
 
-RUNG1_FLUX = [
-    "### Why rung 1's flux is low (the open question)",
-    "",
-    "In the upscaled rung-1 profiles the fluid's x-balance (eq. 44) does not close (the "
-    "largest residual |ζ_b^{f,x}|/(ρ_f g) of each run is in its case's section). The column "
-    "takes the drag out of cell j as Σ_p W_jp c_p (u_j − u_p), with the cell's own velocity "
-    "u_j, while grain p receives c_p (Σ_k W_kp u_k − u_p), the fluid velocity averaged over its "
-    "weights (docs/unresolved.md). The totals agree, so momentum is conserved, but across a "
-    "grain's weights the fluid loses momentum where it is fast and gains it where it is slow: "
-    "a momentum flux that no η_f ∂u/∂y shows. Expanding u_j about the grain's height, it is a "
-    "viscous stress n c_p σ_W² γ̇ (σ_W² the variance of a grain's weights: (h_g/√2)² from "
-    "eq. (11) plus the sphere's own d²/20; `metrics.footprint_viscosity`). With the hindered "
-    "drag of eq. (C2) it makes rung 1's fluid phase much more viscous in the bed than the "
-    "paper's η_f (1 − φ)^−β (eq. 32): it carries the stress deeper and leaves less to the "
-    "grains at the bed surface, where μ(K) sets their shear. Rung 0 shows how strongly q "
-    "falls as the fluid phase's viscosity rises (its β scan). The diagnostics of the reference "
-    "case test this on rung 1 itself: `kernel_width = 0` (σ_W² of the sphere only), and the "
-    "column's sink made the exact reaction of the grains' forces (no footprint flux: the fluid "
-    "phase has η_f alone; `scripts/rung1_diagnostic.py`, not the package's model). The "
-    "package's model was not changed (decision 74).",
-]
-
-
-def rung1_reading(record: dict[str, Any]) -> list[str]:
-    """The diagnostics' result in words, every number read from ``record`` (nothing when the
-    diagnostic runs are not there yet)."""
-    d = {e["key"]: e for e in record.get("diagnostics", [])}
-    rungs = {e["key"]: e for e in record["rungs"]}
-    reference = rungs.get(record.get("reference"))
-    rung1 = rungs.get("rung1", {})
-    eq51 = next((e for e in record.get("diagnostics", []) if "eq. 51" in e.get("note", "")), None)
-    if reference is None or "q" not in rung1 or eq51 is None or "rung1" not in d:
-        return []
-    q_ref = reference["q"]
-    text = (f"Measured: at φ = 0.3 the packaged rung 1's fluid phase has {d['rung1']['viscosity']:.3g} "
-            f"η_f (η_f and the footprint's), eq. (32) {eq51['viscosity']:.3g} η_f; its q is "
-            f"{rung1['q'] / q_ref:.2g} q_ref.")
-    if "q" in d.get("kernel0", {}):
-        text += (f" With `kernel_width = 0`: {d['kernel0']['viscosity']:.3g} η_f and "
-                 f"{d['kernel0']['q'] / q_ref:.2g} q_ref.")
-    beta0 = d.get("rung0_beta0")
-    if "q" in d.get("grain_exchange", {}):
-        text += (f" With the exact-reaction exchange: {d['grain_exchange']['viscosity']:.3g} η_f "
-                 f"and {d['grain_exchange']['q'] / q_ref:.2g} q_ref")
-        text += (f" (rung 0 with β = 0, the same fluid phase: {beta0['q'] / q_ref:.2g} q_ref)."
-                 if beta0 else ".")
-    return [text, ""]
-
-
 def _fmt(value: Any) -> Any:
     if value is None:
         return None
@@ -174,30 +125,6 @@ def balance_table(record: dict[str, Any]) -> str:
     return markdown_table(["run", "largest |ζ_b^{f,x}|/(ρ_f g) (eq. 44), away from the walls"], rows)
 
 
-def diagnostics_table(record: dict[str, Any]) -> str | None:
-    """Rung-1 variants and rung-0 β scans a record carries (``diagnostics``), each with the
-    fluid-phase viscosity it has at φ = 0.3 and its flux against the reference's."""
-    diagnostics = record.get("diagnostics", [])
-    if not diagnostics:
-        return None
-    rungs = {e["key"]: e for e in record["rungs"]}
-    reference = rungs.get(record.get("reference"))
-    rows = []
-    for d in diagnostics:
-        q = rungs["rung1"].get("q") if d["key"] == "rung1" and "rung1" in rungs else d.get("q")
-        band = rungs["rung1"].get("q_band") if d["key"] == "rung1" else d.get("q_band")
-        v_s = record["V_s"]
-        rows.append((d["label"], _fmt(d.get("viscosity")),
-                     None if q is None else q / v_s,
-                     [band[0] / v_s, band[1] / v_s] if band else None,
-                     None if q is None or reference is None else q / reference["q"],
-                     d.get("window"), _fmt(d.get("max |zeta_b^{f,x}| / (rho_f g)")),
-                     _fmt(d.get("wall_s")), d.get("note", "")))
-    return markdown_table(["diagnostic", "fluid-phase viscosity at φ = 0.3 (η_f)", "q/(V_s d)",
-                           "95 % interval of q/(V_s d)", "q / q_ref", "window (1/Γ̇)",
-                           "largest |ζ_b^{f,x}|/(ρ_f g)", "wall (s)", "what it is"], rows)
-
-
 def case_section(record: dict[str, Any]) -> list[str]:
     case = CASES.get(record["case"])
     lines = ["", f"## {record['title']} (`{record['case']}`)", "",
@@ -223,6 +150,11 @@ def case_section(record: dict[str, Any]) -> list[str]:
         lines += ["", f"Reference: {ref['label']} (`{record['reference_case']}`), averaged over "
                   f"[{ref['window'][0]:.4g}, {ref['window'][1]:.4g}]/Γ̇ with {ref['samples']} "
                   f"snapshots."]
+        carried = [e for e in record["rungs"] if "carried_from" in e]
+        if carried:
+            lines += ["", "Carried from an earlier record (the runs' profiles files were not on "
+                      "this machine; their values are unchanged): "
+                      + "; ".join(f"{e['label']}, {e['carried_from']}" for e in carried) + "."]
         if case is not None and len(case.resolved) > sum(e["rung"] == "resolved"
                                                           for e in record["rungs"]):
             missing = [n for n in case.resolved if n != record["reference_case"]]
@@ -235,9 +167,6 @@ def case_section(record: dict[str, Any]) -> list[str]:
                   "Velocities in Γ̇ d. The reference's own uncertainty:", "", band_table(record), ""]
         lines += ["Closure of the fluid's x-balance in the upscaled profiles:", "",
                   balance_table(record), ""]
-    diagnostics = diagnostics_table(record)
-    if diagnostics:
-        lines += ["### Diagnostics", "", diagnostics, ""]
     lines += [f"![profiles of {record['case']}](ladder/{record['case']}_profiles.png)"]
     return lines
 
@@ -280,10 +209,6 @@ def write_report(docs: Path | None = None, summary_file: Path | None = None) -> 
         lines += ["Every case and rung:", "",
                   markdown_table(["case", "rung", "q/(V_s d)", "|Δq|/q_ref", "rms Δφ", "wall (s)"],
                                  summary), ""]
-        if any(r.get("diagnostics") for r in records):
-            lines += RUNG1_FLUX + [""]
-            for r in records:
-                lines += rung1_reading(r)
         for r in records:
             lines += case_section(r)
     lines += experiments_section(docs)

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from bedload.errors import ConfigError
 from bedload.io.paths import checkpointing
+from bedload.rheology.laws import beta_from_re_theta
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import RUN_SECTION, apply_thread_count
 from bedload.scenes.bedload_couette import (
@@ -51,6 +52,8 @@ from bedload.unresolved.model import UnresolvedModel
 if TYPE_CHECKING:
     from bedload.config import Config
 
+FLUID_VISCOSITIES = ("eq32", "clear")
+
 UNRESOLVED = Section(
     "unresolved",
     (
@@ -60,6 +63,10 @@ UNRESOLVED = Section(
             "on a grain is hindered by (1 − φ)^−(l−2) (eq. C1; the paper: 4.65)", low=2, high=10),
         Key("relaxation_fraction", float, 0.1, "", "fluid step Δt <= this × the shortest drag "
             "relaxation time m_p/c_p of a free grain", low=0, open_low=True, high=1),
+        Key("fluid_viscosity", str, "eq32", "", "the fluid phase's viscosity: eq32, η_f (1 − φ)^−β "
+            "(eq. 32), or clear, η_f", choices=FLUID_VISCOSITIES),
+        Key("beta", float, None, "", "β of eq. (32); unset: eq. (51) with the paper's β₀ and a at "
+            "the case's r, θ, Re_p", low=0),
     ),
     doc="The unresolved rung's drag law and projection (docs/unresolved.md).",
 )
@@ -76,6 +83,7 @@ DERIVED_DOC = {
     "cells_y": "N_y: cells of the fluid column",
     "cells": "N_cells: cells of the whole grid (the column: N_y)",
     "tau_p": "Γ̇ τ_p: Stokes relaxation time ρ_p d²/(18 η_f) of a mean grain in clear fluid",
+    "beta_fluid": "β of the fluid phase's viscosity η_f (1 − φ)^−β (eq. 32); 0: the clear fluid",
     "dt": "Γ̇ Δt: fluid step bound of a mean grain at φ = 0.64 (relaxation_fraction τ_p "
           "(1 − φ)^(l−2), dt_max); the run's own φ and grain speeds set it step by step",
 }
@@ -106,11 +114,22 @@ def derive(config: Config) -> dict[str, float]:
     hindrance = (1.0 - RANDOM_CLOSE_PACKING) ** (unresolved["richardson_zaki"] - 2.0)
     out.update({
         "dx": 1.0 / config["grid"]["cells_per_d"], "cells_y": cells, "cells": cells,
-        "tau_p": tau_p,
+        "tau_p": tau_p, "beta_fluid": fluid_beta(config, out),
         "dt": min(run["dt_max"], unresolved["relaxation_fraction"] * tau_p * hindrance),
     })
     out.update(dimensional_scales(config))
     return out
+
+
+def fluid_beta(config: Config, derived: dict[str, float]) -> float:
+    """β of the fluid phase's law (eq. 32): ``[unresolved] beta``, else eq. (51) with the
+    paper's β₀ and a; 0 for ``fluid_viscosity = "clear"``."""
+    unresolved = config["unresolved"]
+    if unresolved["fluid_viscosity"] == "clear":
+        return 0.0
+    if unresolved["beta"] is not None:
+        return float(unresolved["beta"])
+    return float(beta_from_re_theta(derived["Re_p"], derived["theta"], r=derived["density_ratio"]))
 
 
 def build_unresolved_simulation(config: Config) -> Simulation:
@@ -126,7 +145,8 @@ def build_unresolved_simulation(config: Config) -> Simulation:
                             DragLaw(derived["eta_f"], unresolved["richardson_zaki"]),
                             box[0] * box[2], unresolved["kernel_width"], run["cfl"],
                             unresolved["relaxation_fraction"], gravity=(0.0, -derived["g"], 0.0),
-                            hydrostatic_reference=(0.0, box[1], 0.0))
+                            hydrostatic_reference=(0.0, box[1], 0.0),
+                            fluid_beta=derived["beta_fluid"])
     sim = Simulation(model, run["t_end"], run["dt_max"], **checkpointing(config),
                      prepare=lambda: initialise_unresolved(model, config))
     sim.time_unit = "1/Γ̇"

@@ -41,7 +41,8 @@ class UnresolvedModel:
     ``hydrostatic_reference`` (on the lid), for the outputs. The fluid step is bounded by
     ``relaxation_fraction`` times the shortest drag relaxation time m_p/c_p of a free grain
     (the drag is held explicit over the grain's DEM steps) and by a free grain moving at most
-    ``cfl`` cells (``stable_dt``).
+    ``cfl`` cells (``stable_dt``). ``fluid_beta`` is β of the fluid phase's viscosity
+    η_f (1 − φ)^−β (eq. 32), 0 for the clear fluid's.
     """
 
     MAX_OVERLAP = CouplingParameters.max_overlap
@@ -53,8 +54,10 @@ class UnresolvedModel:
     def __init__(self, fluid: FluidColumn, dem: DemSystem, drag: DragLaw, area: float,
                  kernel_width: float, cfl: float = 0.5, relaxation_fraction: float = 0.1,
                  gravity: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 hydrostatic_reference: tuple[float, float, float] = (0.0, 0.0, 0.0)):
+                 hydrostatic_reference: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 fluid_beta: float = 0.0):
         self.fluid, self.dem, self.drag = fluid, dem, drag
+        self.fluid_beta = float(fluid_beta)
         self.projection = Projection(fluid.cells, fluid.dy, area, dem.particles.radius,
                                      kernel_width)
         self.cfl, self.relaxation_fraction = float(cfl), float(relaxation_fraction)
@@ -73,21 +76,27 @@ class UnresolvedModel:
     # ------------------------------------------------------------------ the time loop
     def coupling(self) -> tuple[np.ndarray, np.ndarray]:
         """(φ on the cells, drag coefficient c_p of every grain) at the grains' positions now,
-        the projection placed there; kept until a step or ``load_state`` moves the grains."""
+        the projection placed there and the column's face viscosity set from φ (eq. 32); kept
+        until a step or ``load_state`` moves the grains."""
         if self._placed is None:
             p = self.dem.particles
             self.projection.update(p.position[:, 1])
             phi = self.projection.solid_fraction()
             phi_p = self.projection.gather(phi[:, None])[:, 0]
             self._placed = phi, self.drag.coefficients(p.diameter, phi_p)
+            if self.fluid_beta != 0.0:
+                faces = np.concatenate([phi[:1], 0.5 * (phi[1:] + phi[:-1]), phi[-1:]])
+                self.fluid.face_viscosity[:] = self.fluid.viscosity * (1.0 - faces) ** -self.fluid_beta
         return self._placed
 
     def time_step(self, dt: float) -> None:
         p = self.dem.particles
         phi, c = self.coupling()
         velocity = p.velocity.copy()
-        sums = self.projection.spread(np.column_stack([c, c[:, None] * velocity]))
-        self.fluid.step(dt, 1.0 - phi, sums[:, 0], sums[:, 1:])
+        at_grains = self.projection.gather(self.fluid.velocity.T)
+        sums = self.projection.spread(np.column_stack([c, c[:, None] * (velocity - at_grains)]))
+        drag = sums[:, 0]
+        self.fluid.step(dt, 1.0 - phi, drag, sums[:, 1:] + drag[:, None] * self.fluid.velocity.T)
         self.force = c[:, None] * (self.projection.gather(self.fluid.velocity.T) - velocity)
         if self.grains_held:
             self.dem.time = self.dem.time + dt
