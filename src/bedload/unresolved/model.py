@@ -188,7 +188,7 @@ class UnresolvedModel:
         contact moment), contacts and the column's plane means. ε in the planes is each cell's
         exact fluid share (the grains' volumes unsmoothed, as the resolved planes are of the
         sharp indicator), which ``bedload upscale`` smooths with its own h_g. The column's
-        stress is σ = −P_h I + τ, τ_xy = τ_yx = η_f ∂u/∂y (and z alike): the planes hold ε u,
+        stress is σ = −P_h I + τ, τ_xy = τ_yx = η ∂u/∂y (and z alike): the planes hold ε u,
         ε u⊗u, ε P_h and ε τ, each grain's stresslet V_p σ(y_p), what a sphere's surface
         integral ∫ σ·n ⊗ r dS gives in a uniform σ; the upscaled Σ^f = ε⟨σ⟩^f + n⟨s^f⟩^p
         (eq. 45) is then the column's σ (docs/unresolved.md)."""
