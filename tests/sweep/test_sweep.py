@@ -102,6 +102,21 @@ def test_a_task_stopped_after_a_checkpoint_resumes_and_matches_the_uninterrupted
     assert {c["state"] for c in cases.values()} == {"skipped"}
     assert cases["whole_dx4"]["sittings"] == 1 and cases["cut_dx4"]["sittings"] == 2
     assert (runs / "whole_dx4.h5").stat().st_mtime_ns == stamp
+    ladder_reads_the_finished_case(runs, "cut_dx4", sittings)
+
+
+def ladder_reads_the_finished_case(runs: Path, name: str, sittings: list[dict]) -> None:
+    """``bedload ladder`` takes a finished sweep case as a resolved entry: the marker's window,
+    the sittings' wall time, the run's flux over the window."""
+    from bedload.ladder.cases import LadderCase
+    from bedload.ladder.pipeline import sweep_entry
+
+    marker = json.loads((runs / f"{name}.sweep.json").read_text())
+    entry, ds = sweep_entry(LadderCase(name, "none.toml", "tiny", sweep=name), runs, None)
+    assert ds is not None and entry["key"] == "dx4" and entry["rung"] == "resolved"
+    assert entry["window"] == marker["protocol"]["window"] and entry["t_end"] == marker["t_end"]
+    assert entry["wall_s"] == pytest.approx(sum(s["wall_s"] for s in sittings))
+    assert entry["q_band"][0] <= entry["q"] <= entry["q_band"][1]
 
 
 def test_a_running_scheduler_by_address_and_failed_cases_beside_a_finished_one(tmp_path, capsys):

@@ -1,8 +1,8 @@
 """The ladder's cases: a Table I config, its resolved reproductions, rung 1's protocol.
 
 A ``LadderCase`` names the resolved config of a Table I case (``configs/table1/``), the
-reproduction cases (``bedload.reproduction.cases``) that ran it resolved, coarsest first, and
-the length of its rung-1 run. Rung 1 is the config with its scene kind switched to
+reproduction cases (``bedload.reproduction.cases``) that ran it resolved, coarsest first, or its
+run in the Table I sweep (``bedload sweep``), and the length of its rung-1 run. Rung 1 is the config with its scene kind switched to
 ``bedload_unresolved`` (decision 55), rung 0 the same cell solved by ``bedload.continuum``.
 A rung-1 run shorter than the paper's 1300/Γ̇ averages over the same share of its run
 (decision 38, ``bedload.sweep.tasks.averaging_window``).
@@ -44,6 +44,9 @@ class LadderCase:
     rung1_reason: str = ""
     """Why rung 1 runs shorter than the paper's protocol, with the measured cost behind it."""
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
+    sweep: str = ""
+    """The case's run in ``bedload sweep``'s runs folder (``<config stem>_dx<N>``): the resolved
+    reference of a case without reproductions."""
 
     def config_path(self) -> Path:
         return repository_root() / self.config
@@ -69,10 +72,11 @@ CASES = {
                    "Table I case Re_p = 10, θ = 0.67", rung1_t_end=300.0,
                    rung1_reason=SHORTENED),
         LadderCase("rep1_theta033", "configs/table1/rep1_theta0.33.toml",
-                   "Table I case Re_p = 1, θ = 0.33", rung1_t_end=100.0, rung1_reason=SHORTENED),
+                   "Table I case Re_p = 1, θ = 0.33", rung1_t_end=100.0, rung1_reason=SHORTENED,
+                   sweep="rep1_theta0.33_dx5"),
         LadderCase("rep01_theta067", "configs/table1/rep0.1_theta0.67.toml",
                    "Table I case Re_p = 0.1, θ = 0.67", rung1_t_end=50.0,
-                   rung1_reason=SHORTENED),
+                   rung1_reason=SHORTENED, sweep="rep0.1_theta0.67_dx5"),
     )
 }
 """Every ladder case by name (the reference case first)."""

@@ -1,4 +1,4 @@
-"""``bedload ladder [CASE...] [--run] [--runs DIR] [--reproduction-runs DIR] [--report |
+"""``bedload ladder [CASE...] [--run] [--runs DIR] [--reproduction-runs DIR] [--sweep-runs DIR] [--report |
 --experiments]``."""
 
 from __future__ import annotations
@@ -34,6 +34,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--reproduction-runs", metavar="DIR", default="runs/reproduction",
                         help="the runs folder of `bedload reproduce` (its --runs), where the "
                         "resolved runs' profiles and run files are (default: runs/reproduction)")
+    parser.add_argument("--sweep-runs", metavar="DIR", default="runs/sweep",
+                        help="the runs folder of `bedload sweep` (its --runs): a case without a "
+                        "reproduction takes its sweep run as the resolved reference (default: "
+                        "runs/sweep)")
     parser.add_argument("--wall-limit", metavar="DURATION", default=None, type=wall_duration,
                         help="stop a rung-1 run with a checkpoint before this much wall time")
     parser.add_argument("--report", action="store_true",
@@ -59,7 +63,9 @@ def main(args: argparse.Namespace) -> int:
     if unknown:
         raise BedloadError(f"unknown ladder case {unknown[0]!r}; known: {', '.join(CASES)}")
     runs, reproduction_runs = Path(args.runs), Path(args.reproduction_runs)
-    for folder, option in ((runs, "--runs"), (reproduction_runs, "--reproduction-runs")):
+    sweep_runs = Path(args.sweep_runs)
+    for folder, option in ((runs, "--runs"), (reproduction_runs, "--reproduction-runs"),
+                           (sweep_runs, "--sweep-runs")):
         if folder.exists() and not folder.is_dir():
             raise BedloadError(f"{option} {folder}: not a folder")
     for name in args.cases or list(CASES):
@@ -68,6 +74,6 @@ def main(args: argparse.Namespace) -> int:
             sitting = run_rung1(case, runs, args.wall_limit)
             if sitting.get("stopped_at_wall_limit"):
                 print(f"{name}: rung 1 stopped at the wall limit; run the same command to go on")
-        print(f"wrote {write_record(build_record(case, runs, reproduction_runs, docs), docs)}")
+        print(f"wrote {write_record(build_record(case, runs, reproduction_runs, docs, sweep_runs), docs)}")
     print(f"wrote {write_report(docs, SUMMARY_FILE)} and {SUMMARY_FILE}")
     return 0

@@ -343,7 +343,60 @@ def rung_errors(entry: dict[str, Any], reference: dict[str, Any], near_wall: np.
 
 
 # ---------------------------------------------------------------------- the record
-def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Path) -> dict[str, Any]:
+def sweep_entry(case: LadderCase, sweep_runs: Path, previous: dict[str, Any] | None
+                ) -> tuple[dict[str, Any], Any | None] | None:
+    """The case's run of the Table I sweep as a resolved entry (without errors) and its
+    profiles, from the sweep's marker (``bedload.sweep.tasks``: window, profiles, run,
+    sittings); the previous record's entry where the sweep's files are not here; None if
+    neither."""
+    marker_path = sweep_runs / f"{case.sweep}.sweep.json"
+    if not marker_path.exists():
+        if previous is None:
+            return None
+        entry = next((e for e in previous["rungs"] if e.get("source", "").startswith("sweep")), None)
+        carried = None if entry is None else carried_entry(previous, entry["key"], sweep_runs)
+        return None if carried is None else (carried, None)
+    marker = json.loads(marker_path.read_text())
+    outputs = marker["outputs"]
+    ds = _profiles(Path(outputs["profiles"]), f"the sweep run {case.sweep}")
+    window = tuple(marker["protocol"]["window"])
+    q = flux_plateau(ds["t_series"].values, ds["q_series"].values, window)
+    sittings = json.loads(Path(outputs["sittings"]).read_text())
+    resolution = round(1.0 / float(ds.attrs["dx"])) if "dx" in ds.attrs else None
+    resolution = resolution or int(case.sweep.rsplit("_dx", 1)[1])
+    fits = json.loads(Path(outputs["fits"]).read_text()) if Path(outputs["fits"]).exists() else {}
+    entry = {
+        "key": f"dx{resolution}", "rung": "resolved",
+        "label": f"resolved, d/Δx = {resolution} (sweep, t = {marker['t_end']:g}/Γ̇)",
+        "resolution": resolution,
+        "source": f"sweep: {marker_path.name}; {Path(outputs['profiles']).name}",
+        "window": list(window), "samples": int(ds.attrs["samples"]),
+        "t_reached": marker["t_reached"], "t_end": marker["t_end"],
+        "q": q["q_mean"], "q_band": [q["q_ci_low"], q["q_ci_high"]],
+        **_bed_height(ds, Path(outputs["run"]), ds["t_sample"].values),
+        "wall_s": sittings_wall(sittings),
+        "wall_note": f"the sum of its {_sittings(len(sittings))} in the sweep, one thread",
+        "max |zeta_b^{f,x}| / (rho_f g)": float(ds.attrs["max_abs_zeta_b_f_x"])
+        / float(np.linalg.norm(ds.attrs["g"])),
+        "fits": _sweep_fits(fits),
+    }
+    return entry, ds
+
+
+def _sweep_fits(fits: dict[str, Any]) -> dict[str, Any]:
+    """The laws' parameters (``FIT_NAMES``) of a ``bedload fit`` file's single case, None where
+    a fit was not made."""
+    values: dict[str, Any] = {}
+    for case in fits.get("cases", [])[:1]:
+        for family in case.get("fits", {}).values():
+            for name, parameter in family.get("parameters", {}).items():
+                if name in FIT_NAMES:
+                    values[name] = parameter["value"]
+    return {k: values.get(k) for k in FIT_NAMES}
+
+
+def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Path,
+                 sweep_runs: Path | None = None) -> dict[str, Any]:
     """The case's record (module docstring); written by ``write_record``."""
     resolved = []
     for name in case.resolved:
@@ -365,6 +418,13 @@ def build_record(case: LadderCase, runs: Path, reproduction_runs: Path, docs: Pa
         entries.append(entry)
         if ds is not None:
             datasets.append((entry, ds))
+    swept = (sweep_entry(case, sweep_runs, previous)
+             if not resolved and case.sweep and sweep_runs is not None else None)
+    if swept is not None:
+        reference_name = case.sweep
+        entries.append(swept[0])
+        if swept[1] is not None:
+            datasets.append(swept)
     if rung1_ds is not None:
         datasets.append((rung1, rung1_ds))
     grid_ds = None
