@@ -21,6 +21,8 @@ def test_quick_bench_scene_runs(scene, tmp_path):
             parts = sum(v for k, v in e["breakdown"].items() if k != "output_per_snapshot")
             assert parts == pytest.approx(e["ms_per_step"], rel=1e-9)
             assert min(e["breakdown"][k] for k in scopes - {"other"}) > 0
+            assert e["ratio_to_floor"] == pytest.approx(e["ms_per_step"] / e["floor_ms_per_step"])
+            assert e["floor_arrays"] >= 20  # velocity, pressure, explicit terms, work, force
     if scene == "viscous":  # each scheme at the Δt it allows (equal on the quick form's d/Δx = 5 box)
         by_scheme = {(e["viscous_scheme"], e["markers_every_substep"]): e for e in entries}
         assert set(by_scheme) == {("y", True), ("factored", True), ("all", True), ("factored", False)}
@@ -55,3 +57,29 @@ def test_benchmark_results_ship_inside_the_package():
     globs = pyproject["tool"]["setuptools"]["package-data"]["bedload"]
     relative = (results_dir() / "coupled.json").relative_to(package)
     assert any(relative.match(g) for g in globs)
+
+
+def test_the_floors_triad_and_the_arrays_it_streams():
+    """The triad computes a + s b; the walk finds each large float64 array once, in nested
+    bedload objects and in lists, and skips small or foreign ones."""
+    import numpy as np
+
+    from bedload.bench._floor import field_arrays, triad
+
+    out, a, b = np.empty(1000), np.arange(1000.0), np.ones(1000)
+    triad(out, a, b, 0.5)
+    np.testing.assert_array_equal(out, a + 0.5)
+
+    class Holder:
+        pass
+
+    class Foreign:
+        pass
+
+    Holder.__module__ = "bedload.holder"  # the walk enters bedload's objects only
+    inner, outer, foreign = Holder(), Holder(), Foreign()
+    inner.work = [np.zeros((10, 10)), np.zeros(5)]
+    foreign.hidden = np.zeros(1000)
+    outer.inner, outer.field, outer.ints, outer.foreign = inner, np.ones(100), np.ones(100, int), foreign
+    outer.alias = outer.field
+    assert sorted(x.size for x in field_arrays(outer, 100)) == [100, 100]

@@ -11,7 +11,9 @@ the breakdown is the loop's own timer scopes (``CoupledModel.timers``, wall time
 ``forcing`` (eq. 3), ``viscous_solves`` (Crank–Nicolson), ``projections``, ``loads`` (the
 fluid-momentum integrals and eqs. 6–7), ``dem`` (the subcycles), ``other`` (the rest of the
 step: bookkeeping, Python between the kernels) and ``output_per_snapshot`` (one snapshot:
-particles, stresslets, contact moments, planes; not part of a step). ``wall_s_per_time_unit`` = time per step / Δt,
+particles, stresslets, contact moments, planes; not part of a step). ``floor_ms_per_step`` is
+the memory-bandwidth floor of the step measured right after it (``bench._floor``: a triad over
+the step's arrays once per substep) and ``ratio_to_floor`` the step's multiple of it. ``wall_s_per_time_unit`` = time per step / Δt,
 the cost of a simulated 1/Γ̇ at the Δt the model chooses. Entries on the reduced box of the
 d/Δx = 5 reproduction (``REDUCED_CELLS_PER_D``) time the bedload scene's scheme, the paper's
 and the converged forcing (``CONVERGED_SCHEME``; also with two increments), which has an entry
@@ -32,6 +34,7 @@ import numba
 import numpy as np
 
 from bedload.bench import bench_scene
+from bedload.bench._floor import step_floor
 from bedload.coupling import (
     BEDLOAD_SCHEME,
     CONVERGED_SCHEME,
@@ -195,6 +198,7 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     breakdown["other"] = ms - sum(v for k, v in breakdown.items())
     breakdown["output_per_snapshot"] = 1e3 * output
     cells = math.prod(model.fluid.grid.cells)
+    floor = step_floor(model, cells)
     n = model.dem.particles.n
     dem_steps = total_dt / model.dem.dt_dem
     markers = "markers every substep" if params.markers_every_substep else "markers once per step"
@@ -219,4 +223,5 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
         "wall_s_per_time_unit": wall / total_dt, "wall_s": wall,
         "dem_steps_per_fluid_step": dem_steps / steps,
         "breakdown": breakdown, "steps": steps, "dt": total_dt / steps,
+        **floor, "ratio_to_floor": ms / floor["floor_ms_per_step"],
     }
