@@ -57,7 +57,7 @@ def step_floor(model: Any, min_size: int, repeats: int = 5) -> dict[str, float]:
     if not arrays:
         raise ValueError(f"no float64 array of at least {min_size} values in the model")
     scratch = np.empty(max(a.size for a in arrays))
-    pairs = list(zip(arrays, arrays[1:] + arrays[:1]))
+    pairs = list(zip(arrays, arrays[1:] + arrays[:1], strict=True))
     streamed = sum(3 * 8 * min(a.size, b.size) for a, b in pairs)
 
     def one_pass() -> float:
