@@ -121,6 +121,24 @@ def test_the_steady_sink_is_the_reaction_of_the_grains_forces():
     assert np.abs(reaction).max() > 1e-2  # the grains do load the fluid
 
 
+def test_the_fluid_phase_viscosity_is_eq32_on_the_faces():
+    """A dense layer of grains (φ up to about 0.5): η on every face is η_f (1 − φ)^−β of the
+    mean φ of the two cells beside it (a wall face: of its one cell), with the β given; β = 0
+    leaves the clear fluid's η_f."""
+    side, beta = 4.0, 1.76
+    grid = np.arange(0.5, side, 1.0)
+    layer = [(x, y, z) for y in (1.0, 1.9) for x in grid for z in grid]
+    positions = np.array(layer)
+    model = column_model(positions, 2.5, 0.0, side, 4.0, kernel_width=1.0, fluid_beta=beta)
+    phi, _ = model.coupling()
+    assert 0.3 < phi.max() < 0.64  # dense enough for η to matter: (1 − 0.3)^−1.76 ≈ 1.9
+    faces = np.concatenate([[phi[0]], 0.5 * (phi[1:] + phi[:-1]), [phi[-1]]])
+    np.testing.assert_allclose(model.fluid.face_viscosity, (1.0 - faces) ** -beta, rtol=1e-12)
+    clear = column_model(positions, 2.5, 0.0, side, 4.0, kernel_width=1.0)
+    clear.coupling()
+    assert np.all(clear.fluid.face_viscosity == 1.0)
+
+
 def test_couette_flow_through_layered_viscosity():
     """Steady Couette flow with η piecewise constant between centres: the stress is uniform,
     τ = U / Σ h_i/η_i over the intervals (h = Δy between centres, Δy/2 at each wall), and u

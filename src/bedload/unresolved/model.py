@@ -6,15 +6,28 @@ One step of Δt (``time_step``):
 
 1. the grains are projected on the cells (``Projection``): φ(y) and each grain's share W of
    the cells; the local φ_p = Σ_j W_jp φ_j sets its drag coefficient
-   c_p = 3π η_f d_p (1 − φ_p)^−(l−2) (eq. C2 per grain, ``DragLaw``);
-2. the column advances with the drag implicit, β = Σ_p W c_p/(A Δy) and β U_p =
-   Σ_p W c_p u_p/(A Δy) taken at the grains' velocities at the start of the step;
+   c_p = 3π η_f d_p (1 − φ_p)^−(l−2) (eq. C2 per grain, ``DragLaw``), and φ on the faces the
+   fluid phase's viscosity η = η_f (1 − φ)^−β (eq. 32; β = 0: the clear fluid);
+2. the column advances with the drag's sink the reaction of the grains' forces,
+   Σ_p W_jp c_p (ū_p − u_p)/(A Δy), ū_p = Σ_k W_kp u_k the fluid velocity at the grain:
+   implicit in the cell's own velocity through β_j = Σ_p W_jp c_p/(A Δy), the difference
+   Σ_p W_jp c_p ū_p/(A Δy) − β_j u_j (which sums to zero over the cells) taken at the start of
+   the step, as are the grains' velocities; so the sink equals the reaction exactly once the
+   flow is steady. A sink from each cell's own velocity alone, Σ_p W_jp c_p (u_j − u_p), would
+   move momentum across every grain's weights, from where the fluid is fast to where it is
+   slow: a spurious viscosity of order n c σ_W² (σ_W² the variance of a grain's weights), many
+   times η_f in the bed at h_g = d (decision 98). At frozen grain velocities the fluid step is
+   unconditionally stable: with D = W C Wᵀ/(A Δy), positive semi-definite with rows summing to
+   β, the lagged operator diag(β) − D is a graph Laplacian, bounded by the implicit diag(β);
+   the coupled step is bounded by ``relaxation_fraction`` as before;
 3. each grain gets f_p = c_p (u_f(y_p) − u_p), u_f(y_p) = Σ_j W_jp u_j the new fluid velocity
    at the grain (the vertical fluid velocity is zero), held over the DEM steps of Δt with the
    reduced gravity (1 − ρ_f/ρ_p) g: buoyancy is the hydrostatic one.
 
-The fluid loses exactly Σ_p f_p Δt in x and z (W's columns sum to 1), so the x and z momentum
-of fluid plus grains changes only by the wall stresses (``tests/unresolved/test_bedload_unresolved.py``).
+The fluid loses exactly Σ_p f_p Δt in x and z (sink minus reaction is (diag β − D)(u' − u),
+whose column sums vanish), so the x and z momentum of fluid plus grains changes only by the
+wall stresses (``tests/unresolved/test_bedload_unresolved.py``). Outputs read the stress
+η ∂u/∂y with η at the grains' positions at output time.
 No hydrodynamic torque acts on the grains (docs/unresolved.md).
 """
 
