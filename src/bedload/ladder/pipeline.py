@@ -270,7 +270,7 @@ def rung1_entry(case: LadderCase, runs: Path) -> tuple[dict[str, Any], Any | Non
         **_bed_height(ds, paths.run, ds["t_sample"].values),
         "wall_s": sittings_wall(sittings) if sittings else None,
         "wall_s per 1/Γ̇": sittings_wall(sittings) / reached if sittings else None,
-        "wall_note": (f"the sum of its {_sittings(len(sittings))}, at nice 19 beside other runs"
+        "wall_note": (f"the sum of its {_sittings(len(sittings))}, beside other runs"
                       if sittings else "no sittings file: cost not measured"),
         "max |zeta_b^{f,x}| / (rho_f g)": float(ds.attrs["max_abs_zeta_b_f_x"])
         / float(np.linalg.norm(ds.attrs["g"])),
