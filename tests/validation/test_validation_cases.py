@@ -17,6 +17,9 @@ KNOWN_FAILING = {
     "the forcing subloop's slip grows with Δt: the held bed's flow is not converged in Δt; with "
     "the converged forcing it is (bedload_release_converged_forcing; docs/coupling.md, \"Time "
     "step, health, refusal\")",
+    "ibm_flow_stresslet": "the stresslet the forcing integrals report exceeds the one the flow "
+    "carries outside the shell by 5-14 % with every scheme, and the paper's sphere carries a "
+    "flow stresslet 5-12 % low (docs/ibm.md, \"The stresslet the flow carries\")",
 }
 
 

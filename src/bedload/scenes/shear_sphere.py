@@ -16,12 +16,13 @@ symmetric traceless part of the fluid stresslet, S_xy, against (20/3)π η a³ E
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from bedload.coupling import CouplingParameters
 from bedload.grid import Grid
+from bedload.ibm.surface import surface_stresslet
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
@@ -68,13 +69,22 @@ def shear_model(box, cells_per_d: int, viscosity: float, params: CouplingParamet
     return model
 
 
+def steady_shear_model(box, cells_per_d: int, params: CouplingParameters, viscosity: float = 1.0,
+                       viscous_number: float = 0.5, tolerance: float = 1e-4,
+                       max_steps: int = 5000) -> tuple[Any, SteadyLoad]:
+    """(the model, how it was reached) at steady state (module docstring)."""
+    model = shear_model(box, cells_per_d, viscosity, params)
+    result = steady(model, viscous_dt(model, viscous_number), monitored, check_interval(viscosity),
+                    tolerance, max_steps)
+    return model, result
+
+
 def shear_response(box, cells_per_d: int, params: CouplingParameters, viscosity: float = 1.0,
                    viscous_number: float = 0.5, tolerance: float = 1e-4,
                    max_steps: int = 5000) -> tuple[float, float, SteadyLoad]:
     """(ω_z/(−Γ̇/2), S_xy/((10/3)π η a³ Γ̇), how it was reached) at steady state."""
-    model = shear_model(box, cells_per_d, viscosity, params)
-    result = steady(model, viscous_dt(model, viscous_number), monitored, check_interval(viscosity),
-                    tolerance, max_steps)
+    model, result = steady_shear_model(box, cells_per_d, params, viscosity, viscous_number,
+                                       tolerance, max_steps)
     return omega_ratio(model), stresslet_ratio(model), result
 
 
@@ -87,6 +97,17 @@ def stresslet_ratio(model) -> float:
     """S_xy/((10/3)π η a³ Γ̇) of the symmetric traceless stresslet (a = 1/2)."""
     reference = 10.0 / 3.0 * math.pi * model.fluid.viscosity * 0.125
     return float(symmetric_traceless(model.stresslets()[0])[0, 1]) / reference
+
+
+def flow_stresslet_ratio(model, cells_outside: float) -> float:
+    """S_xy of the flow through the sphere r = a + ``cells_outside`` Δx about the grain
+    (``bedload.ibm.surface``, Batchelor 1970) over (10/3)π η a³ Γ̇: the stresslet the simulated
+    flow carries, read outside the forcing shell."""
+    fluid = model.fluid
+    radius = 0.5 + cells_outside * fluid.grid.dx
+    s = surface_stresslet(fluid.grid, fluid.velocity, fluid.density * fluid.pressure,
+                          fluid.viscosity, model.dem.particles.position[0], radius)
+    return float(s[0, 1]) / (10.0 / 3.0 * math.pi * fluid.viscosity * 0.125)
 
 
 def monitored(model) -> float:

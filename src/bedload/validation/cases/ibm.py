@@ -16,14 +16,25 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from bedload.coupling import CALIBRATED_RADIUS_SHIFT, CouplingParameters
+from bedload.coupling import (
+    BEDLOAD_SCHEME,
+    CALIBRATED_RADIUS_SHIFT,
+    CONVERGED_SCHEME,
+    CouplingParameters,
+)
 from bedload.data import REFERENCE_DIR
 from bedload.dem.contacts import ContactLaw
 from bedload.scenes.bouncing_sphere import bounce
 from bedload.scenes.periodic_array import drag_coefficient
 from bedload.scenes.rotating_sphere import rotating_torque
 from bedload.scenes.settling_sphere import settle, settling_model, setup
-from bedload.scenes.shear_sphere import shear_response
+from bedload.scenes.shear_sphere import (
+    flow_stresslet_ratio,
+    omega_ratio,
+    shear_response,
+    steady_shear_model,
+    stresslet_ratio,
+)
 from bedload.validation import Record, compare, records_dir, validation_case
 
 ZICK_HOMSY = "Zick & Homsy (1982), J. Fluid Mech. 115, 13-26, Table 2"
@@ -142,6 +153,61 @@ def shear_sphere(form: Mapping[str, Any]) -> list[Record]:
                                    1.0, tol["omega"], source, **common))
             records.append(compare("ibm_shear_sphere", f"S_xy/((20/3) pi eta a^3 E){suffix}",
                                    "relative", stresslet, 1.0, tol["stresslet"], source, **common))
+    return records
+
+
+FLOW_STRESSLET_TOLERANCE = 0.02
+"""The reported stresslet against the flow's: equal within 2 % (issue 14, gate 5), fixed before
+the runs."""
+FLOW_STRESSLET_CELLS = (3.0, 5.0)
+"""The surfaces of the flow's stresslet, r = a + this many Δx: outside the forcing shell (the α
+transition and the interpolation stencil reach about 2Δx beyond a); the first is the one
+compared, the second says how surface-independent the reading is."""
+FLOW_STRESSLET_STEADY = 1e-6
+"""Relative change per check below which the shear sphere counts as steady: the flow outside
+the shell settles more slowly than ω and the reported S (at 1e-4 its surface integral still
+drifts by percents)."""
+FLOW_STRESSLET_SCHEMES = {"paper": CouplingParameters(), "bedload": BEDLOAD_SCHEME,
+                          "converged": CONVERGED_SCHEME}
+
+
+@validation_case(
+    "ibm_flow_stresslet",
+    title="Torque-free sphere in simple shear: the reported stresslet against the one the flow "
+    "carries (a surface integral outside the forcing shell)",
+    reference_source="the flow's own stresslet, ∫ [½(r σ·n + σ·n r) − η(u n + n u)] dS over a "
+    "sphere around the grain (Batchelor 1970); and Stokes flow's S = (20/3)π η a³ E",
+    tolerance_note="reported/flow within 2 % (issue 14); flow/theory within the shear sphere's "
+    "stresslet tolerance",
+    topic="ibm",
+    quick={"cells_per_d": [5], "schemes": ["paper"]},
+    full={"cells_per_d": [5, 10], "schemes": list(FLOW_STRESSLET_SCHEMES)},
+)
+def flow_stresslet(form: Mapping[str, Any]) -> list[Record]:
+    """Per scheme and d/Δx: the shear sphere at steady state (``FLOW_STRESSLET_STEADY``), its
+    reported S_xy over the flow's S_xy through r = a + 3Δx, and the flow's over theory."""
+    source = "Batchelor (1970), J. Fluid Mech. 41, 545, eq. (2.13); Batchelor & Green (1972)"
+    records = []
+    for cells in form["cells_per_d"]:
+        for scheme in form["schemes"]:
+            model, result = steady_shear_model((4.0, 5.0, 4.0), cells,
+                                               FLOW_STRESSLET_SCHEMES[scheme],
+                                               tolerance=FLOW_STRESSLET_STEADY, max_steps=20000)
+            reported = stresslet_ratio(model)
+            flow = [flow_stresslet_ratio(model, k) for k in FLOW_STRESSLET_CELLS]
+            common = dict(resolution=cells, wall_s=result.wall_s, parameters={
+                "scheme": scheme, "box_d": [4.0, 5.0, 4.0], "steps": result.steps,
+                "converged": result.converged, "reported/theory": reported,
+                "omega/(shear/2)": omega_ratio(model),
+                **{f"flow/theory at r = a + {k:g} dx": v
+                   for k, v in zip(FLOW_STRESSLET_CELLS, flow, strict=True)}})
+            records.append(compare("ibm_flow_stresslet", f"S_xy reported / S_xy of the flow, {scheme}",
+                                   "relative", reported / flow[0], 1.0, FLOW_STRESSLET_TOLERANCE,
+                                   source, **common))
+            records.append(compare("ibm_flow_stresslet",
+                                   f"S_xy of the flow/((20/3) pi eta a^3 E), {scheme}", "relative",
+                                   flow[0], 1.0, SHEAR_TOLERANCE[cells]["stresslet"], source,
+                                   **common))
     return records
 
 
