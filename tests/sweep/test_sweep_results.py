@@ -59,7 +59,8 @@ def outcome(name: str, fits: Path, profiles: Path, sittings: Path | None = None)
     outputs = {"fits": str(fits), "profiles": str(profiles)}
     if sittings is not None:
         outputs["sittings"] = str(sittings)
-    return {"case": name, "state": "done", "t_end": 1300.0, "t_reached": 1300.0, "outputs": outputs}
+    return {"case": name, "state": "done", "t_end": 1300.0, "t_reached": 1300.0, "outputs": outputs,
+            "protocol": {"window": [550.0, 1300.0]}}
 
 
 def x51(re_p: float, theta: float) -> float:
@@ -233,7 +234,7 @@ def test_docs_section_beside_the_paper_values(record):
     assert f"| c3 | {beta:.3g} [{beta - 0.1:.3g}, {beta + 0.1:.3g}] | 1.71 | 1.76 |" in text
     assert "### c3: the reference case beside the paper's values" in text
     assert "| KD | sweep | " in text and "| FLBC | paper | " in text
-    assert "| c0 | 0.1 | 0.22 | 0.674 | done | 1300 | 2 | 1.5 |" in text
+    assert "| c0 | 0.1 | 0.22 | 0.674 | done | 1300 | [550, 1300] | 2 | 1.5 |" in text
     assert "![beta](sweep/beta.png)" in text
 
 
@@ -270,3 +271,14 @@ def test_report_and_plot_commands(record, sweep_folder, tmp_path, monkeypatch, c
     assert "not a bedload sweep record" in capsys.readouterr().err
     assert main(["plot", "beta", str(sweep_folder / "sweep.json"), "-o", str(tmp_path / "f")]) == 0
     assert (tmp_path / "f" / "beta.png").exists()
+
+
+def test_a_failed_case_keeps_its_wall_time_from_its_sittings(tmp_path):
+    """A failed case's outcome names no outputs; its sittings file, found by the case's name in
+    the runs folder, still gives its wall time."""
+    from bedload.sweep.results import case_entry
+
+    sittings = [{"wall_s": 100.0}, {"wall_s": 20.0}]
+    (tmp_path / "f_dx5.sittings.json").write_text(json.dumps(sittings))
+    entry = case_entry({"case": "f_dx5", "state": "failed", "reason": "blew up"}, tmp_path)
+    assert entry["wall_s"] == 120.0 and entry["sittings"] == 2 and entry["window"] is None

@@ -106,8 +106,11 @@ def case_entry(outcome: dict[str, Any], runs: Path | None = None) -> dict[str, A
     entry: dict[str, Any] = {k: outcome.get(k) for k in
                              ("case", "config", "state", "reason", "t_end", "t_reached")}
     entry["problems"] = []
+    entry["window"] = outcome.get("protocol", {}).get("window")
     outputs = outcome.get("outputs", {})
     sittings_path = _located(outputs.get("sittings"), runs)
+    if sittings_path is None and runs is not None:  # a failed case's sittings, by its name
+        sittings_path = runs / f"{entry['case']}.sittings.json"
     if sittings_path is not None and sittings_path.exists():
         try:
             sittings = json.loads(sittings_path.read_text())
@@ -295,11 +298,14 @@ def _cases_tables(cases: Sequence[dict[str, Any]]) -> list[str]:
         if c.get("problems"):
             state += " (files not read: see the last list)"
         wall = c.get("wall_s")
+        window = c.get("window")
         rows.append([c["case"], _number(c.get("Re_p")), _number(c.get("theta")), _number(c.get("Ga"), 3),
-                     state, _number(c.get("t_reached")), _number(c.get("sittings")),
-                     _number(wall / 3600.0 if wall is not None else None, 3)])
+                     state, _number(c.get("t_reached")),
+                     "-" if not window else f"[{window[0]:.4g}, {window[1]:.4g}]",
+                     _number(c.get("sittings")), _number(wall / 3600.0 if wall is not None else None, 3)])
     lines = ["### Cases", "", markdown_table(
-        ["case", "Re_p", "θ", "Ga", "state", "t reached (1/Γ̇)", "sittings", "wall (h)"], rows)]
+        ["case", "Re_p", "θ", "Ga", "state", "t reached (1/Γ̇)", "averaged (1/Γ̇)", "sittings",
+         "wall (h)"], rows)]
     rows = [[c["case"], _with_ci(c["fits"]["beta"]), _number(c.get("beta_paper"), 3),
              _number(c.get("beta_eq51_paper"), 3), *(_with_ci(c["fits"][name]) for _, name in CASE_PARAMETERS[1:])]
             for c in cases if "fits" in c]
