@@ -137,6 +137,16 @@ def test_a_running_scheduler_by_address_and_failed_cases_beside_a_finished_one(t
     assert cases["c_dx4"]["state"] == "failed" and "has no checkpoint" in cases["c_dx4"]["reason"]
     assert cases["broken"]["state"] == "failed" and "particles.count" in cases["broken"]["reason"]
     assert "2 failed" in out and "\n" not in cases["c_dx4"]["reason"]
+    # again: the failure is remembered, nothing runs; with --retry-failed it runs and fails anew
+    assert main(["sweep", str(configs), "--runs", str(runs)]) == 1
+    out = capsys.readouterr().out
+    assert "LocalCluster" not in out
+    again = record(runs)["c_dx4"]
+    assert again["state"] == "failed" and "has no checkpoint" in again["reason"]
+    assert "--retry-failed runs it again" in again["reason"]
+    assert main(["sweep", str(configs), "--runs", str(runs), "--retry-failed", "--workers", "1"]) == 1
+    out = capsys.readouterr().out
+    assert "LocalCluster" in out and "--retry-failed" not in record(runs)["c_dx4"]["reason"]
 
 
 @pytest.mark.parametrize("argv, message", [

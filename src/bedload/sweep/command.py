@@ -35,7 +35,15 @@ from bedload.sweep.results import (
     write_record,
     write_section,
 )
-from bedload.sweep.tasks import EVENT_TOPIC, CaseSpec, case_spec, config_digest, finished, run_case_task
+from bedload.sweep.tasks import (
+    EVENT_TOPIC,
+    CaseSpec,
+    case_spec,
+    config_digest,
+    failed_before,
+    finished,
+    run_case_task,
+)
 
 LOGGER = logging.getLogger("bedload.sweep")
 
@@ -85,6 +93,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--runs", metavar="DIR", default="runs/sweep",
                         help="folder of the run, checkpoint, profiles, fits and record files "
                         "(default: runs/sweep)")
+    parser.add_argument("--retry-failed", action="store_true",
+                        help="run again the cases that failed before with the same config (by "
+                        "default they are reported failed without running: a run fails the same "
+                        "way until the code changes)")
     parser.add_argument("--retries", type=int, default=2, metavar="N",
                         help="times a case is run again after its worker was lost (it resumes "
                         "from its checkpoint; default 2)")
@@ -207,14 +219,23 @@ def failed(case: str, config: str, reason: str) -> dict[str, Any]:
 
 def sweep(specs: Sequence[CaseSpec], options: EngineOptions, retries: int = 2,
           task: Callable[[CaseSpec, str], dict[str, Any]] = run_case_task,
-          table: SummaryTable | None = None) -> list[dict[str, Any]]:
+          table: SummaryTable | None = None, retry_failed: bool = False) -> list[dict[str, Any]]:
     """Run the cases not done yet as Dask tasks of ``task`` on the engine of ``options``; the
-    outcome of every case, in the order of ``specs``."""
+    outcome of every case, in the order of ``specs``. A case that failed before with the same
+    config is reported failed again without running, unless ``retry_failed``."""
     table = table or SummaryTable([s.name for s in specs])
     outcomes: dict[str, dict[str, Any]] = {}
     pending = []
     for spec in specs:
-        done = finished(spec, config_digest(spec.config()))
+        digest = config_digest(spec.config())
+        done = finished(spec, digest)
+        before = None if retry_failed or done is not None else failed_before(spec, digest)
+        if before is not None:
+            outcomes[spec.name] = failed(spec.name, spec.config_path, (
+                f"{before['reason']} (its attempt of {before['failed']}; --retry-failed runs it "
+                "again)"))
+            table.update(spec.name, {"state": "failed", "reason": outcomes[spec.name]["reason"]})
+            continue
         if done is None:
             pending.append(spec)
             continue
@@ -296,7 +317,7 @@ def main(args: argparse.Namespace) -> int:
         except BedloadError as exc:
             early.append(failed(path.stem, str(path), str(exc)))
     runs.mkdir(parents=True, exist_ok=True)
-    outcomes = sweep(specs, options, args.retries) if specs else []
+    outcomes = sweep(specs, options, args.retries, retry_failed=args.retry_failed) if specs else []
     record = build_record([*outcomes, *early], runs=runs)
     target = write_record(runs, record)
     table = SummaryTable([c["case"] for c in record["cases"]])

@@ -13,6 +13,10 @@
    of one case are fitted (``pipeline.upscale_all``, ``pipeline.fit``);
 4. the marker is written last, so a task stopped anywhere before it is simply done again.
 
+A case that failed leaves ``<runs>/<name>.failed.json`` with its reason and config digest: a
+later sweep reports it failed without running it again, as a deterministic run would fail the
+same way, unless told to (``--retry-failed``, after a change of code); a success removes it.
+
 A ``BedloadError`` (a bad config, a run that went unstable, an input that cannot be read) is
 the case's failure: returned with its one-line reason, not raised, because a retry would fail
 the same way. Anything else (a lost worker, an interrupted process) propagates, and Dask
@@ -59,6 +63,7 @@ the same bits for any thread count) nor its analysis; the output's place is the 
 where the marker lives too."""
 
 MARKER_FORMAT = "bedload-sweep-case"
+FAILURE_FORMAT = "bedload-sweep-failure"
 
 
 @dataclass(frozen=True)
@@ -81,6 +86,11 @@ class CaseSpec:
     @property
     def marker(self) -> Path:
         return Path(self.runs) / f"{self.name}.sweep.json"
+
+    @property
+    def failure(self) -> Path:
+        """Where the case's last failure is kept (module docstring)."""
+        return Path(self.runs) / f"{self.name}.failed.json"
 
     def config(self, threads: int | None = None) -> Config:
         """The effective config: the sweep's overrides, outputs in the runs folder, and
@@ -148,16 +158,39 @@ def finished(spec: CaseSpec, digest: str) -> dict[str, Any] | None:
     return marker
 
 
+def failed_before(spec: CaseSpec, digest: str) -> dict[str, Any] | None:
+    """The case's kept failure if it failed with this config digest (module docstring)."""
+    try:
+        failure = json.loads(spec.failure.read_text())
+    except (OSError, ValueError):
+        return None
+    if failure.get("format") != FAILURE_FORMAT or failure.get("config_hash") != digest:
+        return None
+    return failure
+
+
+def _keep_failure(spec: CaseSpec, reason: str) -> None:
+    try:
+        digest = config_digest(spec.config())
+    except BedloadError:  # a config that does not load fails again at once: nothing to keep
+        return
+    spec.failure.write_text(json.dumps({
+        "format": FAILURE_FORMAT, "case": spec.name, "config": spec.config_path,
+        "config_hash": digest, "reason": reason, "failed": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }, indent=1) + "\n")
+
+
 def run_case_task(spec: CaseSpec, topic: str = EVENT_TOPIC) -> dict[str, Any]:
     """Run, upscale and fit one case (module docstring), reporting on the event ``topic``;
     returns its outcome: the marker's entries with ``state`` ``done`` or ``skipped``, or
-    ``state`` ``failed`` with ``reason``."""
+    ``state`` ``failed`` with ``reason`` (then kept in ``spec.failure``)."""
     reporter = Reporter(spec.name, topic)
     try:
         with reporter.forwarding_progress():
             return _run_case(spec, reporter)
     except BedloadError as exc:
         reporter.state("failed", reason=str(exc))
+        _keep_failure(spec, str(exc))
         return {"case": spec.name, "config": spec.config_path, "state": "failed", "reason": str(exc)}
 
 
@@ -191,6 +224,7 @@ def _run_case(spec: CaseSpec, reporter: Reporter) -> dict[str, Any]:
     tmp = spec.marker.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(marker, indent=1) + "\n")
     tmp.replace(spec.marker)
+    spec.failure.unlink(missing_ok=True)
     reporter.state("done", t=marker["t_reached"], t_end=t_end, fits_not_made=len(fits["errors"]))
     return {**marker, "state": "done"}
 
