@@ -235,5 +235,8 @@ def test_a_resolved_entry_without_its_profiles_file_is_carried_from_the_record(t
     assert ds is None and "errors" not in entry
     assert entry["profiles"] == record["rungs"][1]["profiles"] and entry["q"] == 1.0
     assert "docs/ladder/synthetic.json of 2026-12-21 08:00:00" in entry["carried_from"]
+    record["rungs"][1]["carried_from"] = "docs/ladder/synthetic.json of 2026-12-20 10:00:00 (...)"
+    again, _ = resolved_entry("synthetic_dx5", summary, tmp_path / "runs", tmp_path, record)
+    assert again["carried_from"].startswith("docs/ladder/synthetic.json of 2026-12-20 10:00:00")
     with pytest.raises(BedloadError, match="no profiles file of the resolved run synthetic_dx5"):
         resolved_entry("synthetic_dx5", summary, tmp_path / "runs", tmp_path, None)

@@ -194,8 +194,9 @@ def carried_entry(previous: dict[str, Any] | None, key: str,
     if entry is None:
         return None
     carried = {k: v for k, v in entry.items() if k != "errors"}
-    carried["carried_from"] = (f"docs/ladder/{previous['case']}.json of {previous['generated']} "
-                               f"(its profiles file is not in {reproduction_runs})")
+    # carried again, it keeps the record it first came from
+    carried.setdefault("carried_from", f"docs/ladder/{previous['case']}.json of "
+                       f"{previous['generated']} (its profiles file was not in the runs folder given)")
     return carried
 
 
