@@ -83,3 +83,14 @@ def test_the_floors_triad_and_the_arrays_it_streams():
     outer.inner, outer.field, outer.ints, outer.foreign = inner, np.ones(100), np.ones(100, int), foreign
     outer.alias = outer.field
     assert sorted(x.size for x in field_arrays(outer, 100)) == [100, 100]
+
+
+def test_the_median_round_is_kept_with_every_rounds_value():
+    from bedload.bench.coupled import median_round
+
+    rounds = [{"ms_per_step": v, "load_average_1min": 1.0 + i, "label": f"r{i}"}
+              for i, v in enumerate((30.0, 10.0, 20.0))]
+    entry = median_round(rounds)
+    assert entry["label"] == "r2" and entry["ms_per_step"] == 20.0
+    assert entry["ms_per_step_rounds"] == [30.0, 10.0, 20.0] and entry["rounds"] == 3
+    assert entry["load_average_rounds"] == [1.0, 2.0, 3.0]

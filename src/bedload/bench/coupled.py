@@ -5,7 +5,8 @@ body-centred lattice (solid fraction 0.44, ``body_centred_bed``) above a rough w
 r = 2.5 (units d, 1/Γ̇, ρ_f: η_f = 1, g = 1/((r − 1)θ)), two forcing subloops, t_col =
 10⁻³ sqrt(d/g), Δt_DEM = t_col/50, top wall at 10 Γ̇d, linear initial profile above the bed.
 A fixed number of coupled steps of the Δt the model chooses (CFL 0.5) is timed after a warm-up
-(``ms_per_step`` their mean, also their median and minimum: the machine is shared);
+(``ms_per_step`` their mean, also their median and minimum: the machine is shared), in
+``ROUNDS`` rounds of every configuration, the entry the median round (``median_round``);
 the breakdown is the loop's own timer scopes (``CoupledModel.timers``, wall time and not the
 ``clock`` argument): ``markers``, ``predictor`` (explicit terms and predictor),
 ``forcing`` (eq. 3), ``viscous_solves`` (Crank–Nicolson), ``projections``, ``loads`` (the
@@ -24,6 +25,7 @@ scene's own scheme.
 from __future__ import annotations
 
 import math
+import os
 import statistics
 import time
 from collections.abc import Callable
@@ -112,26 +114,51 @@ def body_centred_bed(count: int, rng: np.random.Generator) -> np.ndarray:
     return centres + rng.uniform(-0.02, 0.02, centres.shape)
 
 
+ROUNDS = 3
+"""Rounds of the full form: every configuration measured once per round, the rounds one after
+another, so a change of load hits all configurations alike; the entry is the round of median
+``ms_per_step``, with every round's value beside it."""
+
+
 @bench_scene("coupled")
 def run(quick: bool) -> list[dict[str, Any]]:
     """The paper's scheme with markers rebuilt every substep (the default) and once per step,
     the converged forcing, and the bedload scene's default (3 forcing subloops, each but the
     last ended by a projection; docs/coupling.md "Stability"); on the reduced box the bedload
     scene's default, the paper's scheme and the converged forcing with one increment and with
-    two (the default of ``forcing_subloops``, a subloop projection between them)."""
+    two (the default of ``forcing_subloops``, a subloop projection between them); in
+    ``ROUNDS`` rounds (one in the quick form)."""
     paper = CouplingParameters()
-    entries = [measure(quick, params) for params in (
-        paper, CouplingParameters(markers_every_substep=False), CONVERGED_SCHEME, BEDLOAD_SCHEME)]
-    entries += [measure(quick, params, cells_per_d=REDUCED_CELLS_PER_D) for params in (
-        BEDLOAD_SCHEME, paper, CONVERGED_SCHEME, replace(CONVERGED_SCHEME, forcing_subloops=2))]
-    entries += [measure(quick, params, viscous="factored") for params in (
-        BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))]
+    configurations = [
+        *({"params": p} for p in (paper, CouplingParameters(markers_every_substep=False),
+                                   CONVERGED_SCHEME, BEDLOAD_SCHEME)),
+        *({"params": p, "cells_per_d": REDUCED_CELLS_PER_D}
+          for p in (BEDLOAD_SCHEME, paper, CONVERGED_SCHEME, replace(CONVERGED_SCHEME, forcing_subloops=2))),
+        *({"params": p, "viscous": "factored"}
+          for p in (BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))),
+    ]
+    rounds: list[list[dict[str, Any]]] = [[] for _ in configurations]
+    for _ in range(1 if quick else ROUNDS):
+        for measured, configuration in zip(rounds, configurations, strict=True):
+            measured.append({**measure(quick, **configuration), "load_average_1min": os.getloadavg()[0]})
+    entries = [median_round(measured) for measured in rounds]
     for e in entries:
         e["default"] = (e["forcing"] == BEDLOAD_SCHEME.forcing
                         and e["forcing_subloops"] == BEDLOAD_SCHEME.forcing_subloops
                         and e["subloop_projection"] == BEDLOAD_SCHEME.subloop_projection
                         and e["markers_every_substep"] and e["viscous_requested"] == "auto")
     return entries
+
+
+def median_round(measured: list[dict[str, Any]]) -> dict[str, Any]:
+    """The entry of the round whose ``ms_per_step`` is the median (the lower middle of an even
+    count), with every round's ``ms_per_step`` and load average beside it."""
+    ordered = sorted(measured, key=lambda e: e["ms_per_step"])
+    entry = dict(ordered[(len(ordered) - 1) // 2])
+    entry["ms_per_step_rounds"] = [e["ms_per_step"] for e in measured]
+    entry["load_average_rounds"] = [e["load_average_1min"] for e in measured]
+    entry["rounds"] = len(measured)
+    return entry
 
 
 def ibm_kernel_times(repeats: int = 20, cold: bool = False,
