@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -106,23 +107,33 @@ def drag_coefficient(solid_fraction: float, cells_per_d: float, params: Coupling
     change there is not a steady state."""
     model = array_model(solid_fraction, cells_per_d, params, offset)
     n = model.fluid.grid.cells[0]
-    dt = viscous_number / n**2
+    steps, converged, wall = run_until_steady(
+        model, viscous_number / n**2,
+        lambda m: (superficial_velocity(m), float(m.loads.force[0, 0])), tolerance, max_time)
+    diameter = float(model.dem.particles.diameter[0])
+    return DragResult(drag_of(model), float(model.loads.force[0, 0]), superficial_velocity(model),
+                      n, diameter * n, steps, wall, converged)
+
+
+def run_until_steady(model, dt: float, watched: Callable[[Any], tuple[float, ...]],
+                     tolerance: float, max_time: float) -> tuple[int, bool, float]:
+    """Step ``model`` by ``dt`` until every value of ``watched(model)`` changes by at most
+    ``tolerance`` (relative) per check, a check every ``CHECK_INTERVAL`` L²/ν, or until
+    ``max_time``; (steps, steady, wall seconds)."""
     check_every = check_steps(dt, CHECK_INTERVAL)
-    monitors = [SteadyMonitor(tolerance / (check_every * dt)) for _ in range(2)]
+    monitors: list[SteadyMonitor] | None = None
     start = time.perf_counter()
-    steps, converged = 0, False
+    steps = 0
     while steps * dt < max_time:
         for _ in range(check_every):
             model.time_step(dt)
         steps += check_every
-        values = (superficial_velocity(model), float(model.loads.force[0, 0]))
+        values = watched(model)
+        if monitors is None:
+            monitors = [SteadyMonitor(tolerance / (check_every * dt)) for _ in values]
         if all([m.steady(steps * dt, v) for m, v in zip(monitors, values, strict=True)]):
-            converged = True
-            break
-    wall = time.perf_counter() - start
-    diameter = float(model.dem.particles.diameter[0])
-    return DragResult(drag_of(model), float(model.loads.force[0, 0]), superficial_velocity(model),
-                      n, diameter * n, steps, wall, converged)
+            return steps, True, time.perf_counter() - start
+    return steps, False, time.perf_counter() - start
 
 
 def superficial_velocity(model) -> float:

@@ -22,7 +22,6 @@ state as ``periodic_array.drag_coefficient`` does.
 from __future__ import annotations
 
 import math
-import time
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -33,15 +32,18 @@ from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     STEADY_RUN_SECTION,
-    SteadyMonitor,
     attach_scene_output,
-    check_steps,
     coupled_model,
     coupling_parameters,
     steady_note,
     viscous_step_simulation,
 )
-from bedload.scenes.periodic_array import CHECK_INTERVAL, DragResult, array_geometry
+from bedload.scenes.periodic_array import (
+    CHECK_INTERVAL,
+    DragResult,
+    array_geometry,
+    run_until_steady,
+)
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:
@@ -107,20 +109,9 @@ def hindered_settling(solid_fraction: float, cells_per_d: float, params: Couplin
     ``force`` the sphere's reduced weight, its ``superficial_velocity`` U)."""
     model = settling_model(solid_fraction, cells_per_d, density_ratio, settling_reynolds, params)
     n = model.fluid.grid.cells[0]
-    dt = viscous_number / n**2
-    check_every = check_steps(dt, CHECK_INTERVAL)
-    monitors = [SteadyMonitor(tolerance / (check_every * dt)) for _ in range(2)]
-    start = time.perf_counter()
-    steps, converged = 0, False
-    while steps * dt < max_time:
-        for _ in range(check_every):
-            model.time_step(dt)
-        steps += check_every
-        values = (relative_superficial_velocity(model), sphere_velocity(model))
-        if all([m.steady(steps * dt, v) for m, v in zip(monitors, values, strict=True)]):
-            converged = True
-            break
-    wall = time.perf_counter() - start
+    steps, converged, wall = run_until_steady(
+        model, viscous_number / n**2,
+        lambda m: (relative_superficial_velocity(m), sphere_velocity(m)), tolerance, max_time)
     p = model.dem.particles
     weight = -float(model.dem.gravity[1]) * float(p.mass[0])
     return DragResult(drag_of(model), weight, relative_superficial_velocity(model), n,
