@@ -195,8 +195,9 @@ def carried_entry(previous: dict[str, Any] | None, key: str,
         return None
     carried = {k: v for k, v in entry.items() if k != "errors"}
     # carried again, it keeps the record it first came from
-    carried.setdefault("carried_from", f"docs/ladder/{previous['case']}.json of "
-                       f"{previous['generated']} (its profiles file was not in the runs folder given)")
+    origin = entry.get("carried_from", f"docs/ladder/{previous['case']}.json of "
+                       f"{previous['generated']}").split(" (")[0]
+    carried["carried_from"] = f"{origin} (its profiles file was not in the runs folder given)"
     return carried
 
 
