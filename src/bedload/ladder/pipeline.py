@@ -182,11 +182,10 @@ def previous_record(docs: Path, case: LadderCase) -> dict[str, Any] | None:
     return read_record(path) if path.exists() else None
 
 
-def carried_entry(previous: dict[str, Any] | None, key: str,
-                  reproduction_runs: Path) -> dict[str, Any] | None:
+def carried_entry(previous: dict[str, Any] | None, key: str) -> dict[str, Any] | None:
     """A resolved run's entry of the ``previous`` record (its profiles on that record's
     heights, its q and h_bed with their intervals), for when the run's profiles file is not in
-    ``reproduction_runs``: the resolved runs take hours to days, their records are the source
+    the runs folder given: the resolved runs take hours to days, their records are the source
     (decision 99). None if the previous record has no such entry."""
     if previous is None:
         return None
@@ -208,7 +207,7 @@ def resolved_entry(name: str, summary: dict[str, Any], reproduction_runs: Path,
     record's entry and None when the profiles file is not there (``carried_entry``)."""
     path = reproduction_runs / f"{name}_profiles_hg{HG:g}.h5"
     if not path.exists():
-        carried = carried_entry(previous, f"dx{summary['resolution']}", reproduction_runs)
+        carried = carried_entry(previous, f"dx{summary['resolution']}")
         if carried is not None:
             return carried, None
     ds = _profiles(path, f"the resolved run {name} (give --reproduction-runs DIR)")
@@ -351,12 +350,10 @@ def sweep_entry(case: LadderCase, sweep_runs: Path, previous: dict[str, Any] | N
     profiles, from the sweep's marker (``bedload.sweep.tasks``: window, profiles, run,
     sittings); the previous record's entry where the sweep's files are not here; None if
     neither."""
+    resolution = round(float(case.sweep.rsplit("_dx", 1)[1]))  # the sweep's <stem>_dx<N>
     marker_path = sweep_runs / f"{case.sweep}.sweep.json"
     if not marker_path.exists():
-        if previous is None:
-            return None
-        entry = next((e for e in previous["rungs"] if e.get("source", "").startswith("sweep")), None)
-        carried = None if entry is None else carried_entry(previous, entry["key"], sweep_runs)
+        carried = carried_entry(previous, f"dx{resolution}")
         return None if carried is None else (carried, None)
     marker = json.loads(marker_path.read_text())
     outputs = marker["outputs"]
@@ -364,8 +361,6 @@ def sweep_entry(case: LadderCase, sweep_runs: Path, previous: dict[str, Any] | N
     window = tuple(marker["protocol"]["window"])
     q = flux_plateau(ds["t_series"].values, ds["q_series"].values, window)
     sittings = json.loads(Path(outputs["sittings"]).read_text())
-    resolution = round(1.0 / float(ds.attrs["dx"])) if "dx" in ds.attrs else None
-    resolution = resolution or int(case.sweep.rsplit("_dx", 1)[1])
     fits = json.loads(Path(outputs["fits"]).read_text()) if Path(outputs["fits"]).exists() else {}
     entry = {
         "key": f"dx{resolution}", "rung": "resolved",

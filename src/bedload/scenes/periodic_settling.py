@@ -91,13 +91,16 @@ def relative_superficial_velocity(model) -> float:
     return float(np.mean((1.0 - alpha) * (model.fluid.velocity[1][inner] - sphere_velocity(model))))
 
 
+def reduced_weight(model) -> float:
+    """(r − 1) ρ_f g V_p: the sphere's mass times the DEM's reduced gravity."""
+    return -float(model.dem.gravity[1]) * float(model.dem.particles.mass[0])
+
+
 def drag_of(model) -> float:
     """K = (r − 1) g V_p/(6π η a U) (η = ρ_f = 1, L = 1); nan at rest."""
-    p = model.dem.particles
-    a = float(p.radius[0])
-    weight = -float(model.dem.gravity[1]) * float(p.mass[0])  # the reduced weight, (r − 1) g V_p
+    a = float(model.dem.particles.radius[0])
     velocity = relative_superficial_velocity(model)
-    return weight / (6.0 * math.pi * a * velocity) if velocity else math.nan
+    return reduced_weight(model) / (6.0 * math.pi * a * velocity) if velocity else math.nan
 
 
 def hindered_settling(solid_fraction: float, cells_per_d: float, params: CouplingParameters,
@@ -112,10 +115,8 @@ def hindered_settling(solid_fraction: float, cells_per_d: float, params: Couplin
     steps, converged, wall = run_until_steady(
         model, viscous_number / n**2,
         lambda m: (relative_superficial_velocity(m), sphere_velocity(m)), tolerance, max_time)
-    p = model.dem.particles
-    weight = -float(model.dem.gravity[1]) * float(p.mass[0])
-    return DragResult(drag_of(model), weight, relative_superficial_velocity(model), n,
-                      float(p.diameter[0]) * n, steps, wall, converged)
+    return DragResult(drag_of(model), reduced_weight(model), relative_superficial_velocity(model),
+                      n, float(model.dem.particles.diameter[0]) * n, steps, wall, converged)
 
 
 def build(config: Config):

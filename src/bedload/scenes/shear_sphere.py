@@ -93,10 +93,14 @@ def omega_ratio(model) -> float:
     return -2.0 * float(model.dem.particles.omega[0, 2])
 
 
+def stokes_stresslet(model) -> float:
+    """(10/3)π η a³ Γ̇ = (20/3)π η a³ E_xy, Stokes' S_xy of the sphere (a = 1/2, Γ̇ = 1)."""
+    return 10.0 / 3.0 * math.pi * model.fluid.viscosity * 0.125
+
+
 def stresslet_ratio(model) -> float:
     """S_xy/((10/3)π η a³ Γ̇) of the symmetric traceless stresslet (a = 1/2)."""
-    reference = 10.0 / 3.0 * math.pi * model.fluid.viscosity * 0.125
-    return float(symmetric_traceless(model.stresslets()[0])[0, 1]) / reference
+    return float(symmetric_traceless(model.stresslets()[0])[0, 1]) / stokes_stresslet(model)
 
 
 def flow_stresslet_ratio(model, cells_outside: float) -> float:
@@ -107,7 +111,7 @@ def flow_stresslet_ratio(model, cells_outside: float) -> float:
     radius = 0.5 + cells_outside * fluid.grid.dx
     s = surface_stresslet(fluid.grid, fluid.velocity, fluid.density * fluid.pressure,
                           fluid.viscosity, model.dem.particles.position[0], radius)
-    return float(s[0, 1]) / (10.0 / 3.0 * math.pi * fluid.viscosity * 0.125)
+    return float(s[0, 1]) / stokes_stresslet(model)
 
 
 def monitored(model) -> float:

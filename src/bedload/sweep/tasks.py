@@ -145,28 +145,28 @@ def config_digest(config: Config) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def finished(spec: CaseSpec, digest: str) -> dict[str, Any] | None:
-    """The case's marker if the case is done with this config digest and its outputs exist."""
+def _kept(path: Path, fmt: str, digest: str) -> dict[str, Any] | None:
+    """The JSON file at ``path`` if it is of format ``fmt`` and holds this config digest."""
     try:
-        marker = json.loads(spec.marker.read_text())
+        kept = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    if marker.get("format") != MARKER_FORMAT or marker.get("config_hash") != digest:
+    if kept.get("format") != fmt or kept.get("config_hash") != digest:
         return None
-    if not all(Path(p).exists() for p in marker.get("outputs", {}).values()):
+    return kept
+
+
+def finished(spec: CaseSpec, digest: str) -> dict[str, Any] | None:
+    """The case's marker if the case is done with this config digest and its outputs exist."""
+    marker = _kept(spec.marker, MARKER_FORMAT, digest)
+    if marker is None or not all(Path(p).exists() for p in marker.get("outputs", {}).values()):
         return None
     return marker
 
 
 def failed_before(spec: CaseSpec, digest: str) -> dict[str, Any] | None:
     """The case's kept failure if it failed with this config digest (module docstring)."""
-    try:
-        failure = json.loads(spec.failure.read_text())
-    except (OSError, ValueError):
-        return None
-    if failure.get("format") != FAILURE_FORMAT or failure.get("config_hash") != digest:
-        return None
-    return failure
+    return _kept(spec.failure, FAILURE_FORMAT, digest)
 
 
 def _keep_failure(spec: CaseSpec, reason: str) -> None:

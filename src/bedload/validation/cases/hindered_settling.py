@@ -29,6 +29,9 @@ SOURCE = ("Hasimoto (1959), J. Fluid Mech. 5, 317-328; Sangani & Acrivos (1982),
 COEFFICIENTS = ((1.0, 0.0), (-1.7601, 1.0 / 3.0), (1.0, 1.0), (-1.5593, 2.0),
                 (3.9799, 8.0 / 3.0), (-3.0734, 10.0 / 3.0))
 """(c, e) of 1/K = Σ c φ^e (module docstring)."""
+DENSITY_RATIO = 2.0
+SETTLING_REYNOLDS = 0.01
+"""r and V_s d/ν of the runs: a heavy grain in Stokes flow."""
 SCHEMES = {"paper": CouplingParameters(), "bedload": BEDLOAD_SCHEME, "converged": CONVERGED_SCHEME}
 
 
@@ -52,12 +55,14 @@ def hindered(form: Mapping[str, Any]) -> list[Record]:
     records = []
     for scheme in form["schemes"]:
         for phi in form["solid_fractions"]:
-            result = hindered_settling(phi, form["cells_per_d"], SCHEMES[scheme])
+            result = hindered_settling(phi, form["cells_per_d"], SCHEMES[scheme],
+                                       density_ratio=DENSITY_RATIO,
+                                       settling_reynolds=SETTLING_REYNOLDS)
             records.append(compare(
                 CASE, f"K at phi = {phi:g}, {scheme}", "relative", result.K, hasimoto_k(phi),
                 TOLERANCE, SOURCE, resolution=round(result.cells_per_d, 2), wall_s=result.wall_s,
-                parameters={"scheme": scheme, "solid_fraction": phi, "density_ratio": 2.0,
-                            "settling_reynolds": 0.01, "cells_per_side": result.cells_per_side,
+                parameters={"scheme": scheme, "solid_fraction": phi, "density_ratio": DENSITY_RATIO,
+                            "settling_reynolds": SETTLING_REYNOLDS, "cells_per_side": result.cells_per_side,
                             "steps": result.steps, "converged": result.converged,
                             "V_p/V_s (zero volume flux)": 1.0 / result.K}))
     return records
