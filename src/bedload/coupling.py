@@ -28,7 +28,7 @@ velocity and rotation) — the DEM's particle kinds.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -76,14 +76,30 @@ every validation record is of the default, so the default changes only with all 
 
 
 FORCING_SCHEMES = ("subloops", "converged")
-INCREMENTS = ("full", "alpha")
-"""The converged forcing's increment (``CouplingParameters.increment``): ``full`` removes the
-whole slip at every forced node, f_inc = (U_d − ũ)/Δt_k; ``alpha`` keeps eq. (3)'s leading α,
-f_inc = α (U_d − ũ)/Δt_k. Both have the fixed point ũ = U_d. ``full`` reaches it within a few
-substeps but winds up in the dense bed (its carried force and pore pressure grow together;
-``stability_kicked_bed``, ``stability_released_bed``); ``alpha`` is stable there, but a node
-at α ≪ 1 approaches its target at the rate α per substep, so a steady array takes tens of
-viscous times (``ibm_converged_time_step``), and a light free grain (r = 1) spins up
+CAPPED_INCREMENT_ALPHA = 0.25
+"""α_cap of the ``capped`` increment: the nodes of α >= α_cap take the whole slip, the outer
+shell the fraction α/α_cap. Chosen on the demo bed (d/Δx = 5, Δt = 0.005, every grain free,
+``enclosed_fluid`` mass source): stable over 150 steps at α_cap = 0.25 (and at Δt = 0.01 and
+0.0025), growing at 0.1 and blowing up at 1/30 (docs/notes/2026-12-21-enclosed-fluid.md)."""
+
+INCREMENTS = {"full": 0.0, "alpha": 1.0, "capped": CAPPED_INCREMENT_ALPHA}
+"""The converged forcing's increment (``CouplingParameters.increment``) and the ``cap`` of
+``ImmersedBoundary.add_forcing`` it is: ``full`` removes the whole slip at every forced node,
+f_inc = (U_d − ũ)/Δt_k; ``alpha`` keeps eq. (3)'s leading α, f_inc = α (U_d − ũ)/Δt_k;
+``capped`` uses min(1, α/α_cap). All have the fixed point ũ = U_d. ``full`` reaches it within
+a few substeps but its free dense bed blows up (``stability_kicked_bed``); ``alpha`` is stable
+there, but a node at α ≪ 1 approaches its target at the rate α per substep, so a steady array
+takes tens of viscous times (``ibm_converged_time_step``), and a light free grain (r = 1)
+spins up; ``capped`` is slow only in the outermost shell (docs/ibm.md "The converged
+forcing")."""
+
+MASS_SOURCES = ("forced_cells", "enclosed_fluid")
+"""Which cells keep the divergence the converged forcing's targets give them
+(``CouplingParameters.mass_source``): ``forced_cells``, the cells all six of whose faces are
+forced, each less their mean; ``enclosed_fluid``, every cell the forced faces cut off from the
+largest body of fluid (grain insides and closed pores), whole, the fluid elsewhere taking the
+sum back. Only the second makes the targets of a dense bed compatible with a divergence-free
+fluid: with the first, the carried force and the pore pressure of a held bed grow linearly
 (docs/ibm.md "The converged forcing")."""
 
 
@@ -120,7 +136,9 @@ class CouplingParameters:
     relaxation: float = CONVERGED_RELAXATION
     """ω of the converged forcing: the fraction of the slip U_d − ũ one increment removes."""
     increment: str = "full"
-    """The converged forcing's increment, ``full`` or ``alpha`` (``INCREMENTS``)."""
+    """The converged forcing's increment, ``full``, ``alpha`` or ``capped`` (``INCREMENTS``)."""
+    mass_source: str = "forced_cells"
+    """The converged forcing's cells that keep their divergence (``MASS_SOURCES``)."""
     forcing: str = "subloops"
     """``subloops``: the force rebuilt from zero every substep (``forcing_subloops``,
     ``subloop_projection``); ``converged``: the force carried from substep to substep and
@@ -131,6 +149,9 @@ class CouplingParameters:
             raise ConfigError(f"ibm.forcing = {self.forcing!r}: expected one of {', '.join(FORCING_SCHEMES)}")
         if self.increment not in INCREMENTS:
             raise ConfigError(f"ibm.increment = {self.increment!r}: expected one of {', '.join(INCREMENTS)}")
+        if self.mass_source not in MASS_SOURCES:
+            raise ConfigError(f"ibm.mass_source = {self.mass_source!r}: expected one of "
+                              f"{', '.join(MASS_SOURCES)}")
         if not 0.0 < self.relaxation <= 1.0:
             raise ConfigError(f"ibm.relaxation = {self.relaxation!r}: expected 0 < ω <= 1")
         if not self.thickness > 0:
@@ -155,6 +176,11 @@ CONVERGED_SCHEME = CouplingParameters(forcing="converged", forcing_subloops=1,
 """The converged forcing as validated (docs/ibm.md "The converged forcing"): one increment of
 eq. (3) and one projection per substep, the frozen retraction. The ``ibm_converged_*`` cases,
 the stability maps' ``converged`` rows and ``bedload bench coupled`` run this form."""
+
+CAPPED_SCHEME = replace(CONVERGED_SCHEME, increment="capped", mass_source="enclosed_fluid")
+"""The converged forcing in the form stable in the free dense bed: the ``capped`` increment and
+the ``enclosed_fluid`` mass source (docs/ibm.md "The converged forcing"), otherwise as
+``CONVERGED_SCHEME``."""
 
 
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,
@@ -323,7 +349,10 @@ class CoupledModel:
         if moved and self.params.forcing == "converged":
             # the carried force stays where the grains still are (nodes they left lose it), and
             # the cells enclosed by forced faces keep the divergence the targets give them
-            self.fluid.set_mass_source_cells(self.ibm.carry_force(self._force, self.fluid.grid))
+            enclosed_fluid = self.params.mass_source == "enclosed_fluid"
+            self.fluid.set_mass_source_cells(
+                self.ibm.carry_force(self._force, self.fluid.grid, enclosed_fluid),
+                "fluid" if enclosed_fluid else "cells")
 
     def _converged_substep(self, k: int, dt: float, sub_dt: float, sums: ForcingSums) -> None:
         """Fluid part of one substep of the converged forcing (docs/ibm.md): Crank–Nicolson
@@ -347,7 +376,7 @@ class CoupledModel:
                 increment = self._increment
                 # f_inc = ω [α] (U_d − ũ)/Δt_k: eq. (3) with Δt_k/ω, so that the sums match
                 self.ibm.add_forcing(u_tilde, p.velocity, p.omega, sub_dt / self.params.relaxation,
-                                     increment, sums, weighted=self.params.increment == "alpha")
+                                     increment, sums, cap=INCREMENTS[self.params.increment])
                 self.ibm.add_increment(increment, u_tilde, self._force, sub_dt)
         with timed("projections"):
             fluid.project(u_tilde, k, dt)

@@ -451,3 +451,32 @@ def test_factored_scheme_needs_periodic_x_and_z_and_walls_in_y():
     walled_x = Grid((4, 4, 4), 0.25, (False, False, True))
     with pytest.raises(ConfigError, match="periodic x and z and walls in y"):
         FluidModel(walled_x, 0.1, scheme="factored")
+
+
+@pytest.mark.parametrize("balance", ["cells", "fluid"])
+def test_mass_source_cells_keep_their_divergence_and_the_rest_balances_it(balance):
+    """``set_mass_source_cells``: the listed cells keep the divergence of u* (less its mean over
+    them with ``cells``, whole with ``fluid``) and every other cell ends with the same
+    divergence (zero with ``cells``, minus the listed cells' sum shared evenly with ``fluid``),
+    so that the box's total stays zero."""
+    grid = _couette_grid()
+    model = FluidModel(grid, 0.5, scheme="y", dt_max=0.01)
+    rng = np.random.default_rng(7)
+    u_star = [grid.zeros() for _ in range(3)]
+    for c in range(3):
+        u_star[c][grid.interior_slices(c)] = rng.standard_normal(u_star[c][grid.interior_slices(c)].shape)
+    ops.fill_wall_faces(grid, u_star)
+    before = ops.divergence(grid, u_star).reshape(-1)
+    cells = np.sort(rng.choice(grid.n_cells, 20, replace=False))
+    model.set_mass_source_cells(cells, balance)
+    model.project(u_star, 0, 0.01)
+    after = model.divergence().reshape(-1)
+    rest = np.setdiff1d(np.arange(grid.n_cells), cells)
+    scale = np.abs(before).max()
+    if balance == "cells":
+        np.testing.assert_allclose(after[cells], before[cells] - before[cells].mean(), atol=1e-10 * scale)
+        np.testing.assert_allclose(after[rest], 0.0, atol=1e-10 * scale)
+    else:
+        np.testing.assert_allclose(after[cells], before[cells], atol=1e-10 * scale)
+        np.testing.assert_allclose(after[rest], -before[cells].sum() / rest.size, atol=1e-10 * scale)
+    assert abs(after.sum()) < 1e-9 * scale

@@ -50,14 +50,14 @@ def test_carried_force_lives_only_on_the_grains_nodes_and_its_sums_are_the_grain
         assert sums.force[:, c].sum() == pytest.approx(force[c].sum() * h3, rel=1e-12, abs=1e-12)
 
 
-def prescribed_spheres(params=CONVERGED):
+def prescribed_spheres(params=CONVERGED, walls_y=True):
     """Three spheres moving at set velocities: two whose shells share nodes, one across the
-    periodic x seam and into the bottom wall."""
-    grid = Grid((12, 16, 12), 1.0 / 4, (True, False, True))
+    periodic x seam and into the bottom wall (across the y seam without walls)."""
+    grid = Grid((12, 16, 12), 1.0 / 4, (True, not walls_y, True))
     positions = np.array([[1.5, 2.6, 1.5], [1.5, 1.52, 1.45], [0.1, 0.4, 2.9]])
     velocity = np.array([[0.3, -0.2, 0.1], [-0.1, 0.0, 0.4], [0.2, 0.1, -0.3]])
     return coupled_model(grid, 1.0, params, [1.0, 1.0, 1.0], positions, ["prescribed"] * 3,
-                         velocity=velocity, walls_y=True)
+                         velocity=velocity, walls_y=walls_y)
 
 
 def _enclosed_by_alpha(ibm, grid):
@@ -93,6 +93,58 @@ def test_carry_force_keeps_the_force_on_the_new_nodes_and_finds_the_enclosed_cel
         assert np.array_equal(model._force[c].reshape(-1), expected)
         assert np.any(before[c].reshape(-1)[~listed])  # some force was dropped
     assert cells.size and np.array_equal(cells, _enclosed_by_alpha(ibm, grid))
+
+
+def _enclosed_fluid_by_labels(ibm, grid):
+    """The cells outside the largest set of cells joined through faces of α_IBM = 0, labelled
+    by scipy from the solid fractions (the definition ``carry_force(..., enclosed_fluid=True)``
+    finds from the entries with its own fill)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    inner = tuple(slice(1, n + 1) for n in grid.cells)
+    index = np.arange(grid.n_cells).reshape(grid.cells)
+    rows, cols = [], []
+    for c in range(3):
+        forced = ibm.alpha[c][inner] > 0.0  # the lower face of every cell
+        if grid.periodic[c]:
+            upper_face = np.roll(forced, -1, axis=c)
+            neighbour = np.roll(index, -1, axis=c)
+            keep = ~upper_face
+        else:  # the last cell's upper face is the wall
+            take = [slice(None)] * 3
+            take[c] = slice(1, None)
+            upper_face = forced[tuple(take)]
+            drop = [slice(None)] * 3
+            drop[c] = slice(0, -1)
+            neighbour = np.zeros_like(index)
+            neighbour[tuple(drop)] = index[tuple(take)]
+            keep = np.zeros(grid.cells, bool)
+            keep[tuple(drop)] = ~upper_face
+        rows.append(index[keep])
+        cols.append(neighbour[keep])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(r.size), (r, c)), shape=(grid.n_cells, grid.n_cells))
+    labels = connected_components(graph, directed=False)[1]
+    return np.flatnonzero(labels != np.bincount(labels).argmax())
+
+
+@pytest.mark.parametrize("walls_y", [True, False])
+def test_enclosed_fluid_is_every_cell_the_forced_faces_cut_off(walls_y):
+    """The grains' insides, the cells between the touching shells and the cells between a
+    shell and the wall, against an independent labelling; the six-faces rule's cells are
+    among them."""
+    model = prescribed_spheres(walls_y=walls_y)
+    advance(model, 2, 0.05)
+    ibm, grid = model.ibm, model.fluid.grid
+    six_faces = ibm.carry_force(model._force, grid)
+    enclosed = ibm.carry_force(model._force, grid, enclosed_fluid=True)
+    expected = _enclosed_fluid_by_labels(ibm, grid)
+    assert np.array_equal(enclosed, expected)
+    assert np.all(np.isin(six_faces, enclosed))
+    if walls_y:  # the cells between the third shell and the wall
+        assert enclosed.size > six_faces.size
+    assert np.array_equal(ibm.carry_force(model._force, grid), six_faces)  # buffers left clean
 
 
 def test_the_increment_is_applied_at_the_marker_nodes_as_over_the_whole_field():
@@ -151,11 +203,10 @@ def test_relaxation_outside_its_range_is_refused(relaxation):
         CouplingParameters(forcing="converged", relaxation=relaxation)
 
 
-def test_the_loads_of_a_held_dense_bed_settle():
-    """The demo bed held still (every grain at rest, so every target is feasible): the loads
-    follow the flow's slow adjustment and settle. An increment without eq. (3)'s α made the
-    carried force and the pore pressure grow together here, the largest load doubling every
-    ~40 steps (docs/ibm.md "The converged forcing")."""
+def held_dense_bed_loads(scheme: str, steps: int = 60) -> list[float]:
+    """The largest load on a free grain of the demo bed at each of ``steps`` steps (Δt = 0.005),
+    every grain held at rest (so every target can be met), with the stability maps' ``[ibm]``
+    settings ``scheme``."""
     import tempfile
     from pathlib import Path
 
@@ -166,7 +217,7 @@ def test_the_loads_of_a_held_dense_bed_settle():
     with tempfile.TemporaryDirectory() as scratch:
         config = load_config(ROOT / "configs" / "demo.toml").replace(
             run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0},
-            ibm=SCHEMES["converged, α increment"])
+            ibm=SCHEMES[scheme])
         sim = build_simulation(config)
         restore_demo_bed(sim)
     model, p = sim.model, sim.model.dem.particles
@@ -175,7 +226,27 @@ def test_the_loads_of_a_held_dense_bed_settle():
     p.omega[:] = 0.0
     free = p.kind == FREE
     largest = []
-    for _ in range(60):
+    for _ in range(steps):
         model.time_step(0.005)
         largest.append(float(np.abs(model.loads.force[free]).max()))
+    return largest
+
+
+@pytest.mark.parametrize("scheme", ["converged, α increment",
+                                    "converged, full increment, enclosed fluid",
+                                    "converged, capped increment, enclosed fluid"])
+def test_the_loads_of_a_held_dense_bed_settle(scheme):
+    """The demo bed held still: the loads follow the flow's slow adjustment and settle, with
+    eq. (3)'s α in the increment or with the ``enclosed_fluid`` mass source."""
+    largest = held_dense_bed_loads(scheme)
     assert max(largest[40:]) <= max(largest[10:20])
+
+
+def test_the_six_faces_mass_source_winds_up_a_held_dense_bed():
+    """The failure ``enclosed_fluid`` removes: with the full increment and only the cells of six
+    forced faces keeping their divergence (less its mean), the pores the shells close and the
+    targets' net volume flux are asked to vanish by every projection and put back by every
+    increment, so the carried force, the pore pressure and the loads grow linearly
+    (docs/ibm.md "The converged forcing")."""
+    largest = held_dense_bed_loads("converged")  # past the first steps' transient:
+    assert np.all(np.diff(largest[30:]) > 0.0) and largest[-1] > 1.3 * largest[29]

@@ -17,8 +17,8 @@ the memory-bandwidth floor of the step measured right after it (``bench._floor``
 the step's arrays once per substep) and ``ratio_to_floor`` the step's multiple of it. ``wall_s_per_time_unit`` = time per step / Δt,
 the cost of a simulated 1/Γ̇ at the Δt the model chooses. Entries on the reduced box of the
 d/Δx = 5 reproduction (``REDUCED_CELLS_PER_D``) time the bedload scene's scheme, the paper's
-and the converged forcing (``CONVERGED_SCHEME``; also with two increments), which has an entry
-on the reference box too, beside the paper's; ``default`` marks the entries of the bedload
+and the converged forcing (``CONVERGED_SCHEME``, also with two increments, and ``CAPPED_SCHEME``,
+the form stable in the dense bed), which has entries on the reference box too, beside the paper's; ``default`` marks the entries of the bedload
 scene's own scheme.
 """
 
@@ -39,6 +39,7 @@ from bedload.bench import bench_scene
 from bedload.bench._floor import step_floor
 from bedload.coupling import (
     BEDLOAD_SCHEME,
+    CAPPED_SCHEME,
     CONVERGED_SCHEME,
     CoupledModel,
     CouplingParameters,
@@ -123,17 +124,19 @@ another, so a change of load hits all configurations alike; the entry is the rou
 @bench_scene("coupled")
 def run(quick: bool) -> list[dict[str, Any]]:
     """The paper's scheme with markers rebuilt every substep (the default) and once per step,
-    the converged forcing, and the bedload scene's default (3 forcing subloops, each but the
-    last ended by a projection; docs/coupling.md "Stability"); on the reduced box the bedload
-    scene's default, the paper's scheme and the converged forcing with one increment and with
-    two (the default of ``forcing_subloops``, a subloop projection between them); in
-    ``ROUNDS`` rounds (one in the quick form)."""
+    the converged forcing (``CONVERGED_SCHEME`` and ``CAPPED_SCHEME``), and the bedload scene's
+    default (3 forcing subloops, each but the last ended by a projection; docs/coupling.md
+    "Stability"); on the reduced box the bedload scene's default, the paper's scheme and the
+    converged forcing with one increment and with two (the default of ``forcing_subloops``, a
+    subloop projection between them) and ``CAPPED_SCHEME``; in ``ROUNDS`` rounds (one in the
+    quick form)."""
     paper = CouplingParameters()
     configurations = [
         *({"params": p} for p in (paper, CouplingParameters(markers_every_substep=False),
-                                   CONVERGED_SCHEME, BEDLOAD_SCHEME)),
+                                   CONVERGED_SCHEME, CAPPED_SCHEME, BEDLOAD_SCHEME)),
         *({"params": p, "cells_per_d": REDUCED_CELLS_PER_D}
-          for p in (BEDLOAD_SCHEME, paper, CONVERGED_SCHEME, replace(CONVERGED_SCHEME, forcing_subloops=2))),
+          for p in (BEDLOAD_SCHEME, paper, CONVERGED_SCHEME, replace(CONVERGED_SCHEME, forcing_subloops=2),
+                    CAPPED_SCHEME)),
         *({"params": p, "viscous": "factored"}
           for p in (BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))),
     ]
@@ -230,7 +233,8 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     dem_steps = total_dt / model.dem.dt_dem
     markers = "markers every substep" if params.markers_every_substep else "markers once per step"
     if params.forcing == "converged":
-        subloops = f"converged forcing, {params.forcing_subloops} increment" + (
+        subloops = (f"converged forcing ({params.increment} increment, {params.mass_source} mass "
+                    f"source), {params.forcing_subloops} increment") + (
             "s (a projection between them)" if params.forcing_subloops > 1 else "")
     else:
         subloops = f"{params.forcing_subloops} forcing subloops" + (
@@ -241,6 +245,8 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
                  f"scheme {model.fluid.scheme}",
         "forcing_subloops": params.forcing_subloops, "subloop_projection": params.subloop_projection,
         "markers_every_substep": params.markers_every_substep, "forcing": params.forcing,
+        "increment": params.increment if params.forcing == "converged" else None,
+        "mass_source": params.mass_source if params.forcing == "converged" else None,
         "viscous_requested": viscous, "viscous_scheme": model.fluid.scheme,
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
         "threading_layer": numba.threading_layer(),

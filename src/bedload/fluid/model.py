@@ -225,12 +225,15 @@ class FluidModel:
         K.subtract_gradient(u=rhs[0], v=rhs[1], w=rhs[2], phi=phi, cells=self._cells,
                             coef=sub_dt / self.grid.dx)
 
-    def set_mass_source_cells(self, cells: np.ndarray | None) -> None:
+    def set_mass_source_cells(self, cells: np.ndarray | None, balance: str = "cells") -> None:
         """Cells (flat indices into an array of ``grid.cells`` shape, ascending) the projections
-        leave with the divergence u* has there, less its mean over them, instead of zero (a mass
-        source: the converged IBM forcing's cells enclosed by forced faces); None restores the
-        plain projection."""
+        leave with the divergence u* has there instead of zero (a mass source: the converged
+        IBM forcing's cells enclosed by forced faces); None restores the plain projection. The
+        sum of those divergences is taken off them evenly (``balance`` = ``cells``: each keeps
+        its divergence less their mean) or given back evenly to every other cell (``fluid``:
+        each keeps the whole of it; the volume the targets create is removed from the fluid)."""
         self._projection.mass_source_cells = cells
+        self._projection.mass_source_balance = balance
 
     def project(self, u_star: Field3, k: int, dt: float) -> None:
         """Make ``u_star`` (from ``viscous_solve``, ``solve_pressure``) divergence-free, update

@@ -262,8 +262,11 @@ class Projection:
         self._top = ops.divergence_top(grid)
         self.mass_source_cells: np.ndarray | None = None
         """Cells (flat indices into ``grid.cells``, ascending) whose divergence the projection
-        leaves as it is, less its mean over them (``FluidModel.set_mass_source_cells``); None:
-        every cell is made divergence-free."""
+        leaves as it is (``FluidModel.set_mass_source_cells``); None: every cell is made
+        divergence-free."""
+        self.mass_source_balance = "cells"
+        """Where the sum of their divergences goes: taken off those cells evenly (``cells``) or
+        given to the other cells evenly (``fluid``)."""
 
     def solve_pressure(self, velocity: list[np.ndarray], sub_dt: float) -> np.ndarray:
         """φ (full array, ghosts not filled) from the divergence of ``velocity`` (its wall faces
@@ -273,10 +276,15 @@ class Projection:
         K.divergence(u=velocity[0], v=velocity[1], w=velocity[2], scale=-g.dx / sub_dt,
                      out=self._div, top=self._top)
         if self.mass_source_cells is not None and self.mass_source_cells.size:
-            # those cells keep their divergence less its mean: the sum over the box stays zero,
-            # as the periodic/walled Poisson problem needs
+            # the sum of the right-hand side over the box must stay zero, as the periodic/walled
+            # Poisson problem needs: those cells keep their divergence less its mean, or keep it
+            # whole and the rest of the fluid takes their sum back
             inside, div = self.mass_source_cells, self._div.reshape(-1)
-            div[inside] = div[inside].mean()
+            if self.mass_source_balance == "cells":
+                div[inside] = div[inside].mean()
+            else:
+                div += div[inside].sum() / (div.size - inside.size)
+                div[inside] = 0.0
         self.poisson.solve(self._div, 0.0, 1.0, out=self.phi[g.interior_slices(None)])
         return self.phi
 

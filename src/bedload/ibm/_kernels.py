@@ -697,12 +697,24 @@ def _interpolated_velocity(field, node, o0, o1, o2, rx, ry, rz, scale, b0, b1, b
     return value
 
 
+@njit(cache=True, inline="always")
+def _increment_weight(a, cap):
+    """The leading factor of eq. (3) at a node of α = ``a``: α itself (``cap`` = 1, the paper),
+    none (``cap`` = 0, the converged forcing's full increment) or α/cap, at most 1
+    (0 < ``cap`` < 1: the nodes of α >= cap take the whole slip, the outer shell a part)."""
+    if cap == 1.0:
+        return a
+    if cap == 0.0:
+        return 1.0
+    return min(1.0, a / cap)
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _shell_force(field, q, rx, ry, rz, radius, shell, code, s, wk, off0, off1, n2, periodic2,
-                 velocity, omega, p, c, inv_dt, weighted):
+                 velocity, omega, p, c, inv_dt, cap):
     """f of eq. (3) at the shell entry of shell slot ``s`` (α = α_p, wrapped z index ``wk``,
     the chord's neighbour offsets ``off0``/``off1``):
-    α (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k, without the leading α unless ``weighted``."""
+    w (α (u_p + ω_p × r) + (1 − α) U_I − ũ) / Δt_k, w = ``_increment_weight(α, cap)``."""
     a = shell[s, 0]
     o0, o1, o2 = _shell_neighbours(code[s], wk, off0, off1, n2, periodic2)
     target = _rigid_velocity(velocity, omega, p, c, rx, ry, rz)
@@ -710,7 +722,7 @@ def _shell_force(field, q, rx, ry, rz, radius, shell, code, s, wk, off0, off1, n
                                           shell[s, 2], shell[s, 3], shell[s, 4], velocity, omega,
                                           p, c)
     target = a * target + (1.0 - a) * interpolated
-    return (a if weighted else 1.0) * (target - field[q]) * inv_dt
+    return _increment_weight(a, cap) * (target - field[q]) * inv_dt
 
 
 @njit(cache=True, inline="always")
@@ -743,16 +755,17 @@ def _add_particle_sums(p, c, total, m0, m1, m2, integral, angular, moment):
 def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost, shape, chunks,
                 rows, row_entry, row_shell, row_range, row_shared, shell, code, kind,
                 sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total,
-                velocity, omega, dt, weighted, cell_volume, scratch, force, sum_force, sum_torque,
+                velocity, omega, dt, cap, cell_volume, scratch, force, sum_force, sum_torque,
                 sum_moment):
     """IBM body force of eq. (3) on one velocity component (flat arrays), added into ``force``.
 
     f = α (U_d − ũ) / Δt_k,  U_d = α (u_p + ω_p × r) + (1 − α) U_I,  α = min(1, Σ_p α_p),
     ũ = ``field`` (the predictor), Δt_k = ``dt`` the RK substep length, U_I from
-    ``_interpolated_velocity`` with the shell factors of the build. Without ``weighted`` the
-    leading α is left out: f = (U_d − ũ)/Δt_k, the converged forcing's ``increment = "full"``
-    (same fixed point ũ = U_d, reached at every node in one increment instead of at the rate
-    α). Each grain's share of f is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and
+    ``_interpolated_velocity`` with the shell factors of the build. ``cap`` sets the leading
+    factor (``_increment_weight``): 1 is eq. (3); 0 leaves it out, f = (U_d − ũ)/Δt_k, the
+    converged forcing's ``increment = "full"`` (same fixed point ũ = U_d, reached at every node
+    in one increment instead of at the rate α); between them α/cap, at most 1 (``"capped"``).
+    Each grain's share of f is summed into ``sum_force`` (∫f), ``sum_torque`` (∫r×f) and
     ``sum_moment`` (∫f⊗r).
 
     SINGLE entries (α = α_p): in parallel over particles, each chord in three loops without
@@ -768,7 +781,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                 of that component's node set (module docstring)
     sh_part, sh_node, sh_r, sh_interp, sh_neighbour, sh_share, sh_total
                 the shared list (``resolve_shared``, ``nodes.SharedEntries``)
-    velocity, omega (P, 3)   u_p and ω_p;  ``dt`` Δt_k;  ``weighted`` keep eq. (3)'s leading α
+    velocity, omega (P, 3)   u_p and ω_p;  ``dt`` Δt_k;  ``cap`` the leading factor's form
     cell_volume h³;  scratch  a zeroed flat array of the field's size
     sum_force (P, 3), sum_torque (P, 3), sum_moment (P, 3, 3)   added into
     """
@@ -801,7 +814,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                     rz = (k0 + t + offset[2]) * h - centres[p, 2]
                     f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s0 + t,
                                      wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
-                                     component, inv_dt, weighted)
+                                     component, inv_dt, cap)
                     total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                    total, m0, m1, m2)
                 for t in range(d0, d1):
@@ -819,7 +832,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
                     rz = (k0 + t + offset[2]) * h - centres[p, 2]
                     f = _shell_force(field, node + t, rx, ry, rz, radius, shell, code, s1 + t,
                                      wk + t, off0, off1, n[2], periodic[2], velocity, omega, p,
-                                     component, inv_dt, weighted)
+                                     component, inv_dt, cap)
                     total, m0, m1, m2 = _add_force(force, node + t, f, cell_volume, rx, ry, rz,
                                                    total, m0, m1, m2)
             _add_particle_sums(p, component, total, m0, m1, m2, sum_force, sum_torque, sum_moment)
@@ -838,7 +851,7 @@ def ibm_forcing(field, component, centres, radii, h, offset, n, periodic, ghost,
         scratch[sh_node[s]] += sh_share[s] * target
     for s in range(S):
         q = sh_node[s]
-        f = sh_share[s] * (sh_total[s] if weighted else 1.0) * (scratch[q] - field[q]) * inv_dt
+        f = sh_share[s] * _increment_weight(sh_total[s], cap) * (scratch[q] - field[q]) * inv_dt
         force[q] += f
         fv = f * cell_volume
         _add_particle_sums(sh_part[s], component, fv, fv * sh_r[s, 0], fv * sh_r[s, 1],
@@ -936,17 +949,115 @@ def _upper(i, n, periodic):
     return 0 if (periodic and i + 1 == n) else i + 1
 
 
+@njit(cache=True, inline="always")
+def _root(parent, x):
+    """The root of ``x`` in the union-find forest ``parent`` (path halving)."""
+    while parent[x] != x:
+        parent[x] = parent[parent[x]]
+        x = parent[x]
+    return x
+
+
+@njit(cache=True, inline="always")
+def _join(parent, a, b):
+    """Join the sets of ``a`` and ``b``, the smaller root the new one."""
+    ra, rb = _root(parent, a), _root(parent, b)
+    if ra < rb:
+        parent[rb] = ra
+    elif rb < ra:
+        parent[ra] = rb
+
+
+@njit(cache=True)
+def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, mark_u, mark_v,
+                    mark_w, parent, size, flags):
+    """flags[cell] = 1 for every cell outside the largest component of the cells connected
+    through faces that carry no entry (``mark_c`` 0; a wall face connects nothing): the grains'
+    insides and the pores the forced faces close. Such a component's divergence is fixed by
+    the targets on its faces, which need not sum to zero (U_d blends U_I into the shell), so
+    the projection must leave it there (docs/ibm.md "The converged forcing").
+
+    One pass over the cells in memory order joins each cell to its lower x, y and z neighbours
+    through unforced faces (union-find in ``parent``, int32; ``size`` int64; both one longer
+    than ``cells``' size, any contents), then the periodic seams. Only the rows of y up to the
+    highest with a forced face (``nodes_c``, the markers' flat nodes) are visited: the rows
+    above have none, so they are one slab of fluid (one more set), joined by every cell below
+    whose upper face is unforced."""
+    n0, n1, n2 = cells[0], cells[1], cells[2]
+    highest = 0  # the highest row of cells with a forced face (a y face: the cell above it)
+    for c, nodes in enumerate((nodes_u, nodes_v, nodes_w)):
+        for q in nodes:
+            highest = max(highest, (q // shape[c, 2]) % shape[c, 1] - ghost[c, 1])
+    band = min(n1, highest + 1) if not periodic[1] else n1
+    rows = band * n2  # band-local index b = (i band + j) n2 + k
+    count = n0 * rows
+    slab = count  # the set of the rows above the band, if any
+    for b in range(count + 1):
+        parent[b] = b
+    for i in range(n0):
+        for j in range(band):
+            qu = ((i + ghost[0, 0]) * shape[0, 1] + j + ghost[0, 1]) * shape[0, 2] + ghost[0, 2]
+            qv = ((i + ghost[1, 0]) * shape[1, 1] + j + ghost[1, 1]) * shape[1, 2] + ghost[1, 2]
+            qw = ((i + ghost[2, 0]) * shape[2, 1] + j + ghost[2, 1]) * shape[2, 2] + ghost[2, 2]
+            b0 = i * rows + j * n2
+            for k in range(n2):
+                b = b0 + k
+                if i > 0 and mark_u[qu + k] == 0:
+                    _join(parent, b, b - rows)
+                if j > 0 and mark_v[qv + k] == 0:
+                    _join(parent, b, b - n2)
+                if k > 0 and mark_w[qw + k] == 0:
+                    _join(parent, b, b - 1)
+                if j + 1 == band and band < n1 and mark_v[qv + shape[1, 2] + k] == 0:
+                    _join(parent, b, slab)
+    for j in range(band):  # the seams: the first cell's lower face is the last one's upper
+        for k in range(n2):
+            if periodic[0] and n0 > 1:
+                q = (ghost[0, 0] * shape[0, 1] + j + ghost[0, 1]) * shape[0, 2] + k + ghost[0, 2]
+                if mark_u[q] == 0:
+                    _join(parent, j * n2 + k, (n0 - 1) * rows + j * n2 + k)
+    for i in range(n0):
+        for j in range(band):
+            if periodic[2] and n2 > 1:
+                q = ((i + ghost[2, 0]) * shape[2, 1] + j + ghost[2, 1]) * shape[2, 2] + ghost[2, 2]
+                if mark_w[q] == 0:
+                    _join(parent, i * rows + j * n2, i * rows + j * n2 + n2 - 1)
+        if periodic[1] and n1 > 1:
+            for k in range(n2):
+                q = ((i + ghost[1, 0]) * shape[1, 1] + ghost[1, 1]) * shape[1, 2] + k + ghost[1, 2]
+                if mark_v[q] == 0:
+                    _join(parent, i * rows + k, i * rows + (n1 - 1) * n2 + k)
+    for b in range(count + 1):
+        size[b] = 0
+    for b in range(count):
+        size[_root(parent, b)] += 1
+    if band < n1:
+        size[_root(parent, slab)] += (n1 - band) * n0 * n2
+    largest = 0
+    for b in range(count + 1):
+        if size[b] > size[largest]:
+            largest = b
+    for i in range(n0):
+        for j in range(n1):
+            for k in range(n2):
+                cell = (i * n1 + j) * n2 + k
+                root = _root(parent, i * rows + j * n2 + k) if j < band else _root(parent, slab)
+                flags[cell] = 0 if root == largest else 1
+
+
 @njit(cache=True)
 def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_range_v,
                 rows_w, row_range_w, force_u, force_v, force_w, kept_u, kept_v, kept_w,
-                mark_u, mark_v, mark_w, flags):
+                mark_u, mark_v, mark_w, flags, enclosed_fluid, label, stack):
     """What the converged forcing needs after the markers moved, in O(entries): the carried
     force kept at the markers' nodes only, and the cells enclosed by forced faces.
 
     1. force_c = 0 at the nodes of ``kept_c`` that no entry of the c markers lists (the force
        must be zero off ``kept_c``: only those nodes are visited).
     2. The cells all six of whose faces carry an entry (α_IBM > 0 there: every entry has
-       α_p > 0), found from the u entries, among which every such cell has its lower x face.
+       α_p > 0), found from the u entries, among which every such cell has its lower x face;
+       with ``enclosed_fluid`` instead every cell outside the largest set of cells connected
+       through faces without an entry (``_enclosed_fluid``).
 
     Returns the u, v, w markers' nodes (flat, entry order: the next call's ``kept``) and the
     enclosed cells as flat indices, ascending, into an array of shape ``cells`` (one scan of
@@ -958,6 +1069,8 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     force_c, kept_c             the carried force (flat) and the nodes that may hold it
     mark_c, flags               zeroed int8 flat arrays of the u, v, w arrays' and of
                                 ``cells``' sizes, left zeroed
+    label, stack                int32 and int64 arrays one longer than ``cells``' size
+                                (``enclosed_fluid``: ``_enclosed_fluid``'s work arrays)
     """
     n0, n1, n2 = cells[0], cells[1], cells[2]
     nodes_u = _listed_nodes(rows_u, row_range_u, ghost[0], shape[0], mark_u)
@@ -966,9 +1079,12 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     _drop_unmarked(force_u, kept_u, mark_u)
     _drop_unmarked(force_v, kept_v, mark_v)
     _drop_unmarked(force_w, kept_w, mark_w)
+    if enclosed_fluid:
+        _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, mark_u, mark_v,
+                        mark_w, parent=label, size=stack, flags=flags)
     s1, s2 = shape[0, 1] * shape[0, 2], shape[1, 2]
     found = 0
-    for p in range(row_range_u.shape[0]):
+    for p in range(0 if enclosed_fluid else row_range_u.shape[0]):
         for c in range(row_range_u[p, 0], row_range_u[p, 1]):
             i, j, k0, node = _chord_start(rows_u, c, ghost[0], shape[0])
             if i >= n0:  # the upper wall's faces bound no cell
@@ -989,6 +1105,10 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     for nodes, mark in ((nodes_u, mark_u), (nodes_v, mark_v), (nodes_w, mark_w)):
         for q in nodes:
             mark[q] = 0
+    if enclosed_fluid:
+        found = 0
+        for cell in range(flags.shape[0]):
+            found += flags[cell]
     enclosed = np.empty(found, np.int64)
     m = 0
     for cell in range(flags.shape[0]):

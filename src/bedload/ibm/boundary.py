@@ -79,6 +79,8 @@ class ImmersedBoundary:
         self._marks = [np.zeros(int(np.prod(s)), np.int8) for s in self.shapes[:3]]
         self._kept: list[np.ndarray] | None = None  # the nodes the last ``carry_force`` kept
         self._cell_flags = np.zeros(0, np.int8)
+        self._labels = np.zeros(0, np.int32)
+        self._stack = np.zeros(0, np.int64)
 
     def place(self, positions: np.ndarray, radii: np.ndarray) -> bool:
         """Markers of the velocity node sets for spheres at ``positions`` (copied); True if
@@ -121,13 +123,14 @@ class ImmersedBoundary:
         dt: float,
         force: Sequence[np.ndarray],
         sums: ForcingSums,
-        weighted: bool = True,
+        cap: float = 1.0,
     ) -> None:
         """Add f of eq. (3) for predictor ``predictor`` (u, v, w) into ``force``; sum it in ``sums``.
 
         Particles listed with ``velocity``/``omega`` (P, 3) in the order of ``place``; ``dt`` is the
-        RK substep length α_k Δt. ``weighted`` False leaves out eq. (3)'s leading α (the
-        converged forcing's ``increment = "full"``, ``_kernels.ibm_forcing``). All arrays C-contiguous.
+        RK substep length α_k Δt. ``cap`` sets eq. (3)'s leading α: 1 keeps it, 0 leaves it out
+        (the converged forcing's ``increment = "full"``), between them α/cap at most 1
+        (``"capped"``; ``_kernels.ibm_forcing``). All arrays C-contiguous.
         """
         velocity = np.ascontiguousarray(velocity, dtype=np.float64)
         omega = np.ascontiguousarray(omega, dtype=np.float64)
@@ -141,23 +144,29 @@ class ImmersedBoundary:
                 row_shared=m.row_shared, shell=m.shell, code=m.code, kind=m.kind,
                 sh_part=sh.part, sh_node=sh.node, sh_r=sh.r, sh_interp=sh.interp,
                 sh_neighbour=sh.neighbour, sh_share=sh.share, sh_total=sh.total,
-                velocity=velocity, omega=omega, dt=float(dt), weighted=weighted,
+                velocity=velocity, omega=omega, dt=float(dt), cap=float(cap),
                 cell_volume=n.h ** 3, scratch=self._scratch[c], force=_flat(force[c]),
                 sum_force=sums.force, sum_torque=sums.torque, sum_moment=sums.moment,
             )
 
-    def carry_force(self, force: Sequence[np.ndarray], grid: Grid) -> np.ndarray:
+    def carry_force(self, force: Sequence[np.ndarray], grid: Grid,
+                    enclosed_fluid: bool = False) -> np.ndarray:
         """For the converged forcing after a ``place``: zero the carried force ``force`` (u, v, w
         arrays) at every node no marker lists, and return the cells all six of whose faces are
         forced (α_IBM > 0) as flat indices, ascending, into an array of the grid's ``cells``
-        shape. Their divergence is fixed by the forcing's targets, so the projection must not
-        also ask it to vanish (the mass source, ``FluidModel.set_mass_source_cells``).
+        shape; with ``enclosed_fluid`` every cell that forced faces cut off from the largest
+        body of fluid (the grains' insides and the pores they close). Their divergence is fixed
+        by the forcing's targets, so the projection must not also ask it to vanish (the mass
+        source, ``FluidModel.set_mass_source_cells``).
 
         ``force`` may hold a force only at the nodes the previous call kept (anywhere before
         the first call): only those are visited (``_kernels.carry_force``, one kernel since both
         parts need the markers' nodes)."""
         if self._cell_flags.size != grid.n_cells:
             self._cell_flags = np.zeros(grid.n_cells, np.int8)
+        if enclosed_fluid and self._labels.size != grid.n_cells + 1:
+            self._labels = np.zeros(grid.n_cells + 1, np.int32)
+            self._stack = np.zeros(grid.n_cells + 1, np.int64)
         flat = [_flat(f) for f in force]
         kept = self._kept if self._kept is not None else [np.arange(f.size) for f in flat]
         u, v, w = self.markers
@@ -169,7 +178,8 @@ class ImmersedBoundary:
             rows_w=w.rows, row_range_w=w.row_range, force_u=flat[0], force_v=flat[1],
             force_w=flat[2], kept_u=kept[0], kept_v=kept[1], kept_w=kept[2],
             mark_u=self._marks[0], mark_v=self._marks[1], mark_w=self._marks[2],
-            flags=self._cell_flags)
+            flags=self._cell_flags, enclosed_fluid=enclosed_fluid, label=self._labels,
+            stack=self._stack)
         return enclosed
 
     def add_increment(self, increment: Sequence[np.ndarray], predictor: Sequence[np.ndarray],

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES, INCREMENTS
+from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES, INCREMENTS, MASS_SOURCES
 from bedload.schema import Key, Section
 
 if TYPE_CHECKING:
@@ -19,8 +19,14 @@ FORCING_KEYS = (
     Key("relaxation", float, CONVERGED_RELAXATION, "", "ω of the converged forcing: the "
         "fraction of the slip one increment removes (docs/ibm.md)", low=0, open_low=True, high=1),
     Key("increment", str, "full", "", "increment of the converged forcing: 'full' (the whole "
-        "slip at every forced node) or 'alpha' (eq. 3's leading α kept; stable in the dense "
-        "bed, slow where α is small; docs/ibm.md)", choices=INCREMENTS),
+        "slip at every forced node), 'alpha' (eq. 3's leading α kept; slow where α is small) or "
+        "'capped' (min(1, α/0.25): slow only in the outer shell; docs/ibm.md)",
+        choices=tuple(INCREMENTS)),
+    Key("mass_source", str, "forced_cells", "", "cells of the converged forcing that keep the "
+        "divergence the targets give them: 'forced_cells' (all six faces forced) or "
+        "'enclosed_fluid' (every cell the forced faces cut off from the fluid, which then "
+        "takes their sum back; stable in the dense bed with 'capped'; docs/ibm.md)",
+        choices=MASS_SOURCES),
 )
 """The ``[ibm]`` keys choosing the forcing scheme, shared by every scene kind with an IBM."""
 

@@ -71,7 +71,7 @@ def coupling_parameters(config: Config) -> CouplingParameters:
         thickness=ibm["transition_width"], forcing_subloops=ibm["forcing_subloops"],
         lubrication=ibm["lubrication"], virtual_mass=ibm["virtual_mass"],
         subloop_projection=ibm["subloop_projection"], forcing=ibm["forcing"],
-        relaxation=ibm["relaxation"], increment=ibm["increment"],
+        relaxation=ibm["relaxation"], increment=ibm["increment"], mass_source=ibm["mass_source"],
     )
 
 

@@ -14,8 +14,11 @@ Two criteria, each with its tolerance written before the runs and not changed af
    cases' at d/Δx = 10, not re-derived): the rotating sphere, the torque-free sphere in shear
    (r = 1), ten Cate E1–E4 and the bouncing sphere at St = 27 and 152 with eq. (D1).
 
-Quantities without the retraction carry the suffix ``_no_retraction``; those of
-``ibm_converged_moving`` the suffix ``_converged``.
+Each case runs two forms of the converged forcing: ``CONVERGED_SCHEME`` (the full increment,
+the ``forced_cells`` mass source) and ``CAPPED_SCHEME`` (the capped increment, the
+``enclosed_fluid`` mass source, the form stable in the dense bed), whose quantities carry the
+suffix ``_capped``. Quantities without the retraction carry the suffix ``_no_retraction``;
+those of ``ibm_converged_moving`` the suffix ``_converged``.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from bedload.coupling import CONVERGED_RETRACTION, CONVERGED_SCHEME, CouplingParameters
+from bedload.coupling import CAPPED_SCHEME, CONVERGED_RETRACTION, CONVERGED_SCHEME, CouplingParameters
 from bedload.scenes.periodic_array import drag_coefficient
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import BOUNCE_SOURCE, TEN_CATE, ZICK_HOMSY, zick_homsy_table
@@ -45,10 +48,14 @@ STEADY = 1e-6
 """Steady-state tolerance of ``drag_coefficient`` (relative change of U per check)."""
 
 
-def converged(retraction: float = CONVERGED_RETRACTION) -> CouplingParameters:
-    """The converged forcing (``CONVERGED_SCHEME``) with the α profile retracted by
-    ``retraction`` cells."""
-    return replace(CONVERGED_SCHEME, radius_shift=-retraction)
+FORMS = {"": CONVERGED_SCHEME, "_capped": CAPPED_SCHEME}
+"""The forms of the converged forcing each case runs, by the suffix of their quantities."""
+
+
+def converged(retraction: float = CONVERGED_RETRACTION,
+              scheme: CouplingParameters = CONVERGED_SCHEME) -> CouplingParameters:
+    """The converged forcing ``scheme`` with the α profile retracted by ``retraction`` cells."""
+    return replace(scheme, radius_shift=-retraction)
 
 
 @validation_case(
@@ -63,16 +70,20 @@ def converged(retraction: float = CONVERGED_RETRACTION) -> CouplingParameters:
 )
 def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
     cells, numbers = form["cells_per_d"], form["viscous_numbers"]
-    results = [drag_coefficient(0.125, cells, converged(), viscous_number=s, tolerance=STEADY)
-               for s in numbers]
-    values = [r.K for r in results]
-    spread = max(values) / min(values) - 1.0
-    return [compare(TIME_STEP_CASE, "K(phi=0.125) spread over dt", "bound", spread, 0.0,
-                    TIME_STEP_SPREAD, "Δt independence of the steady state",
-                    resolution=round(results[0].cells_per_d, 3),
-                    wall_s=sum(r.wall_s for r in results),
-                    parameters={"viscous_numbers": list(numbers), "K": values,
-                                "retraction": CONVERGED_RETRACTION})]
+    records = []
+    for name, scheme in FORMS.items():
+        results = [drag_coefficient(0.125, cells, converged(scheme=scheme), viscous_number=s,
+                                    tolerance=STEADY) for s in numbers]
+        values = [r.K for r in results]
+        spread = max(values) / min(values) - 1.0
+        records.append(compare(
+            TIME_STEP_CASE, f"K(phi=0.125) spread over dt{name}", "bound", spread, 0.0,
+            TIME_STEP_SPREAD, "Δt independence of the steady state",
+            resolution=round(results[0].cells_per_d, 3), wall_s=sum(r.wall_s for r in results),
+            parameters={"viscous_numbers": list(numbers), "K": values,
+                        "retraction": CONVERGED_RETRACTION,
+                        "steady": [r.converged for r in results]}))
+    return records
 
 
 @validation_case(
@@ -88,13 +99,13 @@ def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
 )
 def periodic_array(form: Mapping[str, Any]) -> list[Record]:
     table = zick_homsy_table()
-    variants = [("", CONVERGED_RETRACTION)]
+    variants = [(name, CONVERGED_RETRACTION, scheme) for name, scheme in FORMS.items()]
     if form["without retraction"]:
-        variants.append(("_no_retraction", 0.0))
+        variants += [(f"_no_retraction{name}", 0.0, scheme) for name, scheme in FORMS.items()]
     records = []
     for phi, cells in form["runs"]:
-        for suffix, retraction in variants:
-            result = drag_coefficient(phi, cells, converged(retraction), tolerance=STEADY)
+        for suffix, retraction, scheme in variants:
+            result = drag_coefficient(phi, cells, converged(retraction, scheme), tolerance=STEADY)
             tol = ARRAY_TOLERANCE[cells]["dilute" if phi <= 0.216 else "dense"]
             records.append(compare(
                 ARRAY_CASE, f"K(phi={phi:g}){suffix}", "relative", result.K, table[phi], tol,
@@ -116,9 +127,13 @@ def periodic_array(form: Mapping[str, Any]) -> list[Record]:
           "bounce St": [27, 152]},
 )
 def moving(form: Mapping[str, Any]) -> list[Record]:
-    scheme, suffix = converged(), "_converged"
-    records = rotating_records(scheme, MOVING_CASE, suffix) if form["rotating"] else []
-    if form["shear"]:
-        records += shear_records(scheme, MOVING_CASE, suffix)
-    return (records + settling_records(form["ten Cate"], scheme, MOVING_CASE, suffix)
-            + bouncing_records(form["bounce St"], scheme, MOVING_CASE, suffix))
+    records = []
+    for name, form_scheme in FORMS.items():
+        scheme, suffix = converged(scheme=form_scheme), f"_converged{name}"
+        if form["rotating"]:
+            records += rotating_records(scheme, MOVING_CASE, suffix)
+        if form["shear"]:
+            records += shear_records(scheme, MOVING_CASE, suffix)
+        records += (settling_records(form["ten Cate"], scheme, MOVING_CASE, suffix)
+                    + bouncing_records(form["bounce St"], scheme, MOVING_CASE, suffix))
+    return records
