@@ -10,7 +10,8 @@ series and Sangani & Acrivos (1982) its next terms:
 within 1e-3 of Zick & Homsy's exact K at φ = 0.027 and 0.064 (``tests/validation``), so its
 truncation is far below the tolerance. Tolerance: 5 % of K at every φ = 0.01–0.05 (the issue's),
 written before the runs, for each scheme: the paper's, the bedload scene's and the converged
-forcing (with its frozen retraction, ``CONVERGED_SCHEME``), at d/Δx = 10 in the full form.
+forcing (with its frozen retraction, ``CONVERGED_SCHEME``, and in its dense-bed form,
+``CAPPED_SCHEME``), at d/Δx = 10 in the full form.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from bedload.coupling import BEDLOAD_SCHEME, CONVERGED_SCHEME, CouplingParameters
+from bedload.coupling import BEDLOAD_SCHEME, CAPPED_SCHEME, CONVERGED_SCHEME, CouplingParameters
 from bedload.scenes.periodic_settling import hindered_settling
 from bedload.validation import Record, compare, validation_case
 
@@ -32,7 +33,8 @@ COEFFICIENTS = ((1.0, 0.0), (-1.7601, 1.0 / 3.0), (1.0, 1.0), (-1.5593, 2.0),
 DENSITY_RATIO = 2.0
 SETTLING_REYNOLDS = 0.01
 """r and V_s d/ν of the runs: a heavy grain in Stokes flow."""
-SCHEMES = {"paper": CouplingParameters(), "bedload": BEDLOAD_SCHEME, "converged": CONVERGED_SCHEME}
+SCHEMES = {"paper": CouplingParameters(), "bedload": BEDLOAD_SCHEME, "converged": CONVERGED_SCHEME,
+           "converged, capped": CAPPED_SCHEME}
 
 
 def hasimoto_k(phi: float) -> float:
