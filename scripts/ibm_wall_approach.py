@@ -1,58 +1,31 @@
 """IBM resistance of a sphere driven towards a wall in Stokes flow, against Brenner (1961).
 
-A sphere (d = 1) moves at constant speed u = 0.1 towards the bottom wall of a box 4 × 3 × 4 d
-(periodic in x, z; ν = 1, Re = 0.1), from a gap of 0.6 d to contact. Printed: the gap, the
-hydrodynamic force F/(6πηRu) of eqs. (6)–(7) and Brenner's exact series λ(h),
-to see down to which gap the grid resolves the squeeze film and how the near-contact force
-depends on Δt (docs/ibm.md, "Lubrication").
+The scene ``bedload.scenes.wall_approach``: prints the gap, F/(6πηau) and Brenner's λ at a set
+of gaps, to see down to which gap the grid resolves the squeeze film and how the near-contact
+force depends on Δt (docs/ibm.md, "Lubrication"; the registered case is ``ibm_wall_approach``).
 
-Run: PYTHONPATH=src python scripts/ibm_wall_approach.py CELLS_PER_D [DT]   (e.g. 5 0.02)
+Run: PYTHONPATH=src python scripts/ibm_wall_approach.py CELLS_PER_D [DT] [converged|enclosed|paper]
 """
 
-import math
 import sys
-import time
+from dataclasses import replace
 
-import numpy as np
+from bedload.coupling import CONVERGED_SCHEME, CouplingParameters
+from bedload.scenes.wall_approach import approach_forces
 
-from bedload.coupling import CouplingParameters
-from bedload.grid import Grid
-from bedload.scenes._ibm_common import coupled_model
-
-
-def brenner(h: float) -> float:
-    """λ = F/(6πηRu) of a sphere approaching a plane wall, centre height h in radii."""
-    a = math.acosh(h)
-    total = 0.0
-    for n in range(1, 400):
-        term = n * (n + 1) / ((2 * n - 1) * (2 * n + 3)) * (
-            (2 * math.sinh((2 * n + 1) * a) + (2 * n + 1) * math.sinh(2 * a))
-            / (4 * math.sinh((n + 0.5) * a) ** 2 - (2 * n + 1) ** 2 * math.sinh(a) ** 2) - 1)
-        total += term
-        if abs(term) < 1e-12:
-            break
-    return 4.0 / 3.0 * math.sinh(a) * total
+GAPS = (0.4, 0.3, 0.2, 0.15, 0.1, 0.07, 0.05, 0.03, 0.02, 0.01)
+SCHEMES = {"paper": CouplingParameters(), "converged": CONVERGED_SCHEME,
+           "enclosed": replace(CONVERGED_SCHEME, mass_source="enclosed_fluid")}
 
 
-def main(cells_per_d: int, dt: float) -> None:
-    u, nu, radius, box = 0.1, 1.0, 0.5, (4.0, 3.0, 4.0)
-    grid = Grid(tuple(round(b * cells_per_d) for b in box), 1.0 / cells_per_d, (True, False, True))
-    model = coupled_model(grid, nu, CouplingParameters(), [1.0], np.array([[2.0, 1.1, 2.0]]),
-                          ["prescribed"], velocity=np.array([[0.0, -u, 0.0]]), walls_y=True)
-    stokes = 6.0 * math.pi * nu * radius * u
-    start = time.perf_counter()
-    print("gap/d  F/(6 pi eta R u)  Brenner")
-    step = 0
-    while True:
-        model.time_step(dt)
-        step += 1
-        gap = float(model.dem.particles.position[0, 1]) - radius
-        if gap < 0.004:
-            break
-        if step % 5 == 0:
-            print(f"{gap:.4f} {model.loads.force[0, 1] / stokes:8.3f} {brenner((gap + radius) / radius):8.3f}")
-    print(f"wall time {time.perf_counter() - start:.0f} s")
+def main(cells_per_d: int, dt: float, scheme: str) -> None:
+    result = approach_forces(cells_per_d, dt, SCHEMES[scheme], GAPS)
+    print("gap/d  F/(6 pi eta a u)  Brenner")
+    for gap, force, brenner in zip(result.gaps, result.force, result.brenner, strict=True):
+        print(f"{gap:.4f} {force:8.3f} {brenner:8.3f}")
+    print(f"{result.steps} steps, wall time {result.wall_s:.0f} s")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]), float(sys.argv[2]) if len(sys.argv) > 2 else 0.02)
+    main(int(sys.argv[1]), float(sys.argv[2]) if len(sys.argv) > 2 else 0.02,
+         sys.argv[3] if len(sys.argv) > 3 else "paper")

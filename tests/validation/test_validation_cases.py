@@ -17,6 +17,11 @@ KNOWN_FAILING = {
     "the forcing subloop's slip grows with Δt: the held bed's flow is not converged in Δt; with "
     "the converged forcing it is (bedload_release_converged_forcing; docs/coupling.md, \"Time "
     "step, health, refusal\")",
+    "ibm_wall_approach": "with the six-faces mass source the force below a gap of about Δx grows "
+    "like 1/Δt (the cells between the shell and the wall are asked for a divergence the targets "
+    "fix); with the enclosed fluid it does not, but below a gap of Δx the resolved force jumps as "
+    "nodes enter the forced set, and a reading between steps then differs with Δt by up to 2 % "
+    "(docs/ibm.md, \"Lubrication\")",
     "ibm_flow_stresslet": "the stresslet the forcing integrals report exceeds the one the flow "
     "carries outside the shell by 5-14 % with every scheme, and the paper's sphere carries a "
     "flow stresslet 5-12 % low (docs/ibm.md, \"The stresslet the flow carries\")",

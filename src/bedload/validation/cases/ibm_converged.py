@@ -9,7 +9,13 @@ Two criteria, each with its tolerance written before the runs and not changed af
    Zick & Homsy for φ <= 0.216 and 8 % for φ = 0.343 at d/Δx = 10; within 3 % for φ <= 0.216 at
    d/Δx = 20.
 
-3. ``ibm_converged_moving``: the cases of ``ibm_bedload_scheme`` whose grains move or turn,
+3. ``ibm_wall_approach``: a sphere driven towards a wall in Stokes flow
+   (``scenes.wall_approach``) at three Δt: at every gap from 0.4 d down to 0.02 d the force
+   may vary by less than 1 % over Δt, and at gaps of at least 2 Δx F/λ, divided by the box
+   factor, must be within 5 % of 1 (Brenner 1961); the gap down to which the grid resolves
+   the film (``resolved_down_to``) is recorded. Run with the six-faces mass source and with
+   the enclosed fluid (suffix ``_enclosed``).
+4. ``ibm_converged_moving``: the cases of ``ibm_bedload_scheme`` whose grains move or turn,
    with the converged forcing against the same references and tolerances (the paper-scheme
    cases' at d/Δx = 10, not re-derived): the rotating sphere, the torque-free sphere in shear
    (r = 1), ten Cate E1–E4 and the bouncing sphere at St = 27 and 152 with eq. (D1).
@@ -29,6 +35,7 @@ from typing import Any
 
 from bedload.coupling import CAPPED_SCHEME, CONVERGED_RETRACTION, CONVERGED_SCHEME, CouplingParameters
 from bedload.scenes.periodic_array import drag_coefficient
+from bedload.scenes.wall_approach import approach_forces, box_factor
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import BOUNCE_SOURCE, TEN_CATE, ZICK_HOMSY, zick_homsy_table
 from bedload.validation.cases.ibm_scheme import (
@@ -136,4 +143,71 @@ def moving(form: Mapping[str, Any]) -> list[Record]:
             records += shear_records(scheme, MOVING_CASE, suffix)
         records += (settling_records(form["ten Cate"], scheme, MOVING_CASE, suffix)
                     + bouncing_records(form["bounce St"], scheme, MOVING_CASE, suffix))
+    return records
+
+
+WALL_CASE = "ibm_wall_approach"
+WALL_GAPS = (0.4, 0.3, 0.2, 0.15, 0.1, 0.07, 0.05, 0.03, 0.02)
+"""Gaps (d) at which the approach is read, down to a fiftieth of d; the largest sets the box
+factor."""
+WALL_SPREAD = 0.01
+WALL_BRENNER = 0.05
+WALL_RESOLVED = 2.0
+"""Gaps of at least ``WALL_RESOLVED`` Δx are compared with Brenner (normalised by the box
+factor, ``wall_approach.box_factor``) within ``WALL_BRENNER``; every gap's force may vary by
+at most ``WALL_SPREAD`` (max/min − 1) over the time steps."""
+WALL_FORMS = {"": CONVERGED_SCHEME,
+              "_enclosed": replace(CONVERGED_SCHEME, mass_source="enclosed_fluid")}
+"""The converged forcing with the six-faces mass source and with the enclosed fluid."""
+WALL_SOURCE = "Brenner (1961), Chem. Eng. Sci. 16, 242, eq. (2.19)"
+
+
+def resolved_down_to(result, cells_per_d: int) -> float:
+    """The smallest gap (Δx) down to which every sampled gap's normalised force F/(λ box factor)
+    is within ``WALL_BRENNER`` of 1: the gap the grid resolves, below which a lubrication
+    correction has to act (δ_c of docs/ibm.md "Lubrication")."""
+    factor = box_factor(result)
+    smallest = result.gaps[0]
+    for gap, force, brenner in zip(result.gaps, result.force, result.brenner, strict=True):
+        if abs(force / (brenner * factor) - 1.0) > WALL_BRENNER:
+            break
+        smallest = gap
+    return smallest * cells_per_d
+
+
+@validation_case(
+    WALL_CASE,
+    title="Converged forcing: a sphere driven towards a wall, against Brenner, at three Δt",
+    reference_source=f"{WALL_SOURCE}; Δt independence of the resolved force",
+    tolerance_note=f"force spread over Δt < {WALL_SPREAD:.0%} at every gap; F/(λ × box factor) "
+    f"within {WALL_BRENNER:.0%} of 1 at gaps >= {WALL_RESOLVED:g} Δx",
+    topic="ibm",
+    quick={"cells_per_d": 5, "time_steps": [0.02, 0.01]},
+    full={"cells_per_d": 10, "time_steps": [0.01, 0.005, 0.0025]},
+)
+def wall_approach(form: Mapping[str, Any]) -> list[Record]:
+    cells = form["cells_per_d"]
+    records = []
+    for name, scheme in WALL_FORMS.items():
+        runs = [approach_forces(cells, dt, scheme, WALL_GAPS) for dt in form["time_steps"]]
+        finest = runs[-1]
+        wall = sum(r.wall_s for r in runs)
+        common = {"cells_per_d": cells, "time_steps": list(form["time_steps"]),
+                  "box_factor": box_factor(finest),
+                  "resolved_down_to_dx": resolved_down_to(finest, cells)}
+        for i, gap in enumerate(WALL_GAPS):
+            forces = [r.force[i] for r in runs]
+            records.append(compare(
+                WALL_CASE, f"F spread over dt at gap {gap:g} d{name}", "bound",
+                max(forces) / min(forces) - 1.0, 0.0, WALL_SPREAD,
+                "Δt independence of the resolved force", resolution=cells, wall_s=wall,
+                parameters={**common, "gap_d": gap, "force": forces,
+                            "brenner": finest.brenner[i]}))
+            if i > 0 and gap * cells >= WALL_RESOLVED:  # the largest gap sets the box factor
+                records.append(compare(
+                    WALL_CASE, f"F/(lambda box factor) at gap {gap:g} d{name}", "relative",
+                    finest.force[i] / (finest.brenner[i] * box_factor(finest)), 1.0, WALL_BRENNER,
+                    WALL_SOURCE, resolution=cells, wall_s=wall,
+                    parameters={**common, "gap_d": gap, "force": finest.force[i],
+                                "brenner": finest.brenner[i]}))
     return records
