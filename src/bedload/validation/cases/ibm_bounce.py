@@ -12,6 +12,10 @@ paper's scheme and its lubrication (eq. D1):
   remedy of Kempe & Fröhlich (2012), J. Fluid Mech. 709, 445, for a contact shorter than a
   fluid step.
 
+- at d/Δx = 10 for the same Δt with the converged forcing and the enclosed fluid (``FORMS``,
+  suffix ``_enclosed``): the mass source that makes the force of a sphere near a wall
+  independent of Δt (``ibm_wall_approach``).
+
 Every record compares with the fit of ``ibm_bouncing_sphere``, within its tolerance (±0.1),
 and keeps the closest approach to the wall (``closest_gap`` in d; negative: the sphere touched).
 Wherever the records of one resolution change with Δt by more than that tolerance, the case's
@@ -23,9 +27,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
-from bedload.coupling import CouplingParameters
+from bedload.coupling import CONVERGED_SCHEME, CouplingParameters
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import (
     BOUNCE_CASES,
@@ -39,6 +44,9 @@ CASE = "ibm_bounce_time_step"
 STOKES = 27.0
 STRETCHED_T_COL = 0.1
 """d/u_in: the contact stretched over several fluid steps (Kempe & Fröhlich 2012)."""
+FORMS = {"paper": ("", CouplingParameters()),
+         "enclosed": ("_enclosed", replace(CONVERGED_SCHEME, mass_source="enclosed_fluid"))}
+"""The coupling schemes run, by name: (suffix of their quantities, parameters)."""
 
 
 @validation_case(
@@ -48,20 +56,22 @@ STRETCHED_T_COL = 0.1
     tolerance_note="absolute 0.1 in e_wet/e_dry, that of ibm_bouncing_sphere (not widened)",
     topic="ibm",
     quick={"runs": {5: {"dt": [0.02], "t_col": [BOUNCE_T_COL, STRETCHED_T_COL]}}},
-    full={"runs": {10: {"dt": [0.02, 0.01, 0.005, 0.0025, 0.00125], "t_col": [BOUNCE_T_COL]},
+    full={"runs": {10: {"dt": [0.02, 0.01, 0.005, 0.0025, 0.00125], "t_col": [BOUNCE_T_COL],
+                        "forms": ["paper", "enclosed"]},
                    5: {"dt": [0.02, 0.01, 0.005], "t_col": [BOUNCE_T_COL, STRETCHED_T_COL]}}},
 )
 def bounce_time_step(form: Mapping[str, Any]) -> list[Record]:
-    """``runs``: per d/Δx, the fluid steps Δt and the contact durations t_col, both in d/u_in."""
+    """``runs``: per d/Δx, the fluid steps Δt and the contact durations t_col, both in d/u_in,
+    and the ``FORMS`` (the paper's scheme alone where none are named)."""
     reynolds = BOUNCE_CASES[STOKES]
     records = []
     for cells, run in form["runs"].items():
-        for t_col in run["t_col"]:
-            for dt in run["dt"]:
-                result = bounce_run(STOKES, reynolds, cells, CouplingParameters(lubrication=True),
+        for suffix, params in (FORMS[name] for name in run.get("forms", ["paper"])):
+            for t_col, dt in ((t, d) for t in run["t_col"] for d in run["dt"]):
+                result = bounce_run(STOKES, reynolds, cells, replace(params, lubrication=True),
                                     dt=dt, t_col=t_col)
                 records.append(compare(
-                    CASE, f"e_wet/e_dry (St={STOKES:g}, Δt={dt:g}, t_col={t_col:g})", "absolute",
+                    CASE, f"e_wet/e_dry (St={STOKES:g}, Δt={dt:g}, t_col={t_col:g}){suffix}", "absolute",
                     result.e_wet / 0.97, math.exp(-35.0 / result.stokes_impact), BOUNCE_TOLERANCE,
                     BOUNCE_SOURCE, resolution=cells, wall_s=result.wall_s,
                     parameters={"dt": dt, "t_col": t_col, "stokes_impact": result.stokes_impact,

@@ -155,7 +155,7 @@ WALL_BRENNER = 0.05
 WALL_RESOLVED = 2.0
 """Gaps of at least ``WALL_RESOLVED`` Δx are compared with Brenner (normalised by the box
 factor, ``wall_approach.box_factor``) within ``WALL_BRENNER``; every gap's force may vary by
-at most ``WALL_SPREAD`` (max/min − 1) over the time steps."""
+at most ``WALL_SPREAD`` ((max − min)/min |F|) over the time steps."""
 WALL_FORMS = {"": CONVERGED_SCHEME,
               "_enclosed": replace(CONVERGED_SCHEME, mass_source="enclosed_fluid")}
 """The converged forcing with the six-faces mass source and with the enclosed fluid."""
@@ -197,9 +197,11 @@ def wall_approach(form: Mapping[str, Any]) -> list[Record]:
                   "resolved_down_to_dx": resolved_down_to(finest, cells)}
         for i, gap in enumerate(WALL_GAPS):
             forces = [r.force[i] for r in runs]
+            # (max − min)/min |F|: max/min − 1 for forces of one sign, large when one flips
+            spread = (max(forces) - min(forces)) / min(abs(f) for f in forces)
             records.append(compare(
                 WALL_CASE, f"F spread over dt at gap {gap:g} d{name}", "bound",
-                max(forces) / min(forces) - 1.0, 0.0, WALL_SPREAD,
+                spread, 0.0, WALL_SPREAD,
                 "Δt independence of the resolved force", resolution=cells, wall_s=wall,
                 parameters={**common, "gap_d": gap, "force": forces,
                             "brenner": finest.brenner[i]}))
