@@ -17,6 +17,9 @@ KNOWN_FAILING = {
     "the forcing subloop's slip grows with Δt: the held bed's flow is not converged in Δt; with "
     "the converged forcing it is (bedload_release_converged_forcing; docs/coupling.md, \"Time "
     "step, health, refusal\")",
+    "ibm_converged_periodic_array": "with the capped increment (CAPPED_SCHEME) the array at "
+    "d/Δx = 10 is not steady within its 2 L²/ν: a weight below 1 in the outer shell settles on a "
+    "near-stationary state and creeps (docs/ibm.md, \"In the dense bed\")",
     "ibm_wall_approach": "with the six-faces mass source the force below a gap of about Δx grows "
     "like 1/Δt (the cells between the shell and the wall are asked for a divergence the targets "
     "fix); with the enclosed fluid it does not, but below a gap of Δx the resolved force jumps as "

@@ -4,6 +4,8 @@ Two criteria, each with its tolerance written before the runs and not changed af
 
 1. ``ibm_converged_time_step``: Δt independence. K of Zick & Homsy's array at φ = 0.125,
    d/Δx = 10 may vary by less than 0.5 % (max/min − 1) over Δt ν/Δx² = 0.5, 0.25, 0.125.
+   In this case and the next every run must also have met its steady test within its time
+   limit (a record ``steady ...`` per run or set of runs).
 2. ``ibm_converged_periodic_array``: one retraction c_r (``CONVERGED_RETRACTION``, calibrated
    once at φ = 0.125, d/Δx = 10 and frozen), K reported with it and without it: within 5 % of
    Zick & Homsy for φ <= 0.216 and 8 % for φ = 0.343 at d/Δx = 10; within 3 % for φ <= 0.216 at
@@ -70,7 +72,8 @@ def converged(retraction: float = CONVERGED_RETRACTION,
     title="Converged forcing: the steady drag of a periodic array does not depend on Δt",
     reference_source="Δt independence of the steady state (at a steady state the forcing's increment "
     "vanishes, so nothing in it depends on Δt); K itself: " + ZICK_HOMSY,
-    tolerance_note=f"max/min − 1 of K over the time steps < {TIME_STEP_SPREAD:.1%}",
+    tolerance_note=f"max/min − 1 of K over the time steps < {TIME_STEP_SPREAD:.1%}, every run "
+    "steady within its time limit",
     topic="ibm",
     quick={"cells_per_d": 5, "viscous_numbers": [0.5, 0.25]},
     full={"cells_per_d": 10, "viscous_numbers": [0.5, 0.25, 0.125]},
@@ -83,14 +86,24 @@ def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
                                     tolerance=STEADY) for s in numbers]
         values = [r.K for r in results]
         spread = max(values) / min(values) - 1.0
+        common = dict(resolution=round(results[0].cells_per_d, 3),
+                      wall_s=sum(r.wall_s for r in results),
+                      parameters={"viscous_numbers": list(numbers), "K": values,
+                                  "retraction": CONVERGED_RETRACTION,
+                                  "steady": [r.converged for r in results]})
         records.append(compare(
             TIME_STEP_CASE, f"K(phi=0.125) spread over dt{name}", "bound", spread, 0.0,
-            TIME_STEP_SPREAD, "Δt independence of the steady state",
-            resolution=round(results[0].cells_per_d, 3), wall_s=sum(r.wall_s for r in results),
-            parameters={"viscous_numbers": list(numbers), "K": values,
-                        "retraction": CONVERGED_RETRACTION,
-                        "steady": [r.converged for r in results]}))
+            TIME_STEP_SPREAD, "Δt independence of the steady state", **common))
+        records.append(steady_record(TIME_STEP_CASE, f"steady at every dt{name}",
+                                     all(r.converged for r in results), **common))
     return records
+
+
+def steady_record(case: str, quantity: str, steady: bool, **common: Any) -> Record:
+    """1 when the run(s) met the steady test of ``drag_coefficient`` within its time limit: a K
+    compared while still moving is not a steady drag."""
+    return compare(case, quantity, "range", 1.0 if steady else 0.0, [1.0, 1.0], None,
+                   f"steady to {STEADY:g} per check within the time limit", **common)
 
 
 @validation_case(
@@ -98,7 +111,7 @@ def time_step_independence(form: Mapping[str, Any]) -> list[Record]:
     title="Converged forcing: Stokes drag of a simple-cubic array (Zick & Homsy)",
     reference_source=ZICK_HOMSY,
     tolerance_note="5 % (φ <= 0.216) and 8 % (φ = 0.343) at d/Δx = 10, 3 % (φ <= 0.216) at "
-    "d/Δx = 20",
+    "d/Δx = 20; every run steady within its time limit",
     topic="ibm",
     quick={"runs": [[0.125, 10]], "without retraction": False},
     full={"runs": [[phi, 10] for phi in (0.064, 0.125, 0.216, 0.343)]
@@ -114,12 +127,14 @@ def periodic_array(form: Mapping[str, Any]) -> list[Record]:
         for suffix, retraction, scheme in variants:
             result = drag_coefficient(phi, cells, converged(retraction, scheme), tolerance=STEADY)
             tol = ARRAY_TOLERANCE[cells]["dilute" if phi <= 0.216 else "dense"]
-            records.append(compare(
-                ARRAY_CASE, f"K(phi={phi:g}){suffix}", "relative", result.K, table[phi], tol,
-                ZICK_HOMSY, resolution=round(result.cells_per_d, 3), wall_s=result.wall_s,
-                parameters={"solid_fraction": phi, "d_over_dx": result.cells_per_d,
-                            "retraction": retraction, "steps": result.steps,
-                            "converged": result.converged}))
+            common = dict(resolution=round(result.cells_per_d, 3), wall_s=result.wall_s,
+                          parameters={"solid_fraction": phi, "d_over_dx": result.cells_per_d,
+                                      "retraction": retraction, "steps": result.steps,
+                                      "converged": result.converged})
+            records.append(compare(ARRAY_CASE, f"K(phi={phi:g}){suffix}", "relative", result.K,
+                                   table[phi], tol, ZICK_HOMSY, **common))
+            records.append(steady_record(ARRAY_CASE, f"steady (phi={phi:g}){suffix}",
+                                         result.converged, **common))
     return records
 
 
