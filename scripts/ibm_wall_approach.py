@@ -8,14 +8,13 @@ Run: PYTHONPATH=src python scripts/ibm_wall_approach.py CELLS_PER_D [DT] [conver
 """
 
 import sys
-from dataclasses import replace
 
-from bedload.coupling import CONVERGED_SCHEME, CouplingParameters
+from bedload.coupling import CONVERGED_SCHEME, ENCLOSED_SCHEME, CouplingParameters
 from bedload.scenes.wall_approach import approach_forces
 
 GAPS = (0.4, 0.3, 0.2, 0.15, 0.1, 0.07, 0.05, 0.03, 0.02, 0.01)
 SCHEMES = {"paper": CouplingParameters(), "converged": CONVERGED_SCHEME,
-           "enclosed": replace(CONVERGED_SCHEME, mass_source="enclosed_fluid")}
+           "enclosed": ENCLOSED_SCHEME}
 
 
 def main(cells_per_d: int, dt: float, scheme: str) -> None:

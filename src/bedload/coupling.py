@@ -177,7 +177,12 @@ CONVERGED_SCHEME = CouplingParameters(forcing="converged", forcing_subloops=1,
 eq. (3) and one projection per substep, the frozen retraction. The ``ibm_converged_*`` cases,
 the stability maps' ``converged`` rows and ``bedload bench coupled`` run this form."""
 
-CAPPED_SCHEME = replace(CONVERGED_SCHEME, increment="capped", mass_source="enclosed_fluid")
+ENCLOSED_SCHEME = replace(CONVERGED_SCHEME, mass_source="enclosed_fluid")
+"""``CONVERGED_SCHEME`` with the ``enclosed_fluid`` mass source: the full increment with targets
+a divergence-free fluid can meet (near walls and in held beds; docs/ibm.md "In the dense
+bed")."""
+
+CAPPED_SCHEME = replace(ENCLOSED_SCHEME, increment="capped")
 """The converged forcing in the form stable in the free dense bed: the ``capped`` increment and
 the ``enclosed_fluid`` mass source (docs/ibm.md "The converged forcing"), otherwise as
 ``CONVERGED_SCHEME``."""

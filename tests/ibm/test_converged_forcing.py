@@ -250,3 +250,64 @@ def test_the_six_faces_mass_source_winds_up_a_held_dense_bed():
     (docs/ibm.md "The converged forcing")."""
     largest = held_dense_bed_loads("converged")  # past the first steps' transient:
     assert np.all(np.diff(largest[30:]) > 0.0) and largest[-1] > 1.3 * largest[29]
+
+
+def test_the_enclosed_fluid_fill_finds_the_largest_body_on_random_grids():
+    """``_kernels._enclosed_fluid`` on small grids of every mix of periodic and walled axes with
+    random forced faces (wall faces never, none above a random row): the cells it keeps are one
+    component of an independent labelling, and the largest."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from bedload.ibm._kernels import _enclosed_fluid
+
+    rng = np.random.default_rng(1)
+    checked = 0
+    while checked < 150:
+        cells = tuple(int(x) for x in rng.integers(1, 6, 3))
+        periodic = tuple(bool(x) for x in rng.integers(0, 2, 3))
+        if any(not periodic[a] and cells[a] < 2 for a in range(3)):
+            continue
+        top, share = rng.integers(0, cells[1] + 1), rng.uniform(0.05, 0.7)
+        shape = np.array([[n + 2 for n in cells]] * 3, np.int64)
+        forced, marks, nodes = [], [], []
+        for c in range(3):
+            counts = [n + 1 if a == c and not periodic[a] else n for a, n in enumerate(cells)]
+            f = rng.random(counts) < share
+            if not periodic[c]:
+                wall = [slice(None)] * 3
+                for side in (0, cells[c]):
+                    wall[c] = side
+                    f[tuple(wall)] = False
+            f[:, top:, :] = False
+            mark = np.zeros(shape[c], np.int8)
+            at = np.argwhere(f) + 1
+            mark[tuple(at.T)] = 1
+            forced.append(f)
+            marks.append(mark.reshape(-1))
+            nodes.append(np.ravel_multi_index(tuple(at.T), shape[c]).astype(np.int64))
+        count = int(np.prod(cells))
+        flags = np.zeros(count, np.int8)
+        _enclosed_fluid(np.array(cells, np.int64), np.array(periodic), np.ones((3, 3), np.int64),
+                        shape, nodes[0], nodes[1], nodes[2], marks[0], marks[1], marks[2],
+                        np.full(count + 1, -7, np.int32), np.full(count + 1, 99, np.int64), flags)
+        index = np.arange(count).reshape(cells)
+        rows, cols = [], []
+        for c in range(3):
+            for cell in np.ndindex(*cells):
+                up = list(cell)
+                if cell[c] + 1 < cells[c]:
+                    up[c] += 1
+                elif periodic[c] and cells[c] > 1:
+                    up[c] = 0
+                else:
+                    continue
+                if not forced[c][tuple(up)]:
+                    rows.append(index[cell])
+                    cols.append(index[tuple(up)])
+        graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(count, count))
+        labels = connected_components(graph, directed=False)[1]
+        sizes = np.bincount(labels)
+        kept = np.flatnonzero(flags == 0)
+        assert np.unique(labels[kept]).size == 1 and kept.size == sizes.max()
+        checked += 1

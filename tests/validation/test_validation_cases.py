@@ -21,7 +21,7 @@ KNOWN_FAILING = {
     "d/Δx = 10 is not steady within its 2 L²/ν: a weight below 1 in the outer shell settles on a "
     "near-stationary state and creeps (docs/ibm.md, \"In the dense bed\")",
     "ibm_wall_approach": "with the six-faces mass source the force below a gap of about Δx grows "
-    "like 1/Δt (the cells between the shell and the wall are asked for a divergence the targets "
+    "as Δt shrinks (the cells between the shell and the wall are asked for a divergence the targets "
     "fix); with the enclosed fluid it does not, but below a gap of Δx the resolved force jumps as "
     "nodes enter the forced set, and a reading between steps then differs with Δt by up to 2 % "
     "(docs/ibm.md, \"Lubrication\")",

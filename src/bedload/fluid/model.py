@@ -232,6 +232,8 @@ class FluidModel:
         sum of those divergences is taken off them evenly (``balance`` = ``cells``: each keeps
         its divergence less their mean) or given back evenly to every other cell (``fluid``:
         each keeps the whole of it; the volume the targets create is removed from the fluid)."""
+        if balance not in ("cells", "fluid"):
+            raise ValueError(f"mass source balance {balance!r}: expected 'cells' or 'fluid'")
         self._projection.mass_source_cells = cells
         self._projection.mass_source_balance = balance
 

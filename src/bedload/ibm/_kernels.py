@@ -1008,7 +1008,7 @@ def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, ma
                     _join(parent, b, b - n2)
                 if k > 0 and mark_w[qw + k] == 0:
                     _join(parent, b, b - 1)
-                if j + 1 == band and band < n1 and mark_v[qv + shape[1, 2] + k] == 0:
+                if j + 1 == band and band < n1:  # its upper face: no forced face is above the band
                     _join(parent, b, slab)
     for j in range(band):  # the seams: the first cell's lower face is the last one's upper
         for k in range(n2):
@@ -1037,18 +1037,19 @@ def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, ma
     for b in range(count + 1):
         if size[b] > size[largest]:
             largest = b
+    slab_root = _root(parent, slab)
     for i in range(n0):
         for j in range(n1):
             for k in range(n2):
                 cell = (i * n1 + j) * n2 + k
-                root = _root(parent, i * rows + j * n2 + k) if j < band else _root(parent, slab)
+                root = _root(parent, i * rows + j * n2 + k) if j < band else slab_root
                 flags[cell] = 0 if root == largest else 1
 
 
 @njit(cache=True)
 def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_range_v,
                 rows_w, row_range_w, force_u, force_v, force_w, kept_u, kept_v, kept_w,
-                mark_u, mark_v, mark_w, flags, enclosed_fluid, label, stack):
+                mark_u, mark_v, mark_w, flags, enclosed_fluid, parent, size):
     """What the converged forcing needs after the markers moved, in O(entries): the carried
     force kept at the markers' nodes only, and the cells enclosed by forced faces.
 
@@ -1069,7 +1070,7 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     force_c, kept_c             the carried force (flat) and the nodes that may hold it
     mark_c, flags               zeroed int8 flat arrays of the u, v, w arrays' and of
                                 ``cells``' sizes, left zeroed
-    label, stack                int32 and int64 arrays one longer than ``cells``' size
+    parent, size                int32 and int64 arrays one longer than ``cells``' size
                                 (``enclosed_fluid``: ``_enclosed_fluid``'s work arrays)
     """
     n0, n1, n2 = cells[0], cells[1], cells[2]
@@ -1081,7 +1082,7 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     _drop_unmarked(force_w, kept_w, mark_w)
     if enclosed_fluid:
         _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, mark_u, mark_v,
-                        mark_w, parent=label, size=stack, flags=flags)
+                        mark_w, parent=parent, size=size, flags=flags)
     s1, s2 = shape[0, 1] * shape[0, 2], shape[1, 2]
     found = 0
     for p in range(0 if enclosed_fluid else row_range_u.shape[0]):

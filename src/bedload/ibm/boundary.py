@@ -79,8 +79,8 @@ class ImmersedBoundary:
         self._marks = [np.zeros(int(np.prod(s)), np.int8) for s in self.shapes[:3]]
         self._kept: list[np.ndarray] | None = None  # the nodes the last ``carry_force`` kept
         self._cell_flags = np.zeros(0, np.int8)
-        self._labels = np.zeros(0, np.int32)
-        self._stack = np.zeros(0, np.int64)
+        self._parent = np.zeros(0, np.int32)  # the enclosed-fluid fill's work arrays
+        self._size = np.zeros(0, np.int64)
 
     def place(self, positions: np.ndarray, radii: np.ndarray) -> bool:
         """Markers of the velocity node sets for spheres at ``positions`` (copied); True if
@@ -164,9 +164,9 @@ class ImmersedBoundary:
         parts need the markers' nodes)."""
         if self._cell_flags.size != grid.n_cells:
             self._cell_flags = np.zeros(grid.n_cells, np.int8)
-        if enclosed_fluid and self._labels.size != grid.n_cells + 1:
-            self._labels = np.zeros(grid.n_cells + 1, np.int32)
-            self._stack = np.zeros(grid.n_cells + 1, np.int64)
+        if enclosed_fluid and self._parent.size != grid.n_cells + 1:
+            self._parent = np.zeros(grid.n_cells + 1, np.int32)
+            self._size = np.zeros(grid.n_cells + 1, np.int64)
         flat = [_flat(f) for f in force]
         kept = self._kept if self._kept is not None else [np.arange(f.size) for f in flat]
         u, v, w = self.markers
@@ -178,8 +178,8 @@ class ImmersedBoundary:
             rows_w=w.rows, row_range_w=w.row_range, force_u=flat[0], force_v=flat[1],
             force_w=flat[2], kept_u=kept[0], kept_v=kept[1], kept_w=kept[2],
             mark_u=self._marks[0], mark_v=self._marks[1], mark_w=self._marks[2],
-            flags=self._cell_flags, enclosed_fluid=enclosed_fluid, label=self._labels,
-            stack=self._stack)
+            flags=self._cell_flags, enclosed_fluid=enclosed_fluid, parent=self._parent,
+            size=self._size)
         return enclosed
 
     def add_increment(self, increment: Sequence[np.ndarray], predictor: Sequence[np.ndarray],

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bedload.coupling import CouplingParameters
+from bedload.coupling import CoupledModel, CouplingParameters
 from bedload.grid import Grid
 from bedload.scenes._ibm_common import coupled_model
 
@@ -56,7 +56,7 @@ class WallApproach:
     wall_s: float
 
 
-def approach_model(cells_per_d: int, params: CouplingParameters):
+def approach_model(cells_per_d: int, params: CouplingParameters) -> CoupledModel:
     """The coupled model of the module docstring at its start."""
     grid = Grid(tuple(round(b * cells_per_d) for b in BOX), 1.0 / cells_per_d, (True, False, True))
     start = np.array([[0.5 * BOX[0], START_GAP + 0.5, 0.5 * BOX[2]]])

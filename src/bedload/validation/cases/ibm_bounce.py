@@ -30,7 +30,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from bedload.coupling import CONVERGED_SCHEME, CouplingParameters
+from bedload.coupling import ENCLOSED_SCHEME, CouplingParameters
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import (
     BOUNCE_CASES,
@@ -45,7 +45,7 @@ STOKES = 27.0
 STRETCHED_T_COL = 0.1
 """d/u_in: the contact stretched over several fluid steps (Kempe & Fröhlich 2012)."""
 FORMS = {"paper": ("", CouplingParameters()),
-         "enclosed": ("_enclosed", replace(CONVERGED_SCHEME, mass_source="enclosed_fluid"))}
+         "enclosed": ("_enclosed", ENCLOSED_SCHEME)}
 """The coupling schemes run, by name: (suffix of their quantities, parameters)."""
 
 

@@ -22,22 +22,30 @@ Two criteria, each with its tolerance written before the runs and not changed af
    cases' at d/Δx = 10, not re-derived): the rotating sphere, the torque-free sphere in shear
    (r = 1), ten Cate E1–E4 and the bouncing sphere at St = 27 and 152 with eq. (D1).
 
-Each case runs two forms of the converged forcing: ``CONVERGED_SCHEME`` (the full increment,
-the ``forced_cells`` mass source) and ``CAPPED_SCHEME`` (the capped increment, the
+Cases 1, 2 and 4 run two forms of the converged forcing: ``CONVERGED_SCHEME`` (the full
+increment, the ``forced_cells`` mass source) and ``CAPPED_SCHEME`` (the capped increment, the
 ``enclosed_fluid`` mass source, the form stable in the dense bed), whose quantities carry the
-suffix ``_capped``. Quantities without the retraction carry the suffix ``_no_retraction``;
+suffix ``_capped``; case 3 runs the full increment with each mass source (``ENCLOSED_SCHEME``,
+suffix ``_enclosed``). Quantities without the retraction carry the suffix ``_no_retraction``;
 those of ``ibm_converged_moving`` the suffix ``_converged``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from bedload.coupling import CAPPED_SCHEME, CONVERGED_RETRACTION, CONVERGED_SCHEME, CouplingParameters
+from bedload.coupling import (
+    CAPPED_SCHEME,
+    CONVERGED_RETRACTION,
+    CONVERGED_SCHEME,
+    ENCLOSED_SCHEME,
+    CouplingParameters,
+)
 from bedload.scenes.periodic_array import drag_coefficient
-from bedload.scenes.wall_approach import approach_forces, box_factor
+from bedload.scenes.wall_approach import WallApproach, approach_forces, box_factor
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import BOUNCE_SOURCE, TEN_CATE, ZICK_HOMSY, zick_homsy_table
 from bedload.validation.cases.ibm_scheme import (
@@ -171,13 +179,12 @@ WALL_RESOLVED = 2.0
 """Gaps of at least ``WALL_RESOLVED`` Δx are compared with Brenner (normalised by the box
 factor, ``wall_approach.box_factor``) within ``WALL_BRENNER``; every gap's force may vary by
 at most ``WALL_SPREAD`` ((max − min)/min |F|) over the time steps."""
-WALL_FORMS = {"": CONVERGED_SCHEME,
-              "_enclosed": replace(CONVERGED_SCHEME, mass_source="enclosed_fluid")}
+WALL_FORMS = {"": CONVERGED_SCHEME, "_enclosed": ENCLOSED_SCHEME}
 """The converged forcing with the six-faces mass source and with the enclosed fluid."""
 WALL_SOURCE = "Brenner (1961), Chem. Eng. Sci. 16, 242, eq. (2.19)"
 
 
-def resolved_down_to(result, cells_per_d: int) -> float:
+def resolved_down_to(result: WallApproach, cells_per_d: int) -> float:
     """The smallest gap (Δx) down to which every sampled gap's normalised force F/(λ box factor)
     is within ``WALL_BRENNER`` of 1: the gap the grid resolves, below which a lubrication
     correction has to act (δ_c of docs/ibm.md "Lubrication")."""
@@ -213,7 +220,8 @@ def wall_approach(form: Mapping[str, Any]) -> list[Record]:
         for i, gap in enumerate(WALL_GAPS):
             forces = [r.force[i] for r in runs]
             # (max − min)/min |F|: max/min − 1 for forces of one sign, large when one flips
-            spread = (max(forces) - min(forces)) / min(abs(f) for f in forces)
+            smallest = min(abs(f) for f in forces)
+            spread = (max(forces) - min(forces)) / smallest if smallest > 0 else math.inf
             records.append(compare(
                 WALL_CASE, f"F spread over dt at gap {gap:g} d{name}", "bound",
                 spread, 0.0, WALL_SPREAD,
