@@ -982,7 +982,7 @@ def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, ma
     than ``cells``' size, any contents), then the periodic seams. Only the rows of y up to the
     highest with a forced face (``nodes_c``, the markers' flat nodes) are visited: the rows
     above have none, so they are one slab of fluid (one more set), joined by every cell below
-    whose upper face is unforced."""
+    whose upper face is unforced. Returns the number of cells flagged."""
     n0, n1, n2 = cells[0], cells[1], cells[2]
     highest = 0  # the highest row of cells with a forced face (a y face: the cell above it)
     for c, nodes in enumerate((nodes_u, nodes_v, nodes_w)):
@@ -1038,12 +1038,44 @@ def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, ma
         if size[b] > size[largest]:
             largest = b
     slab_root = _root(parent, slab)
+    flagged = 0
     for i in range(n0):
         for j in range(n1):
             for k in range(n2):
                 cell = (i * n1 + j) * n2 + k
                 root = _root(parent, i * rows + j * n2 + k) if j < band else slab_root
                 flags[cell] = 0 if root == largest else 1
+                flagged += flags[cell]
+    return flagged
+
+
+@njit(cache=True)
+def _six_forced_faces(cells, periodic, ghost, shape, rows_u, row_range_u, mark_u, mark_v, mark_w,
+                      flags):
+    """flags[cell] = 1 for the cells all six of whose faces carry an entry, found from the u
+    entries (among which every such cell has its lower x face); the number flagged."""
+    n0, n1, n2 = cells[0], cells[1], cells[2]
+    s1, s2 = shape[0, 1] * shape[0, 2], shape[1, 2]
+    found = 0
+    for p in range(row_range_u.shape[0]):
+        for c in range(row_range_u[p, 0], row_range_u[p, 1]):
+            i, j, k0, node = _chord_start(rows_u, c, ghost[0], shape[0])
+            if i >= n0:  # the upper wall's faces bound no cell
+                continue
+            # the chord's first cell's other five faces; along the chord they are consecutive
+            high_u = node + (_upper(i, n0, periodic[0]) - i) * s1
+            low_v = ((i + ghost[1, 0]) * shape[1, 1] + j + ghost[1, 1]) * s2 + k0 + ghost[1, 2]
+            high_v = low_v + (_upper(j, n1, periodic[1]) - j) * s2
+            low_w = ((i + ghost[2, 0]) * shape[2, 1] + j + ghost[2, 1]) * shape[2, 2] + k0 + ghost[2, 2]
+            first = (i * n1 + j) * n2 + k0
+            for t in range(rows_u[c, 3]):
+                k = k0 + t
+                high_w = low_w + t + _upper(k, n2, periodic[2]) - k
+                if (mark_u[high_u + t] & mark_v[low_v + t] & mark_v[high_v + t] & mark_w[low_w + t]
+                        & mark_w[high_w]):
+                    found += 1 - flags[first + t]  # a SHARED face is listed once per grain
+                    flags[first + t] = 1
+    return found
 
 
 @njit(cache=True)
@@ -1073,7 +1105,6 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     parent, size                int32 and int64 arrays one longer than ``cells``' size
                                 (``enclosed_fluid``: ``_enclosed_fluid``'s work arrays)
     """
-    n0, n1, n2 = cells[0], cells[1], cells[2]
     nodes_u = _listed_nodes(rows_u, row_range_u, ghost[0], shape[0], mark_u)
     nodes_v = _listed_nodes(rows_v, row_range_v, ghost[1], shape[1], mark_v)
     nodes_w = _listed_nodes(rows_w, row_range_w, ghost[2], shape[2], mark_w)
@@ -1081,35 +1112,14 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     _drop_unmarked(force_v, kept_v, mark_v)
     _drop_unmarked(force_w, kept_w, mark_w)
     if enclosed_fluid:
-        _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, mark_u, mark_v,
-                        mark_w, parent=parent, size=size, flags=flags)
-    s1, s2 = shape[0, 1] * shape[0, 2], shape[1, 2]
-    found = 0
-    for p in range(0 if enclosed_fluid else row_range_u.shape[0]):
-        for c in range(row_range_u[p, 0], row_range_u[p, 1]):
-            i, j, k0, node = _chord_start(rows_u, c, ghost[0], shape[0])
-            if i >= n0:  # the upper wall's faces bound no cell
-                continue
-            # the chord's first cell's other five faces; along the chord they are consecutive
-            high_u = node + (_upper(i, n0, periodic[0]) - i) * s1
-            low_v = ((i + ghost[1, 0]) * shape[1, 1] + j + ghost[1, 1]) * s2 + k0 + ghost[1, 2]
-            high_v = low_v + (_upper(j, n1, periodic[1]) - j) * s2
-            low_w = ((i + ghost[2, 0]) * shape[2, 1] + j + ghost[2, 1]) * shape[2, 2] + k0 + ghost[2, 2]
-            first = (i * n1 + j) * n2 + k0
-            for t in range(rows_u[c, 3]):
-                k = k0 + t
-                high_w = low_w + t + _upper(k, n2, periodic[2]) - k
-                if (mark_u[high_u + t] & mark_v[low_v + t] & mark_v[high_v + t] & mark_w[low_w + t]
-                        & mark_w[high_w]):
-                    found += 1 - flags[first + t]  # a SHARED face is listed once per grain
-                    flags[first + t] = 1
+        found = _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, mark_u,
+                                mark_v, mark_w, parent=parent, size=size, flags=flags)
+    else:
+        found = _six_forced_faces(cells, periodic, ghost, shape, rows_u, row_range_u, mark_u,
+                                  mark_v, mark_w, flags)
     for nodes, mark in ((nodes_u, mark_u), (nodes_v, mark_v), (nodes_w, mark_w)):
         for q in nodes:
             mark[q] = 0
-    if enclosed_fluid:
-        found = 0
-        for cell in range(flags.shape[0]):
-            found += flags[cell]
     enclosed = np.empty(found, np.int64)
     m = 0
     for cell in range(flags.shape[0]):
