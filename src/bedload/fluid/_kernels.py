@@ -415,15 +415,16 @@ def _fill_x_layers(f, cells, mode, lower, upper):  # pragma: no cover - numba
 
 
 @njit(cache=True, parallel=True)
-def cn_residual(rhs, force, force_coef, base, lo, hi, coef, out, clear_force):  # pragma: no cover
-    """``out = rhs + force_coef · force − base + coef Σ_a δ²_a base`` over the unknowns: the
-    residual of the Crank–Nicolson system ``(1 − coef δ²) u* = rhs + force_coef · force`` at
-    ``u* = base`` (all three axes implicit; the moving walls' mirror values come with the
-    ghosts of ``base``), the right-hand side of the factorised scheme's delta form.
+def cn_base_terms(base, lo, hi, coef, out):  # pragma: no cover
+    """``out = coef Σ_a δ²_a base − base`` over the unknowns: the part of the residual of the
+    Crank–Nicolson system ``(1 − coef δ²) u* = r`` at ``u* = base`` that does not depend on the
+    right-hand side (all three axes implicit; the moving walls' mirror values come with the
+    ghosts of ``base``). The factorised scheme's delta form solves for δu from
+    ``r + out``; ``base`` = u^{k−1} is fixed over a substep, so every forcing subloop of the
+    substep reuses ``out`` and only the 7-point stencil's first evaluation is paid.
 
-    rhs, force, base, out: one velocity component's arrays (its faces, ghosts included; ``base``
-    with ghosts filled); lo, hi (3,): its unknowns ``[lo, hi)``; ``clear_force``: each force
-    value is set to 0 once read (``force`` distinct from ``out``).
+    base, out: one velocity component's arrays (its faces, ghosts included; ``base`` with ghosts
+    filled); lo, hi (3,): its unknowns ``[lo, hi)``.
     """
     for i in prange(lo[0], hi[0]):
         for j in range(lo[1], hi[1]):
@@ -431,29 +432,39 @@ def cn_residual(rhs, force, force_coef, base, lo, hi, coef, out, clear_force):  
                 f = base[i, j, k]
                 lap = (base[i + 1, j, k] + base[i - 1, j, k] + base[i, j + 1, k] + base[i, j - 1, k]
                        + base[i, j, k + 1] + base[i, j, k - 1] - 6.0 * f)
-                out[i, j, k] = rhs[i, j, k] + force_coef * force[i, j, k] - f + coef * lap
-                if clear_force:
-                    force[i, j, k] = 0.0
+                out[i, j, k] = coef * lap - f
 
 
 @njit(cache=True, parallel=True)
-def periodic_sweep_x(x, lo, hi, cp, inv_den, off, z, ratio, weight):  # pragma: no cover
-    """In place, along axis 0 over ``[lo, hi)``: ``x ← (1 − c δ²_x)⁻¹ x`` on a periodic axis,
-    by Sherman–Morrison on a tridiagonal system (Press et al., Numerical Recipes, "cyclic").
+def periodic_sweep_x(r, force, force_coef, shift, shift_coef, x, lo, hi, cp, inv_den, off, z, ratio,
+                     weight, clear_force):  # pragma: no cover
+    """Along axis 0 over ``[lo, hi)``: ``x ← (1 − c δ²_x)⁻¹ (r + force_coef · force + shift_coef ·
+    shift)`` on a periodic axis, by Sherman–Morrison on a tridiagonal system (Press et al.,
+    Numerical Recipes, "cyclic"). The right-hand side is summed as the forward sweep reads it
+    (the factorised scheme's residual, ``cn_base_terms``, without a pass of its own); ``x`` may
+    be ``r`` (pass ``force = shift = r`` and zero coefficients for an in-place solve); with
+    ``clear_force`` (a ``force`` distinct from ``r`` and ``x``) each force value is set to 0
+    once read.
 
-    x: one component's array (ghosts included); cp, inv_den (n,): the Thomas factors of the
-    modified tridiagonal matrix; off = −c; z (n,): its solution for the correction vector;
-    ratio, weight: β/γ and 1/(1 + z₀ + z_{n−1}β/γ) (``direct.PeriodicSweep``). Axis 2
-    innermost, so every sweep vectorises over k.
+    r, force, shift, x: one component's arrays (ghosts included); cp, inv_den (n,): the Thomas
+    factors of the modified tridiagonal matrix; off = −c; z (n,): its solution for the
+    correction vector; ratio, weight: β/γ and 1/(1 + z₀ + z_{n−1}β/γ) (``direct.PeriodicSweep``).
+    Axis 2 innermost, so every sweep vectorises over k.
     """
     n, i0, k0, k1 = hi[0] - lo[0], lo[0], lo[2], hi[2]
     for j in prange(lo[1], hi[1]):
+        p = inv_den[0]
         for k in range(k0, k1):
-            x[i0, j, k] *= inv_den[0]
+            x[i0, j, k] = (r[i0, j, k] + force_coef * force[i0, j, k] + shift_coef * shift[i0, j, k]) * p
         for i in range(1, n):
             p = inv_den[i]
             for k in range(k0, k1):
-                x[i0 + i, j, k] = (x[i0 + i, j, k] - off * x[i0 + i - 1, j, k]) * p
+                x[i0 + i, j, k] = (r[i0 + i, j, k] + force_coef * force[i0 + i, j, k]
+                                   + shift_coef * shift[i0 + i, j, k] - off * x[i0 + i - 1, j, k]) * p
+        if clear_force:
+            for i in range(n):
+                for k in range(k0, k1):
+                    force[i0 + i, j, k] = 0.0
         for i in range(n - 2, -1, -1):
             q = cp[i]
             for k in range(k0, k1):

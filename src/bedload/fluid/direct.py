@@ -140,16 +140,27 @@ class PeriodicSweep:
         return self._cache[c]
 
     def solve(self, x: np.ndarray, c: float, lo: np.ndarray, hi: np.ndarray,
-              base: np.ndarray | None = None) -> None:
+              base: np.ndarray | None = None, rhs: np.ndarray | None = None,
+              force: np.ndarray | None = None, force_coef: float = 0.0,
+              shift: np.ndarray | None = None, clear_force: bool = False) -> None:
         """``x ← (1 − c δ²)⁻¹ x`` in place over the unknowns ``[lo, hi)``; with ``base`` (axis 2
-        only) ``x ← base + (1 − c δ²)⁻¹ x``."""
+        only) ``x ← base + (1 − c δ²)⁻¹ x``. With ``rhs`` (axis 0 only) the right-hand side is
+        ``rhs + force_coef · force + shift`` instead of ``x`` (``force``, ``shift`` optional;
+        ``clear_force``: ``force`` is zero over the unknowns afterwards), summed as the sweep
+        reads it."""
         cp, inv, z, ratio, weight = self.factors(float(c))
         if self.axis == 0:
             if base is not None:
                 raise ValueError("base is added by the axis-2 sweep only")
-            K.periodic_sweep_x(x=x, lo=lo, hi=hi, cp=cp, inv_den=inv, off=-float(c), z=z,
-                               ratio=ratio, weight=weight)
+            r = x if rhs is None else rhs
+            K.periodic_sweep_x(r=r, force=r if force is None else force,
+                               force_coef=0.0 if force is None else float(force_coef),
+                               shift=r if shift is None else shift, shift_coef=0.0 if shift is None else 1.0,
+                               x=x, lo=lo, hi=hi, cp=cp, inv_den=inv, off=-float(c), z=z, ratio=ratio,
+                               weight=weight, clear_force=bool(clear_force and force is not None))
         else:
+            if rhs is not None or force is not None or shift is not None:
+                raise ValueError("a right-hand side other than x is read by the axis-0 sweep only")
             K.periodic_sweep_z(x=x, lo=lo, hi=hi, cp=cp, inv_den=inv, off=-float(c), z=z,
                                ratio=ratio, weight=weight, base=x if base is None else base,
                                add_base=base is not None)

@@ -158,6 +158,7 @@ class FluidModel:
         if self.body_force_hook is not None:
             extra = self.body_force_hook(self, self._substep_start + 0.5 * sub_dt)
         h_old = self._h_old if k > 0 else self._h  # ζ_1 = 0: any finite array will do
+        self._viscous.new_substep()
         K.explicit_terms(
             u=u[0], v=u[1], w=u[2], h_old=tuple(h_old), p=self.pressure, cells=self._cells,
             q=0.25 / g.dx, nu_dx2=self._nu_explicit, dt_gamma=dt * GAMMA[k], dt_zeta=dt * ZETA[k],

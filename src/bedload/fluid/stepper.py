@@ -165,9 +165,12 @@ class ViscousSolver:
                 for c, (lo, hi) in enumerate(self.bounds)
             ]
         self.periodic_sweeps = None
+        self._base_buffers: list[np.ndarray] = []
+        self._base_key: list[tuple[int, float] | None] = [None, None, None]
         if scheme == "factored":
             self.periodic_sweeps = [(PeriodicSweep(0, int(hi[0] - lo[0])), PeriodicSweep(2, int(hi[2] - lo[2])))
                                     for lo, hi in self.bounds]
+            self._base_buffers = [grid.zeros() for _ in range(3)]
         self.direct = None
         if scheme == "all":
             self.direct = [
@@ -218,17 +221,34 @@ class ViscousSolver:
     def _solve_factored(self, rhs: np.ndarray, c: int, sub_dt: float, coef: float, out: np.ndarray,
                         force: np.ndarray | None, clear_force: bool, base: np.ndarray | None) -> np.ndarray:
         """The delta form: δu from the residual at u^{k−1} through the x, y and z sweeps (zero
-        wall values: the walls' own values are in the residual), u* = u^{k−1} + δu."""
+        wall values: the walls' own values are in the residual), u* = u^{k−1} + δu. The
+        residual's stencil part (``cn_base_terms``) is evaluated once per substep and summed
+        into the x sweep with the right-hand side and the force."""
         if base is None or base is out:
             raise ValueError("the factored scheme solves from u^{k-1}: pass base, distinct from out")
         lo, hi = self.bounds[c]
-        K.cn_residual(rhs=rhs, force=rhs if force is None else force, force_coef=0.0 if force is None else sub_dt,
-                      base=base, lo=lo, hi=hi, coef=coef, out=out, clear_force=clear_force and force is not None)
+        shift = self._base_terms(c, base, coef)
         sweep_x, sweep_z = self.periodic_sweeps[c]
-        sweep_x.solve(out, coef, lo, hi)
+        sweep_x.solve(out, coef, lo, hi, rhs=rhs, force=force, force_coef=sub_dt, shift=shift,
+                      clear_force=clear_force)
         self.sweeps[c].solve(out, out, 1.0, coef, lo, hi)
         sweep_z.solve(out, coef, lo, hi, base=base)
         return out
+
+    def new_substep(self) -> None:
+        """u^{k−1} has changed (a new substep): the cached residual terms are stale."""
+        self._base_key = [None, None, None]
+
+    def _base_terms(self, c: int, base: np.ndarray, coef: float) -> np.ndarray:
+        """``coef δ²u^{k−1} − u^{k−1}`` of component ``c``, computed on the substep's first
+        solve and reused by its other forcing subloops (``new_substep`` invalidates it; a
+        different array or coefficient recomputes it too)."""
+        key = (id(base), coef)
+        if self._base_key[c] != key:
+            lo, hi = self.bounds[c]
+            K.cn_base_terms(base=base, lo=lo, hi=hi, coef=coef, out=self._base_buffers[c])
+            self._base_key[c] = key
+        return self._base_buffers[c]
 
     def _clear(self, force: np.ndarray, c: int, clear: bool) -> None:
         if clear:
