@@ -445,6 +445,48 @@ def test_periodic_sweep_solves_the_cyclic_system():
                                np.moveaxis(expected.reshape(n, 3, 4), 0, 2), atol=1e-13)
 
 
+def test_periodic_x_sweep_sums_its_right_hand_side_and_clears_the_force():
+    from bedload.fluid.direct import PeriodicSweep
+
+    rng = np.random.default_rng(4)
+    n, c = 6, 0.21
+    shape = (n + 2, 5, 7)
+    lo, hi = np.array([1, 1, 1]), np.array([n + 1, 4, 6])
+    rhs, force, shift = (rng.standard_normal(shape) for _ in range(3))
+    summed = rhs + 0.3 * force + shift
+    expected = summed.copy()
+    PeriodicSweep(0, n).solve(expected, c, lo, hi)
+    x = np.zeros(shape)
+    PeriodicSweep(0, n).solve(x, c, lo, hi, rhs=rhs, force=force, force_coef=0.3, shift=shift,
+                              clear_force=True)
+    inner = (slice(1, n + 1), slice(1, 4), slice(1, 6))
+    np.testing.assert_allclose(x[inner], expected[inner], rtol=0, atol=1e-13)
+    assert not force[inner].any() and force[0].any()  # cleared over the unknowns only
+
+
+def test_fused_y_and_z_sweeps_equal_the_two_sweeps_one_after_the_other():
+    from bedload.fluid import _kernels as K
+    from bedload.fluid.direct import END_CODE, PeriodicSweep, TridiagonalY
+
+    rng = np.random.default_rng(5)
+    c = 0.4
+    for kind in ("dirichlet_cell", "dirichlet_face"):
+        lo = np.array([1, 2 if kind == "dirichlet_face" else 1, 1])
+        hi = np.array([4, 9, 7])
+        x, base = rng.standard_normal((5, 10, 8)), rng.standard_normal((5, 10, 8))
+        y_sweep = TridiagonalY(np.zeros(1), np.zeros(1), int(hi[1] - lo[1]), END_CODE[kind], False)
+        z_sweep = PeriodicSweep(2, int(hi[2] - lo[2]))
+        expected = x.copy()
+        y_sweep.solve(expected, expected, 1.0, c, lo, hi)
+        z_sweep.solve(expected, c, lo, hi, base=base)
+        cp_y, inv_y = y_sweep.factors(1.0, c)
+        cp_z, inv_z, z, ratio, weight = z_sweep.factors(c)
+        K.factored_yz_sweeps(x=x, base=base, lo=lo, hi=hi, cp_y=cp_y[0, :, 0], inv_y=inv_y[0, :, 0],
+                             off_y=-c, cp_z=cp_z, inv_z=inv_z, off_z=-c, z=z, ratio=ratio,
+                             weight=weight)
+        np.testing.assert_allclose(x, expected, rtol=0, atol=1e-14)
+
+
 def test_factored_scheme_needs_periodic_x_and_z_and_walls_in_y():
     with pytest.raises(ConfigError, match="periodic x and z and walls in y"):
         FluidModel(Grid((4, 4, 4), 0.25, (True,) * 3), 0.1, scheme="factored")

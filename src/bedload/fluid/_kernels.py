@@ -478,33 +478,69 @@ def periodic_sweep_x(r, force, force_coef, shift, shift_coef, x, lo, hi, cp, inv
                 x[i0 + i, j, k] -= f[k - k0] * zi
 
 
+@njit(cache=True, inline="always")
+def _periodic_z_slab(x, i, j0, j1, k0, n, cp, inv_den, off, z, ratio, weight, base, add_base):  # pragma: no cover
+    """The cyclic sweep along axis 2 of x-slab i (``periodic_sweep_z``). The recurrence runs
+    along k with j innermost: the lines of the slab advance together, so consecutive operations
+    are independent instead of each waiting for the last."""
+    p = inv_den[0]
+    for j in range(j0, j1):
+        x[i, j, k0] *= p
+    for k in range(1, n):
+        p = inv_den[k]
+        for j in range(j0, j1):
+            x[i, j, k0 + k] = (x[i, j, k0 + k] - off * x[i, j, k0 + k - 1]) * p
+    for k in range(n - 2, -1, -1):
+        q = cp[k]
+        for j in range(j0, j1):
+            x[i, j, k0 + k] -= q * x[i, j, k0 + k + 1]
+    f = np.empty(j1 - j0)
+    for j in range(j0, j1):
+        f[j - j0] = (x[i, j, k0] + ratio * x[i, j, k0 + n - 1]) * weight
+    for j in range(j0, j1):
+        fj = f[j - j0]
+        if add_base:
+            for k in range(n):
+                x[i, j, k0 + k] = base[i, j, k0 + k] + x[i, j, k0 + k] - fj * z[k]
+        else:
+            for k in range(n):
+                x[i, j, k0 + k] -= fj * z[k]
+
+
 @njit(cache=True, parallel=True)
 def periodic_sweep_z(x, lo, hi, cp, inv_den, off, z, ratio, weight, base, add_base):  # pragma: no cover
-    """``periodic_sweep_x`` along axis 2; with ``add_base`` the result is ``base + x`` (the
-    last sweep of the delta form returns u* = base + δu in the same pass). The recurrence runs
-    along k with j innermost: the lines of one (i) slab advance together, so consecutive
-    operations are independent instead of each waiting for the last."""
-    n, j0, j1, k0 = hi[2] - lo[2], lo[1], hi[1], lo[2]
+    """``periodic_sweep_x`` along axis 2, in place; with ``add_base`` the result is ``base + x``
+    (the last sweep of the delta form returns u* = base + δu in the same pass)."""
     for i in prange(lo[0], hi[0]):
-        p = inv_den[0]
-        for j in range(j0, j1):
-            x[i, j, k0] *= p
-        for k in range(1, n):
-            p = inv_den[k]
-            for j in range(j0, j1):
-                x[i, j, k0 + k] = (x[i, j, k0 + k] - off * x[i, j, k0 + k - 1]) * p
-        for k in range(n - 2, -1, -1):
-            q = cp[k]
-            for j in range(j0, j1):
-                x[i, j, k0 + k] -= q * x[i, j, k0 + k + 1]
-        f = np.empty(j1 - j0)
-        for j in range(j0, j1):
-            f[j - j0] = (x[i, j, k0] + ratio * x[i, j, k0 + n - 1]) * weight
-        for j in range(j0, j1):
-            fj = f[j - j0]
-            if add_base:
-                for k in range(n):
-                    x[i, j, k0 + k] = base[i, j, k0 + k] + x[i, j, k0 + k] - fj * z[k]
-            else:
-                for k in range(n):
-                    x[i, j, k0 + k] -= fj * z[k]
+        _periodic_z_slab(x, i, lo[1], hi[1], lo[2], hi[2] - lo[2], cp, inv_den, off, z, ratio, weight,
+                         base, add_base)
+
+
+@njit(cache=True, parallel=True)
+def factored_yz_sweeps(x, base, lo, hi, cp_y, inv_y, off_y, cp_z, inv_z, off_z, z, ratio,
+                       weight):  # pragma: no cover
+    """``x ← base + (1 − c δ²_z)⁻¹ (1 − c δ²_y)⁻¹ x`` over ``[lo, hi)``: the factorised scheme's
+    y sweep (a Thomas sweep with the walls' closures in its factors, zero wall values: the delta
+    form) and its periodic z sweep (``periodic_sweep_z`` with ``add_base``), one x-slab after
+    the other, so that the slab stays in cache for the five passes over it instead of the
+    array going through memory five times.
+
+    x, base: one velocity component's arrays (ghosts included); lo, hi (3,): its unknowns;
+    cp_y, inv_y (rows,): the physical-space Thomas factors along y (``TridiagonalY``); off_y =
+    off_z = −c; cp_z, inv_z, z (n,), ratio, weight: the cyclic factors along z
+    (``direct.PeriodicSweep``).
+    """
+    j0, j1, k0, k1 = lo[1], hi[1], lo[2], hi[2]
+    for i in prange(lo[0], hi[0]):
+        p = inv_y[0]
+        for k in range(k0, k1):
+            x[i, j0, k] *= p
+        for j in range(j0 + 1, j1):
+            p = inv_y[j - j0]
+            for k in range(k0, k1):
+                x[i, j, k] = (x[i, j, k] - off_y * x[i, j - 1, k]) * p
+        for j in range(j1 - 2, j0 - 1, -1):
+            q = cp_y[j - j0]
+            for k in range(k0, k1):
+                x[i, j, k] -= q * x[i, j + 1, k]
+        _periodic_z_slab(x, i, j0, j1, k0, k1 - k0, cp_z, inv_z, off_z, z, ratio, weight, base, True)

@@ -223,7 +223,8 @@ class ViscousSolver:
         """The delta form: δu from the residual at u^{k−1} through the x, y and z sweeps (zero
         wall values: the walls' own values are in the residual), u* = u^{k−1} + δu. The
         residual's stencil part (``cn_base_terms``) is evaluated once per substep and summed
-        into the x sweep with the right-hand side and the force."""
+        into the x sweep with the right-hand side and the force; the y and z sweeps run slab
+        by slab (``factored_yz_sweeps``)."""
         if base is None or base is out:
             raise ValueError("the factored scheme solves from u^{k-1}: pass base, distinct from out")
         lo, hi = self.bounds[c]
@@ -231,8 +232,11 @@ class ViscousSolver:
         sweep_x, sweep_z = self.periodic_sweeps[c]
         sweep_x.solve(out, coef, lo, hi, rhs=rhs, force=force, force_coef=sub_dt, shift=shift,
                       clear_force=clear_force)
-        self.sweeps[c].solve(out, out, 1.0, coef, lo, hi)
-        sweep_z.solve(out, coef, lo, hi, base=base)
+        cp_y, inv_y = self.sweeps[c].factors(1.0, coef)
+        cp_z, inv_z, z, ratio, weight = sweep_z.factors(coef)
+        K.factored_yz_sweeps(x=out, base=base, lo=lo, hi=hi, cp_y=cp_y[0, :, 0], inv_y=inv_y[0, :, 0],
+                             off_y=-coef, cp_z=cp_z, inv_z=inv_z, off_z=-coef, z=z, ratio=ratio,
+                             weight=weight)
         return out
 
     def new_substep(self) -> None:
