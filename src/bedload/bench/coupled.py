@@ -4,7 +4,7 @@
 body-centred lattice (solid fraction 0.44, ``body_centred_bed``) above a rough wall of fixed half-grains, Re_p = 1, θ = 0.67,
 r = 2.5 (units d, 1/Γ̇, ρ_f: η_f = 1, g = 1/((r − 1)θ)), two forcing subloops, t_col =
 10⁻³ sqrt(d/g), Δt_DEM = t_col/50, top wall at 10 Γ̇d, linear initial profile above the bed.
-A fixed number of coupled steps of the Δt the model chooses (CFL 0.5) is timed after a warm-up
+A fixed number of coupled steps of the Δt the model chooses (CFL 0.5 unless the entry says another) is timed after a warm-up
 (``ms_per_step`` their mean, also their median and minimum: the machine is shared), in
 ``ROUNDS`` rounds of every configuration, the entry the median round (``median_round``);
 the breakdown is the loop's own timer scopes (``CoupledModel.timers``, wall time and not the
@@ -68,9 +68,10 @@ per cell it costs more than the reference box, so it is an entry of its own."""
 
 
 def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
-                    params: CouplingParameters = CouplingParameters(), viscous: str = "auto") -> CoupledModel:
+                    params: CouplingParameters = CouplingParameters(), viscous: str = "auto",
+                    cfl: float = 0.5) -> CoupledModel:
     """The reference coupled box (module docstring), ready to step; ``viscous``: the fluid's
-    scheme (``auto``: its cost rule, as the bedload scene)."""
+    scheme (``auto``: its cost rule, as the bedload scene); ``cfl``: the advective CFL target."""
     g = 1.0 / ((DENSITY_RATIO - 1.0) * SHIELDS * REYNOLDS)
     eta = 1.0 / REYNOLDS
     law = ContactLaw(0.7, 1e-3 / math.sqrt(g), 0.2857, 0.25)
@@ -87,8 +88,8 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
     zero = (0.0, 0.0, 0.0)
     grid = Grid(cells, 1.0 / cells_per_d, (True, False, True),
                 ((zero, zero), (zero, (WALL_SPEED, 0.0, 0.0)), (zero, zero)))
-    scheme = choose_scheme(grid, eta, WALL_SPEED, 0.5, np.inf) if viscous == "auto" else viscous
-    fluid = FluidModel(grid, eta, 1.0, scheme=scheme, cfl=0.5)
+    scheme = choose_scheme(grid, eta, WALL_SPEED, cfl, np.inf) if viscous == "auto" else viscous
+    fluid = FluidModel(grid, eta, 1.0, scheme=scheme, cfl=cfl)
     p = dem.particles
     bed_top = float(np.max(p.position[:, 1] + p.radius))
     fluid.set_velocity((
@@ -139,6 +140,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
                     CAPPED_SCHEME)),
         *({"params": p, "viscous": "factored"}
           for p in (BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))),
+        *({"params": BEDLOAD_SCHEME, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
+          for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
     ]
     rounds: list[list[dict[str, Any]]] = [[] for _ in configurations]
     for _ in range(1 if quick else ROUNDS):
@@ -201,13 +204,14 @@ def ibm_kernel_times(repeats: int = 20, cold: bool = False,
 
 def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
             clock: Callable[[], float] = time.perf_counter,
-            cells_per_d: int = CELLS_PER_D, viscous: str = "auto") -> dict[str, Any]:
+            cells_per_d: int = CELLS_PER_D, viscous: str = "auto", cfl: float = 0.5) -> dict[str, Any]:
     """One entry of the benchmark (module docstring), the fluid with ``viscous`` (its Δt is the
-    one the model chooses with that scheme). ``clock`` times it: wall time by default;
+    one the model chooses with that scheme and the CFL target ``cfl``). ``clock`` times it: wall time by default;
     ``time.process_time`` (the CPU time of the process) compares code versions on a shared
     machine with one thread (``NUMBA_NUM_THREADS=1``), where wall times mostly measure the load."""
     steps = 2 if quick else 10
-    model = reference_model(REDUCED_CELLS_PER_D if quick else cells_per_d, params=params, viscous=viscous)
+    model = reference_model(REDUCED_CELLS_PER_D if quick else cells_per_d, params=params, viscous=viscous,
+                            cfl=cfl)
     model.time_step(model.stable_dt())  # warm-up: compilation, first list build
     model.timers.reset()
     total_dt = 0.0
@@ -242,12 +246,12 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     return {
         "label": f"{model.fluid.grid.cells[0]}x{model.fluid.grid.cells[1]}x{model.fluid.grid.cells[2]}, "
                  f"{n} grains ({PARTICLES} mobile), {subloops}, {markers}, "
-                 f"scheme {model.fluid.scheme}",
+                 f"scheme {model.fluid.scheme}" + (f", CFL {cfl:g}" if cfl != 0.5 else ""),
         "forcing_subloops": params.forcing_subloops, "subloop_projection": params.subloop_projection,
         "markers_every_substep": params.markers_every_substep, "forcing": params.forcing,
         "increment": params.increment if params.forcing == "converged" else None,
         "mass_source": params.mass_source if params.forcing == "converged" else None,
-        "viscous_requested": viscous, "viscous_scheme": model.fluid.scheme,
+        "viscous_requested": viscous, "viscous_scheme": model.fluid.scheme, "cfl": cfl,
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
         "threading_layer": numba.threading_layer(),
         "ms_per_step": ms, "ms_per_step_median": 1e3 * statistics.median(step_times),

@@ -277,14 +277,16 @@ def released_bed(form: Mapping[str, Any]) -> list[Record]:
 
 
 # ---------------------------------------------------------------------- the viscous scheme
-VISCOUS_RUNS = (("kicked", "factored", 0.02), ("kicked", "factored", 0.01),
-                ("released", "factored", 0.02), ("released", "factored", 0.01),
+VISCOUS_RUNS = (("kicked", "factored", 0.04), ("kicked", "factored", 0.02), ("kicked", "factored", 0.01),
+                ("released", "factored", 0.04), ("released", "factored", 0.02),
+                ("released", "factored", 0.01),
                 ("released", "all", 0.02), ("released", "all", 0.01), ("released", "y", 0.01),
-                ("refined", "factored", 0.005), ("refined", "factored", 0.0025))
-"""(bed, fluid scheme, Δt) of ``stability_viscous_scheme``. On the demo bed (d/Δx = 5) Δt = 0.02
-is the lid's CFL limit, which the schemes implicit in all directions (``factored``, ``all``)
-allow, and 0.01 the explicit x and z limit of ``y``, the scheme ``auto`` picks; on the refined
-bed (d/Δx = 10) 0.005 and 0.0025 are the same two limits."""
+                ("refined", "factored", 0.01), ("refined", "factored", 0.005),
+                ("refined", "factored", 0.0025))
+"""(bed, fluid scheme, Δt) of ``stability_viscous_scheme``. On the demo bed (d/Δx = 5) Δt = 0.04
+and 0.02 are the lid's CFL 1 and 0.5 limits, which the schemes implicit in all directions
+(``factored``, ``all``) allow, and 0.01 the explicit x and z limit of ``y``, the scheme ``auto``
+picks; on the refined bed (d/Δx = 10) 0.01, 0.005 and 0.0025 are the same three limits."""
 VISCOUS_SOURCE = ("criteria of the kicked, released and refined beds (stability_kicked_bed, "
                   "stability_released_bed, stability_refined_bed)")
 
