@@ -25,7 +25,8 @@ def test_quick_bench_scene_runs(scene, tmp_path):
             assert e["floor_arrays"] >= 20  # velocity, pressure, explicit terms, work, force
     if scene == "viscous":  # each scheme at the Δt it allows (equal on the quick form's d/Δx = 5 box)
         by_scheme = {(e["viscous_scheme"], e["markers_every_substep"]): e for e in entries}
-        assert set(by_scheme) == {("y", True), ("factored", True), ("all", True), ("factored", False)}
+        assert set(by_scheme) == {("y", True), ("explicit", True), ("factored", True), ("all", True),
+                                  ("factored", False)}
         for scheme in ("factored", "all"):
             assert by_scheme[(scheme, True)]["dt"] >= 0.999 * by_scheme[("y", True)]["dt"]
 

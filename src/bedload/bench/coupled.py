@@ -51,9 +51,9 @@ from bedload.dem.particles import FIXED, FREE, Particles
 from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
-from bedload.fluid.stepper import choose_scheme
 from bedload.grid import Grid
 from bedload.ibm import ForcingSums
+from bedload.scenes.bedload_couette import coupled_scheme
 
 BOX = (4.0, 20.0, 4.0)
 CELLS_PER_D = 10
@@ -71,7 +71,8 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
                     params: CouplingParameters = CouplingParameters(), viscous: str = "auto",
                     cfl: float = 0.5) -> CoupledModel:
     """The reference coupled box (module docstring), ready to step; ``viscous``: the fluid's
-    scheme (``auto``: its cost rule, as the bedload scene); ``cfl``: the advective CFL target."""
+    scheme (``auto``: the bedload scene's cost rule, ``coupled_scheme``); ``cfl``: the advective
+    CFL target."""
     g = 1.0 / ((DENSITY_RATIO - 1.0) * SHIELDS * REYNOLDS)
     eta = 1.0 / REYNOLDS
     law = ContactLaw(0.7, 1e-3 / math.sqrt(g), 0.2857, 0.25)
@@ -88,7 +89,7 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
     zero = (0.0, 0.0, 0.0)
     grid = Grid(cells, 1.0 / cells_per_d, (True, False, True),
                 ((zero, zero), (zero, (WALL_SPEED, 0.0, 0.0)), (zero, zero)))
-    scheme = choose_scheme(grid, eta, WALL_SPEED, cfl, np.inf) if viscous == "auto" else viscous
+    scheme = coupled_scheme(grid.dx, eta, WALL_SPEED, cfl, np.inf) if viscous == "auto" else viscous
     fluid = FluidModel(grid, eta, 1.0, scheme=scheme, cfl=cfl)
     p = dem.particles
     bed_top = float(np.max(p.position[:, 1] + p.radius))

@@ -7,7 +7,8 @@ entry times ``bedload.bench.coupled.measure`` (the reference box, the bedload sc
 scheme, the Δt the model chooses with that fluid scheme) in CPU time of one thread
 (``time.process_time``), so that the ratios survive a shared machine where wall times mostly
 measure the load; the schemes alternate over ``ROUNDS`` rounds and each entry holds the medians.
-``ratio_to_y``: time per 1/Γ̇ over that of the ``y`` scheme, every-substep markers.
+``ratio_to_y``: time per 1/Γ̇ over that of the ``y`` scheme, every-substep markers;
+``step_ratio_to_y``: the same for the time per step (the cost rule's ``COUPLED_COST``).
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from bedload.bench.coupled import measure
 from bedload.coupling import BEDLOAD_SCHEME
 
 ROUNDS = 3
-VARIANTS = (("y", True), ("factored", True), ("all", True), ("factored", False))
-"""(fluid scheme, markers rebuilt every substep) of each entry."""
+VARIANTS = (("y", True), ("explicit", True), ("factored", True), ("all", True), ("factored", False))
+"""(fluid scheme, markers rebuilt every substep) of each entry. The every-substep entries'
+``ms_per_step`` ratios are the bedload scene's ``COUPLED_COST``."""
 
 
 @bench_scene("viscous")
@@ -44,6 +46,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
     finally:
         numba.set_num_threads(before)
     base = statistics.median(e["wall_s_per_time_unit"] for e in rounds[VARIANTS[0]])
+    base_step = statistics.median(e["ms_per_step"] for e in rounds[VARIANTS[0]])
     out = []
     for (viscous, every), entries in rounds.items():
         per_unit = statistics.median(e["wall_s_per_time_unit"] for e in entries)
@@ -54,6 +57,7 @@ def run(quick: bool) -> list[dict[str, Any]]:
             "threads": 1, "clock": "process_time", "dt": entries[0]["dt"],
             "ms_per_step": statistics.median(e["ms_per_step"] for e in entries),
             "cpu_s_per_time_unit": per_unit, "ratio_to_y": per_unit / base,
+            "step_ratio_to_y": statistics.median(e["ms_per_step"] for e in entries) / base_step,
             "rounds_cpu_s_per_time_unit": [e["wall_s_per_time_unit"] for e in entries],
             "load_average_range": [min(loads), max(loads)],
         })

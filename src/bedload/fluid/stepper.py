@@ -37,6 +37,7 @@ for the scene's velocity scale U and COST is the measured relative cost of a ste
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -53,7 +54,9 @@ ALPHA = tuple(g + z for g, z in zip(GAMMA, ZETA, strict=True))
 R_MAX = 0.5
 SCHEMES = ("explicit", "y", "factored", "all")
 # Relative wall time of one step on the 40×200×40 reference box, measured by
-# `bedload bench fluid` (docs/fluid.md): base step = 1.
+# `bedload bench fluid` (docs/fluid.md): base step = 1. The fluid scenes' `auto` chooses among
+# these; `factored` is not among them (chosen by name, or by a coupled scene's own costs:
+# docs/decisions.md).
 COST = {"explicit": 1.0, "y": 1.4, "all": 3.1}
 
 
@@ -92,8 +95,6 @@ def allowed_schemes(grid: Grid) -> tuple[str, ...]:
     return _allowed(grid.periodic)
 
 
-AUTO_SCHEMES = ("explicit", "y", "all")
-"""The schemes ``auto`` chooses among; ``factored`` is chosen by name only (docs/decisions.md)."""
 
 
 def _allowed(periodic: tuple[bool, bool, bool], candidates: tuple[str, ...] = SCHEMES) -> tuple[str, ...]:
@@ -115,13 +116,15 @@ def choose_scheme(grid: Grid, nu: float, velocity_scale: float, cfl: float, dt_m
 
 
 def cheapest_scheme(dx: float, periodic: tuple[bool, bool, bool], nu: float, velocity_scale: float,
-                    cfl: float, dt_max: float) -> str:
-    """``choose_scheme`` from the spacing and the periodic axes alone (no grid needs to exist)."""
+                    cfl: float, dt_max: float, costs: Mapping[str, float] = COST) -> str:
+    """``choose_scheme`` from the spacing and the periodic axes alone (no grid needs to exist).
+    ``costs``: the relative cost of a step per candidate scheme (default the fluid's own,
+    ``COST``; a coupled scene passes the cost of its whole step, where the fluid is a part)."""
     dt_adv = cfl * dx / velocity_scale if velocity_scale > 0 else math.inf
     best, best_cost = "all", math.inf
-    for scheme in _allowed(periodic, AUTO_SCHEMES):
+    for scheme in _allowed(periodic, tuple(costs)):
         dt = min(dt_max, dt_adv, viscous_dt_limit(scheme, nu, dx))
-        cost = COST[scheme] / dt
+        cost = costs[scheme] / dt
         if cost < best_cost * (1 - 1e-12):
             best, best_cost = scheme, cost
     return best
