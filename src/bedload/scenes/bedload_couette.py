@@ -489,11 +489,22 @@ step costs (``stepper.COST``) would overstate what implicit directions add to a 
 tests/scenes/test_bedload_scene.py holds these to the shipped benchmark."""
 
 
+FACTORED_MAX_VISCOUS_NUMBER = 4.0
+"""The largest ν Δt/Δx² at which ``auto`` takes the factorised scheme: the largest at which the
+full form of case `fluid_factored_stokes_modes` measures it (second order, its error below the
+unfactorised scheme's). The factorisation's term grows with (ν Δt/Δx²)², so beyond the measured
+range (Re_p = 0.1 at the lid's CFL limit) the exact transform solve (``all``) stays."""
+
+
 def coupled_scheme(dx: float, nu: float, lid_speed: float, cfl: float, dt_max: float) -> str:
     """The fluid scheme of least wall time per simulated 1/Γ̇ for the bedload box: the cost rule
     of ``bedload.fluid.stepper.cheapest_scheme`` with the coupled step's costs
-    (``COUPLED_COST``; docs/decisions.md)."""
-    return cheapest_scheme(dx, BOX_PERIODIC, nu, lid_speed, cfl, dt_max, costs=COUPLED_COST)
+    (``COUPLED_COST``), ``factored`` only within ``FACTORED_MAX_VISCOUS_NUMBER``
+    (docs/decisions.md)."""
+    dt_implicit = min(dt_max, cfl * dx / lid_speed)
+    costs = {s: c for s, c in COUPLED_COST.items()
+             if s != "factored" or nu * dt_implicit / dx**2 <= FACTORED_MAX_VISCOUS_NUMBER}
+    return cheapest_scheme(dx, BOX_PERIODIC, nu, lid_speed, cfl, dt_max, costs=costs)
 
 
 def viscous_scheme(config: Config, derived: Mapping[str, float] | None = None) -> str:
