@@ -177,6 +177,10 @@ def test_factored_viscous_scheme_doubles_the_reference_box_time_step():
     # at d/Δx = 5 the lid's CFL limit equals the explicit viscous limit: y, the cheaper step
     coarse = load_config(ROOT / "configs" / "reproduction" / "rep1_theta067_dx5.toml")
     assert scene_time_step(coarse) == (pytest.approx(0.5 * 0.2 / lid, rel=0.02), "y")
+    # Re_p = 0.1 (ν = 10): ν Δt/Δx² = 5 at the lid's limit, beyond the factorisation's measured
+    # range: the exact transform solve
+    slow = load_config(ROOT / "configs" / "table1" / "rep0.1_theta0.67.toml")
+    assert scene_time_step(slow) == (pytest.approx(0.5 * dx / lid), "all")
 
 
 def test_coupled_costs_are_the_shipped_benchmark_s():
