@@ -106,3 +106,38 @@ def test_a_reading_is_shown_only_for_a_value_outside_its_band(tmp_path, monkeypa
     page = write_report(docs).read_text()
     assert "- **beta**: READING OF BETA" in page
     assert "READING OF MU1" not in page
+
+
+def test_two_estimates_agree_within_their_combined_spread_and_differ_beyond_it():
+    from bedload.reproduction.report import consistent
+
+    # σ = 0.1/1.96 each: the combined 95 % spread is 0.1 √2 ≈ 0.1414
+    assert consistent(1.0, (0.9, 1.1), 1.14, (1.04, 1.24))
+    assert not consistent(1.0, (0.9, 1.1), 1.15, (1.05, 1.25))
+    assert consistent(1.0, (0.9, 1.1), 1.0, (1.0, 1.0))
+
+
+def test_a_repeated_case_is_compared_beside_the_case_it_repeats(tmp_path):
+    """A case with ``beside`` shows its run next to the other's, quantity by quantity."""
+    fast = CASES["rep1_theta067_dx5_fast"]
+    assert fast.beside == CASE.name
+    docs = tmp_path / "docs"
+    (docs / "reproduction").mkdir(parents=True)
+    for case, beta, q, rate in ((CASE, 1.80, 0.150, 12.0), (fast, 2.10, 0.152, 5.0)):
+        measured = {"samples": 10, "beta": beta, "beta ci": [beta - 0.1, beta + 0.1],
+                    "q_mean/(V_s d)": 3.0, "q_mean": q, "q_ci_low": q - 0.01, "q_ci_high": q + 0.01,
+                    "plateau_start": 0.0, "q_lag1_autocorrelation": 0.1, "h_bed": 9.0,
+                    "drag / Richardson-Zaki (median over the moving layer)": 1.1,
+                    "max granular velocity by h_g": {"1": 0.4}}
+        summary = {"case": case.name, "config": case.config, "window": [550.0, 1300.0],
+                   "protocol_window": [550.0, 1300.0], "t_end": 1300.0, "t_reached": 1300.0,
+                   "sittings": [{"started": "2026-12-21 15:00:00", "initialisation_included": False,
+                                 "t_from": 0.0, "t_to": 100.0, "wall_s": 100.0 * rate}],
+                   "measured": measured, "paper_values": []}
+        (docs / "reproduction" / f"{case.name}.json").write_text(json.dumps(summary))
+    page = write_report(docs).read_text()
+    section = page[page.index("### Beside `rep1_theta067_dx5`"):]
+    assert "| q_mean | 0.152 | [0.142, 0.162] | 0.15 | [0.14, 0.16] | agree |" in section
+    assert "| beta | 2.1 | [2, 2.2] | 1.8 | [1.7, 1.9] | **differ** |" in section
+    assert "5 s here, 12 s there (2.4 times this run's" in section
+    assert page.count("### Beside") == 1  # the case it repeats has no such section

@@ -124,6 +124,9 @@ class ReproductionCase:
     readings: dict[str, str] = field(default_factory=dict)
     """Per banded quantity, what explains a value outside its band, pointing to measurements on
     the page or in the validation records (shown only while that value is outside)."""
+    beside: str | None = None
+    """Another case this one repeats with a different numerical scheme: the page compares the
+    two runs quantity by quantity (``report.beside_table``)."""
 
     @property
     def validation_name(self) -> str:
@@ -166,6 +169,7 @@ CASES = {
         ReproductionCase(
             "rep1_theta067_dx5_fast", "configs/reproduction/rep1_theta067_dx5_fast.toml", 5,
             "Reference case at d/Δx = 5 at the longest stable time step (factored viscous, CFL 1)",
+            beside="rep1_theta067_dx5",
         ),
         ReproductionCase(
             "rep1_theta067_dx10_from_dx5", "configs/reproduction/rep1_theta067_dx10_from_dx5.toml",

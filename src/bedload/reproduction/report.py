@@ -55,19 +55,81 @@ PAPER_PROTOCOL_END = 1300.0
 """The paper's run length in 1/Γ̇ (Sec. II C): what a segment's measured rate is scaled to."""
 
 
+def _rate(sittings: list[dict[str, Any]]) -> float | None:
+    """The median wall time per 1/Γ̇ of the sittings without the initialisation."""
+    rates = [s["wall_s"] / (s["t_to"] - s["t_from"]) for s in sittings
+             if not s["initialisation_included"] and s["t_to"] > s["t_from"]]
+    return statistics.median(rates) if rates else None
+
+
 def _protocol_cost(sittings: list[dict[str, Any]]) -> str | None:
     """What the paper's whole protocol would cost at the median wall rate of the sittings that
     ran without the initialisation (None when there are none)."""
-    rates = [s["wall_s"] / (s["t_to"] - s["t_from"]) for s in sittings
-             if not s["initialisation_included"] and s["t_to"] > s["t_from"]]
-    if not rates:
+    median = _rate(sittings)
+    if median is None:
         return None
-    median = statistics.median(rates)
     return (f"At the sittings' median rate, {median:.3g} s of wall time per 1/Γ̇, the paper's "
             f"{PAPER_PROTOCOL_END:g}/Γ̇ at this resolution would take "
             f"{median * PAPER_PROTOCOL_END / 3600:.3g} h beside the fixed-bed start "
             "(`bedload info CONFIG` estimates it before a run from the shipped benchmark; "
             "docs/performance.md says what the step costs and what brings it down).")
+
+
+BESIDE_QUANTITIES = ("q_mean", "beta", "phi_c", "b", "mu1", "mu2", "sqrt_k0", "phi_m")
+"""The quantities with a 95 % interval that two runs of the same case are compared on."""
+BESIDE_SHOWN = ("h_bed", "eta_eq_f at phi = 0.3", "eta_eq_m at phi = 0.3",
+                "max granular velocity / (Gamma d)", "phi at the static-zone edge K = 1e-5")
+"""Quantities without an interval, shown side by side without a verdict."""
+
+
+def _interval(m: dict[str, Any], quantity: str) -> tuple[float, float] | None:
+    if quantity == "q_mean":
+        return m["q_ci_low"], m["q_ci_high"]
+    ci = m.get(f"{quantity} ci")
+    return (float(ci[0]), float(ci[1])) if ci is not None else None
+
+
+def consistent(a: float, a_ci: tuple[float, float], b: float, b_ci: tuple[float, float]) -> bool:
+    """Whether two estimates with 95 % intervals differ by less than their combined 95 % spread,
+    |a − b| <= 1.96 sqrt(σ_a² + σ_b²), with σ the interval's half-width over 1.96 (the usual
+    two-sample test at the 5 % level, the intervals taken as normal)."""
+    sigma_a, sigma_b = ((hi - lo) / (2 * 1.96) for lo, hi in (a_ci, b_ci))
+    return abs(a - b) <= 1.96 * math.hypot(sigma_a, sigma_b)
+
+
+def beside_table(m: dict[str, Any], other: dict[str, Any]) -> str:
+    """This run's measured quantities beside another run's of the same case: for each quantity
+    with an interval, whether the two agree (``consistent``), and the rest shown as they are."""
+    rows = []
+    for quantity in BESIDE_QUANTITIES:
+        mine, theirs = _interval(m, quantity), _interval(other, quantity)
+        if quantity not in m or quantity not in other or mine is None or theirs is None:
+            continue
+        verdict = "agree" if consistent(m[quantity], mine, other[quantity], theirs) else "**differ**"
+        rows.append((quantity, m[quantity], list(mine), other[quantity], list(theirs), verdict))
+    rows += [(quantity, _fmt(m[quantity]), None, _fmt(other[quantity]), None, "")
+             for quantity in BESIDE_SHOWN if quantity in m and quantity in other]
+    return markdown_table(["quantity", "this run", "95 % interval", "the other run", "95 % interval",
+                           "at the 5 % level"], rows)
+
+
+def _beside_section(case_name: str, summary: dict[str, Any], docs: Path) -> list[str]:
+    other_name = CASES[case_name].beside
+    other = _summary(docs, other_name) if other_name else None
+    if other is None:
+        return []
+    lines = [f"### Beside `{other_name}` (the same case, the other scheme)", "",
+             f"Windows: this run [{summary['window'][0]:.4g}, {summary['window'][1]:.4g}]/Γ̇, the "
+             f"other [{other['window'][0]:.4g}, {other['window'][1]:.4g}]/Γ̇. Two values agree when "
+             "they differ by less than 1.96 times the root of the sum of their squared standard "
+             "errors (each from its 95 % interval), fixed before the comparison.", "",
+             beside_table(summary["measured"], other["measured"]), ""]
+    mine, theirs = _rate(summary.get("sittings", [])), _rate(other.get("sittings", []))
+    if mine and theirs:
+        lines += [f"Wall time per 1/Γ̇ (median of the sittings): {mine:.3g} s here, {theirs:.3g} s "
+                  f"there ({theirs / mine:.3g} times this run's; the sittings ran on a shared "
+                  "machine, see their dates).", ""]
+    return lines
 
 
 def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
@@ -138,6 +200,7 @@ def _case_section(name: str, summary: dict[str, Any] | None, records: list[Any],
     q += [(f"drag / Richardson–Zaki at h_g = {hg} d", _fmt(v))
           for hg, v in m.get("drag / Richardson-Zaki by h_g", {}).items()]
     lines += ["### Other measurements", "", markdown_table(["quantity", "value"], q), ""]
+    lines += _beside_section(name, summary, docs)
     rung0 = m.get("rung 0", {})
     if rung0:
         rows = [(name, _fmt(r.get("q/(V_s d)", math.nan)), _fmt(r.get("bed surface", math.nan)),
