@@ -111,3 +111,29 @@ def test_a_grain_alone_in_one_snapshot_keeps_the_kinetic_stress_finite(tmp_path)
     near = np.abs(ds.y.values - 12.0) < 2.0
     assert np.isfinite(ds.Sigma_p_xx_kinetic.values).all()
     assert np.isfinite(ds.u_p.values[near]).all()
+
+
+def test_plane_weights_of_stretched_cells_integrate_the_gaussian_over_each_cell():
+    """With the faces of a grid stretched in y, each weight is G integrated over its own cell
+    (checked against a fine midpoint quadrature), rows sum to 1, and faces of equal cells give
+    the uniform weights."""
+    from bedload.upscaling.kernels import plane_weights
+
+    uniform_faces = np.linspace(0.0, 4.0, 41)
+    centres = 0.5 * (uniform_faces[1:] + uniform_faces[:-1])
+    y = np.array([0.05, 1.0, 2.37, 3.9])
+    np.testing.assert_allclose(plane_weights(y, centres, 0.3, uniform_faces),
+                               plane_weights(y, centres, 0.3), rtol=0, atol=1e-14)
+    heights = 0.1 * 1.15 ** np.clip(np.arange(30) - 10, 0, None)
+    faces = np.concatenate([[0.0], np.cumsum(heights)])
+    centres = 0.5 * (faces[1:] + faces[:-1])
+    y = np.array([0.3, 1.1, 2.5, faces[-1] - 0.2])
+    hg = 0.4
+    weights = plane_weights(y, centres, hg, faces)
+    np.testing.assert_allclose(weights.sum(axis=1), 1.0, rtol=0, atol=1e-13)
+    fine = []
+    for lo, hi in zip(faces[:-1], faces[1:], strict=True):
+        s = lo + (np.arange(2000) + 0.5) * (hi - lo) / 2000
+        fine.append(np.exp(-((y[:, None] - s[None, :]) / hg) ** 2).sum(axis=1) * (hi - lo) / 2000)
+    fine = np.array(fine).T
+    np.testing.assert_allclose(weights, fine / fine.sum(axis=1, keepdims=True), rtol=0, atol=1e-8)

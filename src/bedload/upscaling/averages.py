@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from bedload.upscaling.kernels import plane_weights, point_weights, segment_weights, sphere_weights
+from bedload.upscaling.kernels import point_weights, segment_weights, sphere_weights
 from bedload.upscaling.source import RunSource, Snapshot
 
 
@@ -49,7 +49,7 @@ def snapshot_sums(src: RunSource, snap: Snapshot, y: np.ndarray, hg: float,
                   planes_matrix: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Kernel-weighted sums of one snapshot at heights y (see the module docstring).
 
-    planes_matrix: ``plane_weights(y, src.y_planes, hg)``, the same for every snapshot.
+    planes_matrix: ``src.plane_weights(y, hg)``, the same for every snapshot.
     """
     ly, area = src.box[1], src.area
     pos = snap.particles["position"]
@@ -81,7 +81,7 @@ def snapshot_sums(src: RunSource, snap: Snapshot, y: np.ndarray, hg: float,
     out["n_vol"] = w @ volume
     out["n_sc_line"] = contact_line_sum(src, snap, y, hg)
     if snap.planes is not None and src.y_planes is not None:
-        m = plane_weights(y, src.y_planes, hg) if planes_matrix is None else planes_matrix
+        m = src.plane_weights(y, hg) if planes_matrix is None else planes_matrix
         pl = snap.planes
         out["eps_ibm"] = m @ pl["eps"]
         out["eps_u"] = m @ pl["eps_u"]

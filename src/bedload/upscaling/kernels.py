@@ -88,18 +88,23 @@ def segment_weights(y: np.ndarray, y_start: np.ndarray, rise: np.ndarray, hg: fl
     return w / (area * normalisation(y, hg, ly))[:, None]
 
 
-def plane_weights(y: np.ndarray, y_planes: np.ndarray, hg: float) -> np.ndarray:
+def plane_weights(y: np.ndarray, y_planes: np.ndarray, hg: float,
+                  faces: np.ndarray | None = None) -> np.ndarray:
     """Matrix M (len(y), len(y_planes)) with ∫_V G f dv = Σ_j M_ij f̄_j for plane means f̄_j.
 
     Each plane mean is taken as the mean over its cell [y_j − Δy/2, y_j + Δy/2] (uniform,
-    cell-centred planes tiling [0, L_y]) and G is integrated exactly over the cell:
+    cell-centred planes tiling [0, L_y]; or, with ``faces``, the ny + 1 cell faces of a grid
+    stretched in y, cell j = [faces_j, faces_{j+1}]) and G is integrated exactly over the cell:
     M_ij = h_g√π/2 [erf((y_i − y_j + Δy/2)/h_g) − erf((y_i − y_j − Δy/2)/h_g)] / N(y_i).
     The cells tile [0, L_y], so each row sums to 1 (the filter of a constant is exact). Against
     sampling G at the planes (midpoint rule) this removes the ripple 4π²(h_g/Δy)²
     e^{−π²(h_g/Δy)²} of the slope of a filtered linear profile (2e-3 at h_g = Δy).
     """
-    dy = float(y_planes[1] - y_planes[0]) if len(y_planes) > 1 else 1.0
-    a = (y[:, None] - y_planes[None, :]) / hg
-    h = 0.5 * dy / hg
-    w = erf(a + h) - erf(a - h)
+    if faces is None:
+        dy = float(y_planes[1] - y_planes[0]) if len(y_planes) > 1 else 1.0
+        a = (y[:, None] - y_planes[None, :]) / hg
+        h = 0.5 * dy / hg
+        w = erf(a + h) - erf(a - h)
+    else:
+        w = erf((y[:, None] - faces[None, :-1]) / hg) - erf((y[:, None] - faces[None, 1:]) / hg)
     return w / w.sum(axis=1, keepdims=True)

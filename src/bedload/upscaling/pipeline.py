@@ -29,7 +29,6 @@ from bedload.upscaling.averages import (
     volume_velocity,
 )
 from bedload.upscaling.balances import momentum_balances, near_wall_mask
-from bedload.upscaling.kernels import plane_weights
 from bedload.upscaling.profiles_file import write_profiles
 from bedload.upscaling.rheology_inputs import rheology_inputs, static_mask
 from bedload.upscaling.source import RunSource, open_source
@@ -54,11 +53,12 @@ _FLUID_SHAPES = {"eps_ibm": (), "eps_u": (3,), "eps_upup": (3, 3), "eps_p": (),
 
 
 def output_heights(src: RunSource, hg: float) -> np.ndarray:
-    """Cell-centre heights of the run (of d/10 cells without a fluid grid), refined so that
-    the spacing is at most h_g/4."""
-    dy = src.box[1] / src.ny
+    """Cell-centre heights of the run (of d/10 cells without a fluid grid; of cells of the
+    smallest height of a grid stretched in y, throughout), refined so that the spacing is at
+    most h_g/4."""
+    dy = src.min_dy
     refine = max(1, math.ceil(4.0 * dy / hg - 1e-9))
-    m = src.ny * refine
+    m = max(1, round(src.box[1] / dy)) * refine
     return (np.arange(m) + 0.5) * (src.box[1] / m)
 
 
@@ -118,7 +118,7 @@ def _collect(src: RunSource, indices: np.ndarray, y: np.ndarray, hg: float
     per: dict[str, list[np.ndarray]] = {}
     flux = np.empty(len(indices))
     floor = 0.0
-    planes_matrix = None if src.y_planes is None else plane_weights(y, src.y_planes, hg)
+    planes_matrix = None if src.y_planes is None else src.plane_weights(y, hg)
     progress = Progress(f"upscale (h_g = {hg:g})", 0, len(indices), unit="snapshot",
                         label="snapshots done")
     with src.reader() as read:
@@ -156,7 +156,7 @@ def upscale(
     if hg is None and not math.isfinite(src.d):
         raise BedloadError(f"{src.path}: the run has no grain diameter d; give h_g (--hg)")
     hg = src.d if hg is None else float(hg)
-    dy = src.box[1] / src.ny
+    dy = src.min_dy
     if not hg > 0:
         raise BedloadError(f"h_g must be positive, got {hg:g}")
     if src.has_grid and hg < dy * (1 - 1e-9):

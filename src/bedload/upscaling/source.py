@@ -39,6 +39,7 @@ import numpy as np
 
 from bedload.errors import RunFileError
 from bedload.io.runfile import open_run
+from bedload.upscaling.kernels import plane_weights
 
 NO_GRID_CELLS_PER_D = 10  # output heights of a run without fluid grid: Δy = d/10 (Sec. II C)
 PARTICLE_FIELDS = ("position", "velocity", "force_hydro", "stresslet", "contact_moment")
@@ -75,6 +76,9 @@ class RunSource:
     mobile: np.ndarray
     y_planes: np.ndarray | None
     series: dict[str, np.ndarray] = field(default_factory=dict)
+    y_plane_faces: np.ndarray | None = None
+    """The planes' cell faces (``planes/y_faces``, ny + 1 heights) of a grid stretched in y;
+    None: the planes are the centres of ny equal cells."""
     hydrostatic_reference: np.ndarray | None = None  # set when P_h must be added to eps_p
     add_buoyancy: bool = False  # force_hydro lacks the buoyancy −ρ_f V_p g
 
@@ -85,6 +89,19 @@ class RunSource:
     @property
     def rho_p(self) -> float:
         return self.density_ratio * self.rho_f
+
+    @property
+    def min_dy(self) -> float:
+        """The smallest cell height of the run's grid (of the output heights without a grid)."""
+        if self.y_plane_faces is not None:
+            return float(np.min(np.diff(self.y_plane_faces)))
+        return self.box[1] / self.ny
+
+    def plane_weights(self, y: np.ndarray, hg: float) -> np.ndarray:
+        """``kernels.plane_weights`` of this run's planes at the heights ``y``."""
+        if self.y_planes is None:
+            raise RunFileError(f"{self.path}: no planes to filter")
+        return plane_weights(y, self.y_planes, hg, self.y_plane_faces)
 
     @contextmanager
     def reader(self) -> Iterator[Callable[[int], Snapshot]]:
@@ -185,6 +202,8 @@ def open_source(path: str | Path) -> RunSource:
             diameter=np.asarray(static.get("particles/diameter", []), dtype=np.float64),
             mobile=np.asarray(static.get("particles/mobile", []), dtype=np.int8).astype(bool),
             y_planes=None if y_planes is None else np.asarray(y_planes, dtype=np.float64),
+            y_plane_faces=None if static.get("planes/y_faces") is None
+            else np.asarray(static["planes/y_faces"], dtype=np.float64),
             series={k: np.asarray(v, dtype=np.float64) for k, v in run.series.items()},
             hydrostatic_reference=None if bool(sc.get("hydrostatic_in_pressure", True))
             else np.asarray(sc.get("hydrostatic_reference", (0.0, box[1], 0.0)),
