@@ -479,10 +479,10 @@ def test_fused_y_and_z_sweeps_equal_the_two_sweeps_one_after_the_other():
         expected = x.copy()
         y_sweep.solve(expected, expected, 1.0, c, lo, hi)
         z_sweep.solve(expected, c, lo, hi, base=base)
-        cp_y, inv_y = y_sweep.factors(1.0, c)
+        cp_y, inv_y, lower_y = y_sweep.factors(1.0, c)
         cp_z, inv_z, z, ratio, weight = z_sweep.factors(c)
         K.factored_yz_sweeps(x=x, base=base, lo=lo, hi=hi, cp_y=cp_y[0, :, 0], inv_y=inv_y[0, :, 0],
-                             off_y=-c, cp_z=cp_z, inv_z=inv_z, off_z=-c, z=z, ratio=ratio,
+                             lower_y=lower_y, cp_z=cp_z, inv_z=inv_z, off_z=-c, z=z, ratio=ratio,
                              weight=weight)
         np.testing.assert_allclose(x, expected, rtol=0, atol=1e-14)
 

@@ -18,8 +18,14 @@ Eigenvalues of the second difference (times Δx²): periodic −4 sin²(πm/n); 
 are moved to the right-hand side by the caller.
 
 The x and z axes are always transformed. A walled y axis is solved by a batched tridiagonal
-sweep (``_kernels.tridiagonal_y``) on spectra laid out (kx, y, kz) with kz innermost; a
-periodic y axis is transformed too and the solve is a division. Transforms come from
+sweep (``_kernels.tridiagonal_solve``) on spectra laid out (kx, y, kz) with kz innermost; a
+periodic y axis is transformed too and the solve is a division. A walled y may be stretched
+(``bedload.grid``): the sweep's rows then carry the y factors of the unknown's location
+(``operators.y_rows``), and ``δ²_y`` is the finite-volume second difference of the module
+``_kernels``; the x and z transforms and their eigenvalues do not change. The stretched Poisson
+operator is not symmetric (its rows are divided by the cell heights), but its singular mode
+still has the constant null vector, and a right-hand side is compatible when its
+volume-weighted sum vanishes, which the divergence of a velocity with impermeable walls does. Transforms come from
 ``numpy.fft`` into preallocated buffers (periodic axes, one thread: splitting them over threads
 by slabs was measured slower on the quiet 2-core machine, docs/fluid.md) and ``scipy.fft``
 (DCT/DST, with ``workers`` threads), chosen by measurement (docs/fluid.md).
@@ -60,26 +66,47 @@ def eigenvalues(kind: str, cells: int, half_spectrum: bool = False) -> np.ndarra
 
 class TridiagonalY:
     """The operator ``s − c(λ0 + λ2) − c δ²_y`` along y with its Thomas factorisations cached
-    per (s, c) (a fixed Δt reuses them; an adaptive one refactors, O(modes · ny))."""
+    per (s, c) (a fixed Δt reuses them; an adaptive one refactors, O(modes · ny)).
 
-    def __init__(self, lam0: np.ndarray, lam2: np.ndarray, rows: int, end_code: float, pin: bool):
+    ``end_code`` is the closure at both ends (``END_CODE``: 1 Neumann at cell-centred
+    unknowns, 3 mirror Dirichlet at cell-centred unknowns, 2 Dirichlet at face unknowns, the
+    wall value excluded); ``below``/``above`` (rows,) the y factors of the unknowns' rows
+    (``operators.y_rows``; default 1, a uniform y). The end rows' diagonal is that of the
+    closure's ghost: ``above + (code − 1) · below`` at the first row (the ghost is the unknown,
+    minus it, or absent), likewise at the last.
+    """
+
+    def __init__(self, lam0: np.ndarray, lam2: np.ndarray, rows: int, end_code: float, pin: bool,
+                 below: np.ndarray | None = None, above: np.ndarray | None = None):
         self.lam0, self.lam2, self.rows = lam0, lam2, rows
         self.end, self.pin = end_code, pin
         self.per_mode = len(lam0) * len(lam2) > 1
-        self._cache: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
+        self.below = np.ones(rows) if below is None else np.asarray(below, np.float64)
+        self.above = np.ones(rows) if above is None else np.asarray(above, np.float64)
+        if self.below.shape != (rows,) or self.above.shape != (rows,):
+            raise ValueError(f"y factors of shape {self.below.shape}, {self.above.shape}, expected ({rows},)")
+        self.diag = self.below + self.above
+        self.diag[0] = self.above[0] + (end_code - 1.0) * self.below[0]
+        self.diag[-1] = self.below[-1] + (end_code - 1.0) * self.above[-1]
+        if rows == 1:
+            self.diag[0] = (end_code - 1.0) * (self.above[0] + self.below[0])
+        self._cache: dict[tuple[float, float], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def factors(self, s: float, c: float) -> tuple[np.ndarray, np.ndarray]:
+    def factors(self, s: float, c: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(cp, inv_den, lower): the Thomas factors of the modes, (modes x, rows, modes z), and
+        the sub-diagonal −c · below that the forward sweep reads (per row)."""
         key = (s, c)
         if key not in self._cache:
             if len(self._cache) >= 4:
                 self._cache.pop(next(iter(self._cache)))
             shape = (len(self.lam0), self.rows, len(self.lam2))
             cp, inv = np.empty(shape), np.empty(shape)
+            lower = -c * self.below
             K.tridiagonal_factor(
-                lam0=self.lam0, lam2=self.lam2, s=s, c=c, n_rows=self.rows, end_lo=self.end,
-                end_hi=self.end, pin_singular=self.pin and s == 0.0, cp=cp, inv_den=inv,
+                lam0=self.lam0, lam2=self.lam2, s=s, c=c, diag=self.diag, lower=lower,
+                upper=-c * self.above, pin_singular=self.pin and s == 0.0, cp=cp, inv_den=inv,
             )
-            self._cache[key] = (cp, inv)
+            self._cache[key] = (cp, inv, lower)
         return self._cache[key]
 
     def solve(
@@ -90,11 +117,11 @@ class TridiagonalY:
         """x ← solution for right-hand side ``r + force_coef · force`` over the index box
         ``[lo, hi)`` (y = axis 1); ``b_lo``/``b_hi`` are added to the first/last row; ``x`` may
         be ``r``; ``clear_force``: ``force`` is zero over the box afterwards (read first)."""
-        cp, inv = self.factors(float(s), float(c))
+        cp, inv, lower = self.factors(float(s), float(c))
         if force is None:
             force, force_coef, clear_force = r, 0.0, False
         K.tridiagonal_solve(r=r, force=force, force_coef=float(force_coef), x=x, cp=cp, inv_den=inv,
-                            off=-float(c), lo=lo, hi=hi, per_mode=self.per_mode, b_lo=float(b_lo),
+                            lower=lower, lo=lo, hi=hi, per_mode=self.per_mode, b_lo=float(b_lo),
                             b_hi=float(b_hi), clear_force=bool(clear_force))
 
 
@@ -169,14 +196,19 @@ class PeriodicSweep:
 class TransformSolver:
     """Solves ``(s − c Δx²∇²_h) φ = r`` for one unknown location (see the module docstring).
 
-    ``cells``: cells per axis; ``kinds``: axis kind per axis. ``solve`` takes and returns
-    compact arrays holding only the unknowns (shape ``unknown_shape``).
+    ``cells``: cells per axis; ``kinds``: axis kind per axis; ``y_rows``: the (below, above)
+    y factors of the unknowns' rows of a walled, possibly stretched y (``operators.y_rows``;
+    None: uniform). ``solve`` takes and returns compact arrays holding only the unknowns (shape
+    ``unknown_shape``).
     """
 
-    def __init__(self, cells: Sequence[int], kinds: Sequence[str], workers: int = 1):
+    def __init__(self, cells: Sequence[int], kinds: Sequence[str], workers: int = 1,
+                 y_rows: tuple[np.ndarray, np.ndarray] | None = None):
         for k in kinds:
             if k not in KINDS:
                 raise ValueError(f"unknown axis kind {k!r}")
+        if y_rows is not None and kinds[1] == "periodic":
+            raise ValueError("a periodic y axis is transformed: it cannot take stretched y rows")
         self.kinds = tuple(kinds)
         self.workers = int(workers)
         self.unknown_shape = tuple(
@@ -202,7 +234,8 @@ class TransformSolver:
         self._y = None
         if self.y_tridiagonal:
             self._y = TridiagonalY(
-                self.lam[0], self.lam[2], self.unknown_shape[1], END_CODE[kinds[1]], kinds[1] == "neumann"
+                self.lam[0], self.lam[2], self.unknown_shape[1], END_CODE[kinds[1]], kinds[1] == "neumann",
+                *(y_rows if y_rows is not None else (None, None)),
             )
         self._lo = np.zeros(3, np.int64)
         self._hi = np.array(self.spectral_shape, np.int64)

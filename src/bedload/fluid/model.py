@@ -115,6 +115,7 @@ class FluidModel:
         self._nu_explicit = np.array([0.0 if imp else self.nu / grid.dx**2 for imp in implicit])
         self._implicit_mask = np.array([1.0 if imp else 0.0 for imp in implicit])
         self._viscous = ViscousSolver(grid, scheme, self.nu, workers)
+        self._y = self._viscous.y_factors
         self._projection = Projection(grid, workers)
         self._substep_start = 0.0
         ops.fill_velocity_ghosts(grid, self.velocity)
@@ -159,11 +160,13 @@ class FluidModel:
             extra = self.body_force_hook(self, self._substep_start + 0.5 * sub_dt)
         h_old = self._h_old if k > 0 else self._h  # ζ_1 = 0: any finite array will do
         self._viscous.new_substep()
+        y = self._y
         K.explicit_terms(
             u=u[0], v=u[1], w=u[2], h_old=tuple(h_old), p=self.pressure, cells=self._cells,
             q=0.25 / g.dx, nu_dx2=self._nu_explicit, dt_gamma=dt * GAMMA[k], dt_zeta=dt * ZETA[k],
             adt_dx=sub_dt / g.dx, adt_force=sub_dt * self._body_force, cn=cn, h=tuple(self._h),
             out=tuple(self._rhs), pred=tuple(self._predictor), with_pred=with_predictor,
+            y_flux=y.flux, y_above=y.above, y_centre=y.centre, y_below=y.below,
         )
         if extra is not None:
             for c in range(3):
@@ -179,7 +182,8 @@ class FluidModel:
         out = self._predictor
         for c in range(3):
             lo, hi = self._bounds[c]
-            K.add_laplacian(r=rhs[c], uc=self.velocity[c], lo=lo, hi=hi, coef=cn, out=out[c])
+            K.add_laplacian(r=rhs[c], uc=self.velocity[c], lo=lo, hi=hi, coef=cn, out=out[c],
+                            y_above=self._y.above[c], y_centre=self._y.centre[c], y_below=self._y.below[c])
         ops.fill_velocity_ghosts(self.grid, out)
         return list(out)
 
@@ -224,7 +228,7 @@ class FluidModel:
         phi = self.solve_pressure(u_star, k, dt)
         self._projection.correct(u_star, self.pressure, phi, sub_dt)  # ghosts filled too
         K.subtract_gradient(u=rhs[0], v=rhs[1], w=rhs[2], phi=phi, cells=self._cells,
-                            coef=sub_dt / self.grid.dx)
+                            coef=sub_dt / self.grid.dx, y_grad=self._y.flux[1])
 
     def set_mass_source_cells(self, cells: np.ndarray | None, balance: str = "cells") -> None:
         """Cells (flat indices into an array of ``grid.cells`` shape, ascending) the projections
@@ -276,17 +280,20 @@ class FluidModel:
         return tuple(out)  # type: ignore[return-value]
 
     def stable_dt(self) -> float:
-        """min(dt_max, CFL target · Δx / Σ_c max|u_c|, explicit viscous limit)."""
-        dt_adv = self.cfl * self.grid.dx / max(sum(self.speeds()), 1e-300)
-        return min(self.dt_max, dt_adv, viscous_dt_limit(self.scheme, self.nu, self.grid.dx),
-                   startup_dt_limit(self.scheme, self.nu, self.grid.dx, self.iteration))
+        """min(dt_max, CFL target · Δ / Σ_c max|u_c|, explicit viscous limit, start-up limit),
+        Δ the smallest spacing (``Grid.min_spacing``: dx on a uniform grid and on the bedload
+        box's stretched one, whose cells only grow above dx; conservative on any other)."""
+        h = self.grid.min_spacing
+        dt_adv = self.cfl * h / max(sum(self.speeds()), 1e-300)
+        return min(self.dt_max, dt_adv, viscous_dt_limit(self.scheme, self.nu, h),
+                   startup_dt_limit(self.scheme, self.nu, h, self.iteration))
 
     def health(self) -> str | None:
         speeds = self.speeds()
         if not all(math.isfinite(s) for s in speeds):
             return "fluid velocity is not finite (NaN/inf): the time step was unstable"
         if math.isfinite(self.last_dt):
-            cfl = self.last_dt * sum(speeds) / self.grid.dx
+            cfl = self.last_dt * sum(speeds) / self.grid.min_spacing
             if cfl > CFL_STOP:
                 return (f"advective CFL number {cfl:.3g} exceeds {CFL_STOP:g} (the RK3 limit is √3): "
                         "the coupling or the time step was unstable")
@@ -297,17 +304,24 @@ class FluidModel:
         return ops.divergence(self.grid, self.velocity)
 
     def kinetic_energy(self) -> float:
-        """Volume mean of ½|u|² (face values, each component over its unknowns)."""
+        """Volume mean of ½|u|² (face values, each component over its unknowns, weighted by
+        their control volumes on a stretched y)."""
         g = self.grid
-        total = sum(float(np.sum(self.velocity[c][g.interior_slices(c)] ** 2)) for c in range(3))
-        return 0.5 * total / g.n_cells
+        total = 0.0
+        for c in range(3):
+            inner = g.interior_slices(c)
+            # the control-volume heights of the component's rows relative to dx: exactly 1 on a
+            # uniform grid, which keeps the plain sum's bits
+            height = (1.0 / self._y.flux[c][inner[1]])[None, :, None]
+            total += float(np.sum(self.velocity[c][inner] ** 2 * height))
+        return 0.5 * total / (g.n_cells * (g.box[1] / (g.cells[1] * g.dx)))
 
     def diagnostics(self) -> dict[str, float]:
         speeds = self.speeds()
         return {
             "kinetic_energy": self.kinetic_energy(),
             "max_divergence": float(np.max(np.abs(self.divergence()))),
-            "cfl": self.last_dt * sum(speeds) / self.grid.dx if math.isfinite(self.last_dt) else 0.0,
+            "cfl": self.last_dt * sum(speeds) / self.grid.min_spacing if math.isfinite(self.last_dt) else 0.0,
             "dt": self.last_dt,
             "max_speed": max(speeds),
         }

@@ -1,10 +1,14 @@
-"""Grid-aware operators: ghost filling, divergence, and the x–z plane means written to run files.
+"""Grid-aware operators: ghost filling, the y spacing factors, divergence, and the x–z plane
+means written to run files.
 
 The stencils themselves are in ``_kernels``; this module knows the boundary conditions
-(``bedload.grid.Grid``) and turns them into ghost values so that the kernels never branch.
+(``bedload.grid.Grid``) and turns them into ghost values so that the kernels never branch, and
+the y spacing into per-row factors (``y_factors``) so that they need no spacing of their own.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -12,6 +16,60 @@ from bedload.fluid import _kernels as K
 from bedload.grid import Grid
 
 _AXIS_FIRST = ((0, 1, 2), (1, 0, 2), (2, 0, 1))
+
+
+class YFactors(NamedTuple):
+    """The y stencils' spacing relative to dx, per component row: arrays (3, ny + 2) indexed
+    ``[c, J]`` with J the y index of component c's array (rows 0 = u, 1 = v, 2 = w; u, w and the
+    pressure share the cell-centred rows). Every entry is exactly 1 (``centre`` 2) on a uniform
+    grid, so the kernels' uniform bits are kept: x · 1.0 == x.
+
+    Finite volumes on the stretched y (the CaNS discretisation, Costa 2018): the control volume
+    of a cell-centred unknown (u, w, p) has height h_J, that of v at face J the distance g_J
+    between the centres around it (``Grid.y_centre_distances``)::
+
+        flux[c, J]    dx / (control-volume height): what the y-flux difference, the y part of
+                      the divergence (row 0) and the gradient at a v face (row 1) are scaled by
+        below[c, J]   dx² / (height · the spacing below): δ²_y f = below (f_{J−1} − f_J)
+        above[c, J]   dx² / (height · the spacing above):           + above (f_{J+1} − f_J)
+        centre[c, J]  below + above
+
+    (cell rows: dx²/(h_J g_J) and dx²/(h_J g_{J+1}); v rows: dx²/(g_J h_{J−1}) and
+    dx²/(g_J h_J)). The ghost rows use the mirrored spacings (h_0 = h_1, h_{ny+1} = h_ny).
+    """
+
+    flux: np.ndarray
+    below: np.ndarray
+    above: np.ndarray
+    centre: np.ndarray
+
+
+def y_factors(grid: Grid) -> YFactors:
+    """The ``YFactors`` of ``grid`` (all ones on a uniform one)."""
+    dx, ny = grid.dx, grid.cells[1]
+    h = grid.y_cell_heights
+    h = np.concatenate([h[:1], h, h[-1:]])  # J = 0 .. ny + 1, ghosts mirrored
+    g = grid.y_centre_distances  # faces J = 1 .. ny + 1
+    g = np.concatenate([g[:1], g, g[-1:]])  # J = 0 .. ny + 2
+    cell_flux, face_flux = dx / h, dx / g[: ny + 2]
+    cell = (cell_flux * (dx / g[: ny + 2]), cell_flux * (dx / g[1:]))
+    face = (face_flux * (dx / np.concatenate([h[:1], h[:-1]])), face_flux * (dx / h))
+    flux = np.stack([cell_flux, face_flux, cell_flux])
+    below = np.stack([cell[0], face[0], cell[0]])
+    above = np.stack([cell[1], face[1], cell[1]])
+    return YFactors(flux, below, above, below + above)
+
+
+def y_rows(grid: Grid, component: int | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(below, above)`` of the y second difference over the unknowns of a component (None:
+    the pressure) for the tridiagonal solvers; None on a periodic y (transformed, never
+    stretched)."""
+    if grid.periodic[1]:
+        return None
+    f = y_factors(grid)
+    row = 0 if component is None else component
+    lo, hi = grid.interior(component)[1]
+    return f.below[row, lo:hi].copy(), f.above[row, lo:hi].copy()
 
 
 def ghost_rules(grid: Grid, staggered: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,12 +135,13 @@ def divergence(grid: Grid, velocity: list[np.ndarray], scale: float = 1.0) -> np
     faces of ``velocity`` must be filled: ``fill_wall_faces``)."""
     out = np.empty(grid.cells)
     K.divergence(u=velocity[0], v=velocity[1], w=velocity[2], scale=scale / grid.dx, out=out,
-                 top=divergence_top(grid))
+                 top=divergence_top(grid), y_flux=y_factors(grid).flux[0])
     return out
 
 
 def cell_centred(grid: Grid, velocity: list[np.ndarray]) -> list[np.ndarray]:
-    """Each component linearly interpolated to the cell centres (compact ``cells`` shape)."""
+    """Each component linearly interpolated to the cell centres (compact ``cells`` shape; a
+    centre is its two faces' midpoint on a stretched y too)."""
     out = []
     for c, f in enumerate(velocity):
         lo = [slice(1, n + 1) for n in grid.cells]
@@ -95,9 +154,12 @@ def cell_centred(grid: Grid, velocity: list[np.ndarray]) -> list[np.ndarray]:
 def velocity_gradient(grid: Grid, velocity: list[np.ndarray]) -> np.ndarray:
     """``∂u_i/∂x_j`` at the cell centres, shape ``(3, 3, nx, ny, nz)`` (second order).
 
-    The diagonal comes from the two faces of the cell; off-diagonal terms are central
-    differences of the cell-centred interpolants, using the ghost layers (a wall's mirror ghost
-    gives the one-sided wall value).
+    The diagonal comes from the two faces of the cell (over its height h_J along y);
+    off-diagonal terms are central differences of the cell-centred interpolants, using the
+    ghost layers (a wall's mirror ghost gives the one-sided wall value). Along a stretched y
+    the central difference is the three-point one of unequal spacings g_J (below) and g_{J+1}
+    (above), exact for a quadratic, ``[g_J² (f_{J+1} − f_J) + g_{J+1}² (f_J − f_{J−1})] /
+    (g_J g_{J+1} (g_J + g_{J+1}))``.
     """
     n = grid.cells
     centred = [grid.zeros() for _ in range(3)]
@@ -105,19 +167,28 @@ def velocity_gradient(grid: Grid, velocity: list[np.ndarray]) -> np.ndarray:
     for c, u in enumerate(cell_centred(grid, velocity)):
         centred[c][inner] = u
     fill_velocity_ghosts(grid, centred, staggered=False)
+    # the cells' extent along each axis (h_J along y: dx exactly when uniform, the same bits)
+    extent = (grid.dx, grid.y_cell_heights[None, :, None], grid.dx)
+    g = grid.y_centre_distances
+    below, above = g[:-1][None, :, None], g[1:][None, :, None]
     grad = np.empty((3, 3, *n))
     for i in range(3):
         for j in range(3):
             if i == j:
                 hi = [slice(1, m + 1) for m in n]
                 hi[i] = slice(2, n[i] + 2)
-                grad[i, i] = (velocity[i][tuple(hi)] - velocity[i][inner]) / grid.dx
+                grad[i, i] = (velocity[i][tuple(hi)] - velocity[i][inner]) / extent[i]
+                continue
+            plus = [slice(1, m + 1) for m in n]
+            minus = list(plus)
+            plus[j] = slice(2, n[j] + 2)
+            minus[j] = slice(0, n[j])
+            f_plus, f_minus = centred[i][tuple(plus)], centred[i][tuple(minus)]
+            if j == 1 and grid.stretched:
+                f = centred[i][inner]
+                grad[i, j] = (below**2 * (f_plus - f) + above**2 * (f - f_minus)) / (below * above * (below + above))
             else:
-                plus = [slice(1, m + 1) for m in n]
-                minus = list(plus)
-                plus[j] = slice(2, n[j] + 2)
-                minus[j] = slice(0, n[j])
-                grad[i, j] = (centred[i][tuple(plus)] - centred[i][tuple(minus)]) / (2 * grid.dx)
+                grad[i, j] = (f_plus - f_minus) / (2 * grid.dx)
     return grad
 
 

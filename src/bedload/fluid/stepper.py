@@ -110,8 +110,9 @@ def _problem(scheme: str, periodic: tuple[bool, bool, bool]) -> str | None:
 
 
 def choose_scheme(grid: Grid, nu: float, velocity_scale: float, cfl: float, dt_max: float) -> str:
-    """The scheme of least estimated cost per simulated time unit (see the module docstring)."""
-    return cheapest_scheme(grid.dx, grid.periodic, nu, velocity_scale, cfl, dt_max)
+    """The scheme of least estimated cost per simulated time unit (see the module docstring;
+    the grid's smallest spacing sets both limits, as in ``FluidModel.stable_dt``)."""
+    return cheapest_scheme(grid.min_spacing, grid.periodic, nu, velocity_scale, cfl, dt_max)
 
 
 def cheapest_scheme(dx: float, periodic: tuple[bool, bool, bool], nu: float, velocity_scale: float,
@@ -151,17 +152,21 @@ def unknown_bounds(grid: Grid, component: int | None) -> tuple[np.ndarray, np.nd
 
 
 class ViscousSolver:
-    """Solves ``(1 − (α_kΔtν/2Δx²) δ²_I) u* = r`` for each component (``δ²_I``: implicit axes),
-    moving the moving-wall mirror values to the right-hand side."""
+    """Solves ``(1 − (α_kΔtν/2Δx²) δ²_I) u* = r`` for each component (``δ²_I``: implicit axes,
+    δ²_y with the y factors of a stretched grid), moving the moving-wall mirror values to the
+    right-hand side."""
 
     def __init__(self, grid: Grid, scheme: str, nu: float, workers: int):
         self.grid, self.scheme, self.nu = grid, scheme, nu
         self.implicit = implicit_axes(scheme)
         self.bounds = [unknown_bounds(grid, c) for c in range(3)]
+        self.y_factors = ops.y_factors(grid)
+        self._y_rows = [ops.y_rows(grid, c) for c in range(3)]
         self.sweeps = None
         if scheme in ("y", "factored"):
             self.sweeps = [
-                TridiagonalY(np.zeros(1), np.zeros(1), int(hi[1] - lo[1]), END_CODE[axis_kind(grid, c, 1)], False)
+                TridiagonalY(np.zeros(1), np.zeros(1), int(hi[1] - lo[1]), END_CODE[axis_kind(grid, c, 1)], False,
+                             *self._y_rows[c])
                 for c, (lo, hi) in enumerate(self.bounds)
             ]
         self.periodic_sweeps = None
@@ -174,7 +179,7 @@ class ViscousSolver:
         self.direct = None
         if scheme == "all":
             self.direct = [
-                TransformSolver(grid.cells, [axis_kind(grid, c, a) for a in range(3)], workers)
+                TransformSolver(grid.cells, [axis_kind(grid, c, a) for a in range(3)], workers, self._y_rows[c])
                 for c in range(3)
             ]
 
@@ -202,7 +207,8 @@ class ViscousSolver:
             return out
         coef = self.coefficient(sub_dt)
         if self.scheme == "y":
-            b_lo, b_hi = (0.0, 0.0) if c == 1 else (2.0 * coef * g.wall_velocity[1][0][c], 2.0 * coef * g.wall_velocity[1][1][c])
+            b_lo, b_hi = (0.0, 0.0) if c == 1 else (2.0 * coef * self._wall_weight(c, 1, 0) * g.wall_velocity[1][0][c],
+                                                    2.0 * coef * self._wall_weight(c, 1, 1) * g.wall_velocity[1][1][c])
             self.sweeps[c].solve(rhs, out, 1.0, coef, *self.bounds[c], b_lo, b_hi, force, sub_dt, clear_force)
             return out
         if self.scheme == "factored":
@@ -232,10 +238,10 @@ class ViscousSolver:
         sweep_x, sweep_z = self.periodic_sweeps[c]
         sweep_x.solve(out, coef, lo, hi, rhs=rhs, force=force, force_coef=sub_dt, shift=shift,
                       clear_force=clear_force)
-        cp_y, inv_y = self.sweeps[c].factors(1.0, coef)
+        cp_y, inv_y, lower_y = self.sweeps[c].factors(1.0, coef)
         cp_z, inv_z, z, ratio, weight = sweep_z.factors(coef)
         K.factored_yz_sweeps(x=out, base=base, lo=lo, hi=hi, cp_y=cp_y[0, :, 0], inv_y=inv_y[0, :, 0],
-                             off_y=-coef, cp_z=cp_z, inv_z=inv_z, off_z=-coef, z=z, ratio=ratio,
+                             lower_y=lower_y, cp_z=cp_z, inv_z=inv_z, off_z=-coef, z=z, ratio=ratio,
                              weight=weight)
         return out
 
@@ -250,13 +256,23 @@ class ViscousSolver:
         key = (id(base), coef)
         if self._base_key[c] != key:
             lo, hi = self.bounds[c]
-            K.cn_base_terms(base=base, lo=lo, hi=hi, coef=coef, out=self._base_buffers[c])
+            f = self.y_factors
+            K.cn_base_terms(base=base, lo=lo, hi=hi, coef=coef, out=self._base_buffers[c], y_above=f.above[c],
+                            y_centre=f.centre[c], y_below=f.below[c])
             self._base_key[c] = key
         return self._base_buffers[c]
 
     def _clear(self, force: np.ndarray, c: int, clear: bool) -> None:
         if clear:
             force[self.grid.interior_slices(c)] = 0.0
+
+    def _wall_weight(self, c: int, axis: int, side: int) -> float:
+        """The second difference's factor on the ghost of component ``c``'s first (side 0) or
+        last (1) unknown along ``axis``: 1, or the y factor of that row on a stretched y."""
+        if axis != 1:
+            return 1.0
+        below, above = self._y_rows[c]
+        return float(below[0] if side == 0 else above[-1])
 
     def _add_wall_terms(self, r: np.ndarray, c: int, coef: float) -> None:
         """Mirror ghost ``2U_wall − u`` on a walled axis: its known ``2U_wall`` part goes to the
@@ -266,11 +282,11 @@ class ViscousSolver:
             if g.periodic[a] or a == c:
                 continue
             lower, upper = g.wall_velocity[a]
-            for value, index in ((lower[c], 0), (upper[c], -1)):
+            for side, (value, index) in enumerate(((lower[c], 0), (upper[c], -1))):
                 if value != 0.0:
                     sl = [slice(None)] * 3
                     sl[a] = index
-                    r[tuple(sl)] += 2.0 * coef * value
+                    r[tuple(sl)] += 2.0 * coef * self._wall_weight(c, a, side) * value
 
 
 class Projection:
@@ -278,7 +294,16 @@ class Projection:
 
     def __init__(self, grid: Grid, workers: int):
         self.grid = grid
-        self.poisson = TransformSolver(grid.cells, [axis_kind(grid, None, a) for a in range(3)], workers)
+        self.poisson = TransformSolver(grid.cells, [axis_kind(grid, None, a) for a in range(3)], workers,
+                                       ops.y_rows(grid, None))
+        self._y_flux = ops.y_factors(grid).flux
+        self._volumes = None
+        """Cell volumes relative to dx³ (flat, as ``mass_source_cells`` indexes them) on a
+        stretched y; None on a uniform one, whose cells are equal (the plain means keep its
+        bits)."""
+        if grid.stretched:
+            heights = grid.y_cell_heights / grid.dx
+            self._volumes = np.broadcast_to(heights[None, :, None], grid.cells).reshape(-1).copy()
         self.phi = grid.zeros()
         self._div = np.empty(grid.cells)
         self._cells = np.array(grid.cells, np.int64)
@@ -290,7 +315,8 @@ class Projection:
         divergence-free."""
         self.mass_source_balance = "cells"
         """Where the sum of their divergences goes: taken off those cells evenly (``cells``) or
-        given to the other cells evenly (``fluid``)."""
+        given to the other cells evenly (``fluid``); volume-weighted sums and means on a
+        stretched y, where the compatible right-hand side is the one of zero volume integral."""
 
     def solve_pressure(self, velocity: list[np.ndarray], sub_dt: float) -> np.ndarray:
         """φ (full array, ghosts not filled) from the divergence of ``velocity`` (its wall faces
@@ -298,16 +324,21 @@ class Projection:
         g = self.grid
         # −δ²φ = −Δx² D u*/(α_kΔt): the solver's (s − c δ²) form with s = 0, c = 1.
         K.divergence(u=velocity[0], v=velocity[1], w=velocity[2], scale=-g.dx / sub_dt,
-                     out=self._div, top=self._top)
+                     out=self._div, top=self._top, y_flux=self._y_flux[0])
         if self.mass_source_cells is not None and self.mass_source_cells.size:
-            # the sum of the right-hand side over the box must stay zero, as the periodic/walled
-            # Poisson problem needs: those cells keep their divergence less its mean, or keep it
-            # whole and the rest of the fluid takes their sum back
-            inside, div = self.mass_source_cells, self._div.reshape(-1)
-            if self.mass_source_balance == "cells":
-                div[inside] = div[inside].mean()
+            # the (volume-weighted) sum of the right-hand side over the box must stay zero, as
+            # the periodic/walled Poisson problem needs: those cells keep their divergence less
+            # its mean, or keep it whole and the rest of the fluid takes their sum back
+            inside, div, vol = self.mass_source_cells, self._div.reshape(-1), self._volumes
+            if vol is None:
+                source, inside_volume, rest_volume = div[inside].sum(), inside.size, div.size - inside.size
             else:
-                div += div[inside].sum() / (div.size - inside.size)
+                source, inside_volume = np.dot(vol[inside], div[inside]), vol[inside].sum()
+                rest_volume = vol.sum() - inside_volume
+            if self.mass_source_balance == "cells":
+                div[inside] = source / inside_volume
+            else:
+                div += source / rest_volume
                 div[inside] = 0.0
         self.poisson.solve(self._div, 0.0, 1.0, out=self.phi[g.interior_slices(None)])
         return self.phi
@@ -317,5 +348,5 @@ class Projection:
         (the values of ``operators.fill_velocity_ghosts`` and ``fill_scalar_ghosts``)."""
         modes, lower, upper = self._ghosts
         K.project_velocity(u=velocity[0], v=velocity[1], w=velocity[2], p=pressure, phi=phi,
-                           cells=self._cells, coef=sub_dt / self.grid.dx, modes=modes, lower=lower,
-                           upper=upper)
+                           cells=self._cells, coef=sub_dt / self.grid.dx, y_grad=self._y_flux[1], modes=modes,
+                           lower=lower, upper=upper)
