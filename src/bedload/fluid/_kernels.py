@@ -104,9 +104,13 @@ def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_d
     c0, c1, c2 = cn[0], cn[1], cn[2]
     for i in prange(1, cells[0] + 1):
         for j in range(1, cells[1] + 1):
-            ru, au, mu, bu = y_flux[0, j], y_above[0, j], y_centre[0, j], y_below[0, j]
-            rv, av, mv, bv = y_flux[1, j], y_above[1, j], y_centre[1, j], y_below[1, j]
-            rw, aw, mw, bw = y_flux[2, j], y_above[2, j], y_centre[2, j], y_below[2, j]
+            if y_flux is None:  # uniform y: literal factors, which LLVM folds away (x · 1.0 is x)
+                ru = au = bu = rv = av = bv = rw = aw = bw = 1.0
+                mu = mv = mw = 2.0
+            else:
+                ru, au, mu, bu = y_flux[0, j], y_above[0, j], y_centre[0, j], y_below[0, j]
+                rv, av, mv, bv = y_flux[1, j], y_above[1, j], y_centre[1, j], y_below[1, j]
+                rw, aw, mw, bw = y_flux[2, j], y_above[2, j], y_centre[2, j], y_below[2, j]
             adt_dy = adt_dx * rv  # α_kΔt/g_J: the v face's gradient over its centres' distance
             for k in range(1, cells[2] + 1):
                 pc = p[i, j, k]

@@ -116,6 +116,7 @@ class FluidModel:
         self._implicit_mask = np.array([1.0 if imp else 0.0 for imp in implicit])
         self._viscous = ViscousSolver(grid, scheme, self.nu, workers)
         self._y = self._viscous.y_factors
+        self._y_flux = self._y.flux if grid.stretched else None  # None: the kernel's uniform form
         self._projection = Projection(grid, workers)
         self._substep_start = 0.0
         ops.fill_velocity_ghosts(grid, self.velocity)
@@ -166,7 +167,7 @@ class FluidModel:
             q=0.25 / g.dx, nu_dx2=self._nu_explicit, dt_gamma=dt * GAMMA[k], dt_zeta=dt * ZETA[k],
             adt_dx=sub_dt / g.dx, adt_force=sub_dt * self._body_force, cn=cn, h=tuple(self._h),
             out=tuple(self._rhs), pred=tuple(self._predictor), with_pred=with_predictor,
-            y_flux=y.flux, y_above=y.above, y_centre=y.centre, y_below=y.below,
+            y_flux=self._y_flux, y_above=y.above, y_centre=y.centre, y_below=y.below,
         )
         if extra is not None:
             for c in range(3):
