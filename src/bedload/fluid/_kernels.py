@@ -87,6 +87,10 @@ def explicit_terms(u, v, w, h_old, p, cells, q, nu_dx2, dt_gamma, dt_zeta, adt_d
     axes, 0 on implicit ones; ``cn[a] = α_kΔtν/(2Δx²)`` on implicit axes, 0 elsewhere;
     ``adt_dx = α_kΔt/Δx``; ``adt_force[c] = α_kΔt f_c`` (uniform body force); ``y_flux``,
     ``y_above``, ``y_centre``, ``y_below`` (3, ny + 2): the y factors (module docstring).
+    ``y_flux = None`` (a uniform y; the other three are then not read) compiles a
+    specialisation with literal factors that LLVM folds away: with the factors' twelve extra
+    multiplications per cell this kernel was measurably slower on the reference box (the
+    commit that added the specialisation gives the timings).
     Runs over every cell index 1..n per axis; at a wall this includes the wall face of the
     normal component, whose value is meaningless and reset to 0 by the ghost filling.
 
