@@ -223,6 +223,12 @@ def check_stability(density_ratio: float, cfl: float, dt_dem_over_tcol: float, t
                           "(docs/stability.md)")
 
 
+IBM_REACH_CELLS = 3
+"""How far (in Δx) above a grain's surface the IBM reads or forces the fluid: the transition
+layer (Δ_α/2 = 0.65 Δx at the default width 1.3), the retraction and the interpolation stencil's
+cell, rounded up."""
+
+
 def staggered_node_sets(grid: Grid) -> tuple[tuple[NodeSet, NodeSet, NodeSet], NodeSet]:
     """The IBM node sets of the u, v, w arrays and of the cell centres of ``bedload.grid``.
 
@@ -472,7 +478,20 @@ class CoupledModel:
         if overlap > self.params.max_overlap:
             return (f"grain overlap {overlap:.3g} d exceeds {self.params.max_overlap:g} d: "
                     "contacts too soft for the impact velocities (reduce t_col)")
-        return None
+        return self._uniform_grid_problem()
+
+    def _uniform_grid_problem(self) -> str | None:
+        """On a grid stretched in y: a grain whose forcing reaches above the cells with
+        Δy = Δx (the IBM's markers and kernels assume them)."""
+        grid = self.fluid.grid
+        if not grid.stretched:
+            return None
+        p = self.dem.particles
+        reach = float(np.max(p.position[:, 1] + 0.5 * p.diameter)) + IBM_REACH_CELLS * grid.dx
+        if reach <= grid.uniform_top:
+            return None
+        return (f"a grain's forcing reaches y = {reach:.4g}, above the uniform part of the grid "
+                f"(Δy = Δx up to y = {grid.uniform_top:.4g}): raise [grid] y_uniform_above_bed")
 
     def state(self) -> dict[str, Any]:
         return {
@@ -515,8 +534,10 @@ class CoupledModel:
 
     def static(self) -> dict[str, np.ndarray]:
         p, grid = self.dem.particles, self.fluid.grid
-        return {"particles/diameter": p.diameter.copy(), "particles/mobile": p.mobile,
-                "planes/y": grid.coordinates(None, 1)[1 : grid.cells[1] + 1]}
+        planes = {"planes/y": grid.coordinates(None, 1)[1 : grid.cells[1] + 1]}
+        if grid.stretched:  # the planes' own cells, for the upscaling's filter
+            planes["planes/y_faces"] = grid.y_face_heights
+        return {"particles/diameter": p.diameter.copy(), "particles/mobile": p.mobile, **planes}
 
     def total_pressure(self) -> np.ndarray:
         """ρ_f p plus the hydrostatic part referred to ``hydrostatic_reference`` (full array)."""

@@ -209,3 +209,46 @@ def test_factored_scheme_runs_the_tiny_bed_and_a_resume_keeps_the_scheme(tmp_pat
     assert main(["run", str(config), "--resume", str(checkpoint)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "fluid.viscous" in err[0]
+
+
+def test_a_stretched_y_grid_keeps_the_bed_uniform_and_runs_to_a_profile(tmp_path):
+    """y_growth > 1: Δy = Δx up to the nominal bed top plus y_uniform_above_bed, taller cells
+    above; the tiny bed runs, its run file carries the planes' faces and upscales."""
+    from bedload.upscaling.pipeline import upscale
+
+    stretched = {"y_growth": 1.2, "y_uniform_above_bed": 1.0}
+    config = load_config(tiny_config(tmp_path, "stretched", grid=stretched))
+    derived = config.derived
+    assert derived["uniform_top"] == pytest.approx(3.0)  # nominal bed top 4 − 2, plus 1
+    assert derived["cells_y"] < 16  # 4 d at d/Δx = 4 would be 16 uniform cells
+    sim = build_simulation(config)
+    grid = sim.model.fluid.grid
+    heights = grid.y_cell_heights
+    assert np.all(heights[:12] == pytest.approx(0.25)) and heights[12] > 0.25
+    assert grid.box[1] == pytest.approx(4.0) and grid.cells[1] == derived["cells_y"]
+    sim.run()
+    with h5py.File(tmp_path / "stretched.h5") as f:
+        np.testing.assert_allclose(f["planes/y_faces"][()], grid.y_face_heights, rtol=0,
+                                   atol=1e-15)
+    profiles = upscale(tmp_path / "stretched.h5", hg=0.5, window=(0.1, 0.6))
+    uniform_config = load_config(tiny_config(tmp_path, "uniform"))
+    build_simulation(uniform_config).run()
+    uniform = upscale(tmp_path / "uniform.h5", hg=0.5, window=(0.1, 0.6))
+    # the clear fluid between the uniform part and the lid: the same Couette flow
+    above = (profiles["y"] > 3.0) & (profiles["y"] < 3.8)
+    lid = derived["top_wall_speed"]
+    assert np.array_equal(profiles["y"].values, uniform["y"].values)
+    u_stretched, u_uniform = profiles["u_f"].values[above.values], uniform["u_f"].values[above.values]
+    assert np.max(np.abs(u_stretched - u_uniform)) <= 0.02 * lid
+
+
+def test_a_grain_whose_forcing_reaches_the_stretched_cells_stops_the_run(tmp_path):
+    config = load_config(tiny_config(tmp_path, "lifted", grid={"y_growth": 1.2,
+                                                              "y_uniform_above_bed": 1.0}))
+    sim = build_simulation(config)
+    sim.prepare()  # the settled bed, its top below 3 d
+    model = sim.model
+    assert model.health() is None
+    model.dem.particles.position[-1, 1] = 2.9
+    problem = model.health()
+    assert problem is not None and "above the uniform part of the grid" in problem

@@ -49,9 +49,11 @@ def cell_fields(grid: Grid, velocity: list[np.ndarray], pressure: np.ndarray,
     return out
 
 
-def write_xdmf(run_path: str | Path, times: np.ndarray, layout: dict[str, Any], dx: float) -> Path:
+def write_xdmf(run_path: str | Path, times: np.ndarray, layout: dict[str, Any], dx: float,
+               y_faces: Any = None) -> Path:
     """An XDMF 3 file beside ``run_path`` describing its ``/fields`` as a temporal collection of
-    uniform grids (cell-centred attributes; origin at the grid corner, spacing Δx)."""
+    uniform grids (cell-centred attributes; origin at the grid corner, spacing Δx), or with
+    ``y_faces`` (a grid stretched in y) of rectilinear grids with those node heights."""
     run_path = Path(run_path)
     target = run_path.with_suffix(".xdmf")
     count = len(times)
@@ -77,20 +79,29 @@ def write_xdmf(run_path: str | Path, times: np.ndarray, layout: dict[str, Any], 
                 f'Format="HDF">{run_path.name}:/fields/{name}</DataItem>',
                 "     </DataItem>", "    </Attribute>",
             ]
-        nodes = " ".join(str(n + 1) for n in shape)
-        lines += [
-            f'   <Grid Name="t{index}" GridType="Uniform">',
-            f'    <Time Value="{float(time)!r}"/>',
-            f'    <Topology TopologyType="3DCoRectMesh" Dimensions="{nodes}"/>',
-            '    <Geometry GeometryType="ORIGIN_DXDYDZ">',
-            '     <DataItem Dimensions="3" Format="XML">0 0 0</DataItem>',
-            f'     <DataItem Dimensions="3" Format="XML">{dx!r} {dx!r} {dx!r}</DataItem>',
-            "    </Geometry>",
-            *attributes,
-            "   </Grid>",
-        ]
+        lines += [f'   <Grid Name="t{index}" GridType="Uniform">',
+                  f'    <Time Value="{float(time)!r}"/>', *_geometry(shape, dx, y_faces),
+                  *attributes, "   </Grid>"]
     lines += ["  </Grid>", " </Domain>", "</Xdmf>"]
     tmp = target.with_name(f".{target.name}.tmp")
     tmp.write_text("\n".join(lines) + "\n")
     tmp.replace(target)
     return target
+
+
+def _geometry(shape: tuple[int, ...], dx: float, y_faces: Any) -> list[str]:
+    """The topology and geometry elements of one grid (``shape``: cells as z, y, x)."""
+    nodes = " ".join(str(n + 1) for n in shape)
+    if y_faces is None:
+        return [f'    <Topology TopologyType="3DCoRectMesh" Dimensions="{nodes}"/>',
+                '    <Geometry GeometryType="ORIGIN_DXDYDZ">',
+                '     <DataItem Dimensions="3" Format="XML">0 0 0</DataItem>',
+                f'     <DataItem Dimensions="3" Format="XML">{dx!r} {dx!r} {dx!r}</DataItem>',
+                "    </Geometry>"]
+    nz, _, nx = shape
+    axes = (np.arange(nx + 1) * dx, np.asarray(y_faces, dtype=np.float64), np.arange(nz + 1) * dx)
+    return [f'    <Topology TopologyType="3DRectMesh" Dimensions="{nodes}"/>',
+            '    <Geometry GeometryType="VXVYVZ">',
+            *(f'     <DataItem Dimensions="{len(a)}" Format="XML">{" ".join(repr(float(v)) for v in a)}'
+              "</DataItem>" for a in axes),
+            "    </Geometry>"]

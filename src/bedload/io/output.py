@@ -74,7 +74,8 @@ class RunOutput:
     def fields(self, sim: Simulation) -> None:
         target = self.writer(sim)
         target.append_fields(sim.model.time, self.model.fields())
-        write_xdmf(self.path, target.field_times, target.layout["fields"], self.geometry["dx"])
+        write_xdmf(self.path, target.field_times, target.layout["fields"], self.geometry["dx"],
+                   self.geometry.get("y_faces"))
 
     def finish(self, sim: Simulation) -> None:
         """At ``stop_time``: the final snapshot, ``on_finish``, and the file closed (before the

@@ -34,7 +34,7 @@ from bedload.dem.particles import FIXED, FREE
 from bedload.errors import ConfigError
 from bedload.fluid.model import FluidModel
 from bedload.fluid.stepper import SCHEMES, cheapest_scheme, implicit_axes, viscous_dt_limit
-from bedload.grid import Grid
+from bedload.grid import Grid, stretched_y_faces
 from bedload.io.output import attach_run_output
 from bedload.io.paths import checkpointing
 from bedload.progress import Progress, format_duration
@@ -122,8 +122,18 @@ PARTICLES = Section(
 
 GRID = Section(
     "grid",
-    (Key("cells_per_d", int, 10, "", "grid cells per mean diameter, d/Δx", low=2),),
-    doc="Uniform staggered grid, Δx = Δy = Δz = d/cells_per_d.",
+    (
+        Key("cells_per_d", int, 10, "", "grid cells per mean diameter, d/Δx", low=2),
+        Key("y_growth", float, 1.0, "", "ratio of each cell height to the one below it above the "
+            "uniform part (1: uniform in y; docs/fluid.md \"Stretched y grid\")", low=1, high=1.2),
+        Key("y_uniform_above_bed", float, 3.0, "d", "height above the nominal bed top "
+            "(L_y − fluid_thickness) up to which Δy = Δx when y_growth > 1; a grain's forcing "
+            "shell above it stops the run", low=0),
+        Key("y_max_ratio", float, 4.0, "", "largest Δy/Δx of the stretched cells", low=1),
+    ),
+    doc="Staggered grid, Δx = Δz = d/cells_per_d; Δy = Δx, or with y_growth > 1 Δy = Δx through "
+        "the bed and up to y_uniform_above_bed above it, then growing by y_growth per cell up "
+        "to y_max_ratio Δx in the clear fluid below the lid.",
 )
 
 BOX_PERIODIC = (True, False, True)
@@ -222,6 +232,7 @@ DERIVED_DOC = {
     "dx": "Δx/d: grid spacing",
     "cells_x": "N_x: cells along x",
     "cells_y": "N_y: cells along y",
+    "uniform_top": "height (d) up to which Δy = Δx (L_y on a uniform grid)",
     "cells_z": "N_z: cells along z",
     "cells": "N_x N_y N_z: grid cells",
     "transition_width": "Δ_α/d: IBM transition width",
@@ -369,18 +380,45 @@ def bed_solid_fraction(config: Config) -> float:
     return volume / (lx * lz * (ly - fluid_thickness(config)))
 
 
+def uniform_cells_y(config: Config) -> int | None:
+    """How many cells from the bottom wall have Δy = Δx when y is stretched (``y_growth`` > 1):
+    up to the nominal bed top (L_y − fluid_thickness) plus ``y_uniform_above_bed``, where the
+    grains and their forcing shells are (the IBM needs Δy = Δx); None for a uniform y, or when
+    that height reaches the lid."""
+    grid, box = config["grid"], config["geometry"]["box"]
+    if grid["y_growth"] == 1.0:
+        return None
+    top = box[1] - fluid_thickness(config) + grid["y_uniform_above_bed"]
+    cells = math.ceil(top * grid["cells_per_d"] - 1e-9)
+    return cells if cells < round(box[1] * grid["cells_per_d"]) else None
+
+
+def y_faces(config: Config) -> tuple[float, ...] | None:
+    """The grid's y face heights (``bedload.grid.stretched_y_faces``), None for a uniform y."""
+    uniform = uniform_cells_y(config)
+    if uniform is None:
+        return None
+    grid = config["grid"]
+    return stretched_y_faces(uniform, 1.0 / grid["cells_per_d"], config["geometry"]["box"][1],
+                             grid["y_growth"], grid["y_max_ratio"])
+
+
 def derive(config: Config) -> dict[str, float]:
     """Every derived number of the scene, in units d, 1/Γ̇, ρ_f (see ``DERIVED_DOC``)."""
     out = derive_bed(config)
     box = config["geometry"]["box"]
     cells_per_d = config["grid"]["cells_per_d"]
     cells = [round(length * cells_per_d) for length in box]
+    faces = y_faces(config)
+    if faces is not None:
+        cells[1] = len(faces) - 1
     out.update({
         "dx": 1.0 / cells_per_d,
         "cells_x": float(cells[0]),
         "cells_y": float(cells[1]),
         "cells_z": float(cells[2]),
         "cells": float(cells[0] * cells[1] * cells[2]),
+        "uniform_top": box[1] if faces is None else uniform_cells_y(config) / cells_per_d,
         "transition_width": config["ibm"]["transition_width"] / cells_per_d,
     })
 
@@ -464,6 +502,7 @@ def run_geometry(config: Config) -> dict[str, Any]:
         "periodic": (True, False, True),
         "wall_velocity_top": (derived["top_wall_speed"], 0.0, 0.0),
         "ny": int(derived["cells_y"]),
+        **({} if (faces := y_faces(config)) is None else {"y_faces": faces}),
     }
 
 
@@ -593,7 +632,8 @@ def build_bedload_simulation(config: Any) -> Any:
     cells = (int(derived["cells_x"]), int(derived["cells_y"]), int(derived["cells_z"]))
     top = (derived["top_wall_speed"], 0.0, 0.0)
     zero = (0.0, 0.0, 0.0)
-    grid = Grid(cells, derived["dx"], BOX_PERIODIC, ((zero, zero), (zero, top), (zero, zero)))
+    grid = Grid(cells, derived["dx"], BOX_PERIODIC, ((zero, zero), (zero, top), (zero, zero)),
+                y_faces=y_faces(config))
     fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=viscous_scheme(config), cfl=run["cfl"], dt_max=run["dt_max"],
                        body_force=(gravity[0], 0.0, 0.0))
     params = CouplingParameters(thickness=config["ibm"]["transition_width"],

@@ -52,6 +52,9 @@ def carry_coupled_state(model: Any, state: dict[str, Any]) -> None:
     if "fluid" not in state or "dem" not in state:
         raise ConfigError("the checkpoint is not of a coupled (bedload_couette) run")
     fluid = model.fluid
+    if fluid.grid.stretched:
+        raise ConfigError("a coupled state is carried onto uniform grids only: set [grid] "
+                          "y_growth = 1 for a run that starts from another run's state")
     coarse_u = np.asarray(state["fluid"]["u"])
     coarse_cells_x = coarse_u.shape[0] - 2  # periodic x: n faces plus one ghost on each side
     coarse_dx = fluid.grid.box[0] / coarse_cells_x
