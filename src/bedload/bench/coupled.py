@@ -51,7 +51,7 @@ from bedload.dem.particles import FIXED, FREE, Particles
 from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
-from bedload.grid import Grid
+from bedload.grid import Grid, stretched_y_faces
 from bedload.ibm import ForcingSums
 from bedload.scenes.bedload_couette import coupled_scheme
 
@@ -62,6 +62,11 @@ DENSITY_RATIO = 2.5
 SHIELDS = 0.67
 REYNOLDS = 1.0
 WALL_SPEED = 10.0
+STRETCH_ABOVE_BED = 3.0
+"""Height (d) above the bed top with Δy = Δx in the stretched entries (the scene's default
+``[grid] y_uniform_above_bed``)."""
+STRETCH_GROWTH = 1.1
+STRETCH_MAX_RATIO = 4.0
 REDUCED_CELLS_PER_D = 5
 """The reduced box of the d/Δx = 5 reproduction (configs/reproduction/rep1_theta067_dx5.toml):
 per cell it costs more than the reference box, so it is an entry of its own."""
@@ -69,10 +74,12 @@ per cell it costs more than the reference box, so it is an entry of its own."""
 
 def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
                     params: CouplingParameters = CouplingParameters(), viscous: str = "auto",
-                    cfl: float = 0.5) -> CoupledModel:
+                    cfl: float = 0.5, y_growth: float = 1.0) -> CoupledModel:
     """The reference coupled box (module docstring), ready to step; ``viscous``: the fluid's
     scheme (``auto``: the bedload scene's cost rule, ``coupled_scheme``); ``cfl``: the advective
-    CFL target."""
+    CFL target; ``y_growth`` > 1: the grid stretched in y above the bed top plus
+    ``STRETCH_ABOVE_BED`` (``bedload.grid.stretched_y_faces``, cells capped at
+    ``STRETCH_MAX_RATIO`` Δx), as ``[grid] y_growth`` does."""
     g = 1.0 / ((DENSITY_RATIO - 1.0) * SHIELDS * REYNOLDS)
     eta = 1.0 / REYNOLDS
     law = ContactLaw(0.7, 1e-3 / math.sqrt(g), 0.2857, 0.25)
@@ -85,14 +92,19 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
     gravity = (0.0, -g, 0.0)
     dem = DemSystem(particles, law, reduced_gravity(gravity, DENSITY_RATIO), BOX[0], BOX[2],
                     (FlatWall(0.0, "bottom"),))
-    cells = tuple(round(b * cells_per_d) for b in BOX)
-    zero = (0.0, 0.0, 0.0)
-    grid = Grid(cells, 1.0 / cells_per_d, (True, False, True),
-                ((zero, zero), (zero, (WALL_SPEED, 0.0, 0.0)), (zero, zero)))
-    scheme = coupled_scheme(grid.dx, eta, WALL_SPEED, cfl, np.inf) if viscous == "auto" else viscous
-    fluid = FluidModel(grid, eta, 1.0, scheme=scheme, cfl=cfl)
+    cells = [round(b * cells_per_d) for b in BOX]
     p = dem.particles
     bed_top = float(np.max(p.position[:, 1] + p.radius))
+    faces = None
+    if y_growth > 1.0:
+        uniform = math.ceil((bed_top + STRETCH_ABOVE_BED) * cells_per_d)
+        faces = stretched_y_faces(uniform, 1.0 / cells_per_d, BOX[1], y_growth, STRETCH_MAX_RATIO)
+        cells[1] = len(faces) - 1
+    zero = (0.0, 0.0, 0.0)
+    grid = Grid(tuple(cells), 1.0 / cells_per_d, (True, False, True),
+                ((zero, zero), (zero, (WALL_SPEED, 0.0, 0.0)), (zero, zero)), y_faces=faces)
+    scheme = coupled_scheme(grid.dx, eta, WALL_SPEED, cfl, np.inf) if viscous == "auto" else viscous
+    fluid = FluidModel(grid, eta, 1.0, scheme=scheme, cfl=cfl)
     fluid.set_velocity((
         lambda x, y, z: WALL_SPEED * np.clip((y - bed_top) / (BOX[1] - bed_top), 0.0, 1.0),
         lambda x, y, z: 0.0 * y, lambda x, y, z: 0.0 * y,
@@ -143,6 +155,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
           for p in (BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))),
         *({"params": BEDLOAD_SCHEME, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
           for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
+        *({"params": BEDLOAD_SCHEME, "y_growth": STRETCH_GROWTH, "cells_per_d": n}
+          for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
     ]
     rounds: list[list[dict[str, Any]]] = [[] for _ in configurations]
     for _ in range(1 if quick else ROUNDS):
@@ -153,7 +167,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
         e["default"] = (e["forcing"] == BEDLOAD_SCHEME.forcing
                         and e["forcing_subloops"] == BEDLOAD_SCHEME.forcing_subloops
                         and e["subloop_projection"] == BEDLOAD_SCHEME.subloop_projection
-                        and e["markers_every_substep"] and e["viscous_requested"] == "auto")
+                        and e["markers_every_substep"] and e["viscous_requested"] == "auto"
+                        and e["cfl"] == 0.5 and e["y_growth"] == 1.0)
     return entries
 
 
@@ -205,14 +220,15 @@ def ibm_kernel_times(repeats: int = 20, cold: bool = False,
 
 def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
             clock: Callable[[], float] = time.perf_counter,
-            cells_per_d: int = CELLS_PER_D, viscous: str = "auto", cfl: float = 0.5) -> dict[str, Any]:
+            cells_per_d: int = CELLS_PER_D, viscous: str = "auto", cfl: float = 0.5,
+            y_growth: float = 1.0) -> dict[str, Any]:
     """One entry of the benchmark (module docstring), the fluid with ``viscous`` (its Δt is the
     one the model chooses with that scheme and the CFL target ``cfl``). ``clock`` times it: wall time by default;
     ``time.process_time`` (the CPU time of the process) compares code versions on a shared
     machine with one thread (``NUMBA_NUM_THREADS=1``), where wall times mostly measure the load."""
     steps = 2 if quick else 10
     model = reference_model(REDUCED_CELLS_PER_D if quick else cells_per_d, params=params, viscous=viscous,
-                            cfl=cfl)
+                            cfl=cfl, y_growth=y_growth)
     model.time_step(model.stable_dt())  # warm-up: compilation, first list build
     model.timers.reset()
     total_dt = 0.0
@@ -247,12 +263,14 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     return {
         "label": f"{model.fluid.grid.cells[0]}x{model.fluid.grid.cells[1]}x{model.fluid.grid.cells[2]}, "
                  f"{n} grains ({PARTICLES} mobile), {subloops}, {markers}, "
-                 f"scheme {model.fluid.scheme}" + (f", CFL {cfl:g}" if cfl != 0.5 else ""),
+                 f"scheme {model.fluid.scheme}" + (f", CFL {cfl:g}" if cfl != 0.5 else "")
+                 + (f", y stretched (growth {y_growth:g})" if y_growth > 1.0 else ""),
         "forcing_subloops": params.forcing_subloops, "subloop_projection": params.subloop_projection,
         "markers_every_substep": params.markers_every_substep, "forcing": params.forcing,
         "increment": params.increment if params.forcing == "converged" else None,
         "mass_source": params.mass_source if params.forcing == "converged" else None,
         "viscous_requested": viscous, "viscous_scheme": model.fluid.scheme, "cfl": cfl,
+        "y_growth": y_growth, "uniform_top": model.fluid.grid.uniform_top,
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
         "threading_layer": numba.threading_layer(),
         "ms_per_step": ms, "ms_per_step_median": 1e3 * statistics.median(step_times),
