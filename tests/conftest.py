@@ -185,3 +185,16 @@ def write_run(path: Path, snapshots: int = 5, series_per_snapshot: int = 3) -> N
             w.append_snapshot(0.25 * k, snapshot_data(k))
             if k % 2 == 0:
                 w.append_fields(0.25 * k, {"u": np.full((4, NY, 4), float(k))})
+
+
+@pytest.fixture
+def one_thread():
+    """numba on one thread for the test (``pytestmark = pytest.mark.usefixtures("one_thread")``):
+    the kernels' results do not depend on the count, and on small grids a parallel region
+    costs more than it saves."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)

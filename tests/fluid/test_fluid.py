@@ -6,7 +6,6 @@ The convergence studies against analytic solutions are validation cases
 
 import math
 
-import numba
 import numpy as np
 import pytest
 from conftest import ROOT
@@ -21,15 +20,8 @@ from bedload.fluid.stepper import choose_scheme
 from bedload.grid import Grid
 from bedload.scenes import get_kind
 
+pytestmark = pytest.mark.usefixtures("one_thread")
 Z = (0.0, 0.0, 0.0)
-
-
-@pytest.fixture(autouse=True)
-def _one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
 
 
 def _second_difference(kind: str, n: int) -> np.ndarray:

@@ -9,7 +9,6 @@ transient Couette start-up (its time error and the impulsive start in the coarse
 
 import math
 
-import numba
 import numpy as np
 import pytest
 
@@ -20,18 +19,11 @@ from bedload.fluid.model import FluidModel
 from bedload.grid import Grid, stretched_y_faces
 from bedload.validation.cases.fluid import couette_exact
 
+pytestmark = pytest.mark.usefixtures("one_thread")
 Z = (0.0, 0.0, 0.0)
 LID = ((Z, Z), (Z, (1.0, 0.0, 0.0)), (Z, Z))
 STEADY_BAND = (1.8, 2.2)
 TRANSIENT_BAND = (1.7, 2.3)
-
-
-@pytest.fixture(autouse=True)
-def _one_thread():
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
 
 
 def _helper_faces(level: int) -> tuple[float, tuple[float, ...]]:
