@@ -166,35 +166,18 @@ def test_factored_viscous_scheme_doubles_the_reference_box_time_step():
 
     config = load_config(ROOT / "configs" / "rep1_theta067.toml")  # Re_p = 1: ν = 1 (d, 1/Γ̇)
     dx, lid = 0.1, 10.0
-    # Crank–Nicolson along y only, x and z explicit: ν Δt (2 directions)/Δx² <= 0.5
-    assert scene_time_step(config.replace(fluid={"viscous": "y"})) == (pytest.approx(0.5 * dx**2 / 2.0), "y")
-    # all three implicit: the lid's advective CFL 0.5 binds, and the coupled step costs less
-    # than twice the y scheme's, so auto takes it
+    # auto: Crank–Nicolson along y only, x and z explicit: ν Δt (2 directions)/Δx² <= 0.5
+    assert scene_time_step(config) == (pytest.approx(0.5 * dx**2 / 2.0), "y")
+    # all three implicit: the lid's advective CFL 0.5 binds
     factored = config.replace(fluid={"viscous": "factored"})
     assert scene_time_step(factored) == (pytest.approx(0.5 * dx / lid), "factored")
-    assert scene_time_step(config) == (pytest.approx(0.5 * dx / lid), "factored")
     assert build_simulation(factored.replace(run={"output": "unused.h5"})).model.fluid.scheme == "factored"
-    # at d/Δx = 5 the lid's CFL limit equals the explicit viscous limit: y, the cheaper step
-    coarse = load_config(ROOT / "configs" / "reproduction" / "rep1_theta067_dx5.toml")
-    assert scene_time_step(coarse) == (pytest.approx(0.5 * 0.2 / lid, rel=0.02), "y")
-    # Re_p = 0.1 (ν = 10): ν Δt/Δx² = 5 at the lid's limit, beyond the factorisation's measured
-    # range: the exact transform solve
+    # Re_p = 0.1 (ν = 10): y would be held to ν Δt/Δx² = 0.25, the transform solve takes the
+    # lid's limit; Re_p = 10: no viscous solve
     slow = load_config(ROOT / "configs" / "table1" / "rep0.1_theta0.67.toml")
     assert scene_time_step(slow) == (pytest.approx(0.5 * dx / lid), "all")
-
-
-def test_coupled_costs_are_the_shipped_benchmark_s():
-    """The cost rule's COUPLED_COST are the step-time ratios of `bedload bench viscous`
-    (every-substep markers) to within the spread of its rounds on a shared machine."""
-    import json
-
-    from bedload.scenes.bedload_couette import COUPLED_COST
-
-    bench = json.loads((ROOT / "src" / "bedload" / "data" / "benchmarks" / "viscous.json").read_text())
-    measured = {e["viscous_scheme"]: e["step_ratio_to_y"] for e in bench["scenes"] if e["markers_every_substep"]}
-    assert set(measured) == set(COUPLED_COST)
-    for scheme, cost in COUPLED_COST.items():
-        assert cost == pytest.approx(measured[scheme], rel=0.1), scheme
+    fast = load_config(ROOT / "configs" / "table1" / "rep10_theta0.67.toml")
+    assert scene_time_step(fast) == (pytest.approx(0.5 * dx / lid), "explicit")
 
 
 def test_factored_scheme_runs_the_tiny_bed_and_a_resume_keeps_the_scheme(tmp_path, capsys):

@@ -51,9 +51,9 @@ from bedload.dem.particles import FIXED, FREE, Particles
 from bedload.dem.system import DemSystem
 from bedload.dem.walls import FlatWall
 from bedload.fluid.model import FluidModel
+from bedload.fluid.stepper import choose_scheme
 from bedload.grid import Grid, stretched_y_faces
 from bedload.ibm import ForcingSums
-from bedload.scenes.bedload_couette import coupled_scheme
 
 BOX = (4.0, 20.0, 4.0)
 CELLS_PER_D = 10
@@ -76,8 +76,7 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
                     params: CouplingParameters = CouplingParameters(), viscous: str = "auto",
                     cfl: float = 0.5, y_growth: float = 1.0) -> CoupledModel:
     """The reference coupled box (module docstring), ready to step; ``viscous``: the fluid's
-    scheme (``auto``: the bedload scene's cost rule, ``coupled_scheme``); ``cfl``: the advective
-    CFL target; ``y_growth`` > 1: the grid stretched in y above the bed top plus
+    scheme (``auto``: its cost rule, as the bedload scene); ``cfl``: the advective CFL target; ``y_growth`` > 1: the grid stretched in y above the bed top plus
     ``STRETCH_ABOVE_BED`` (``bedload.grid.stretched_y_faces``, cells capped at
     ``STRETCH_MAX_RATIO`` Δx), as ``[grid] y_growth`` does."""
     g = 1.0 / ((DENSITY_RATIO - 1.0) * SHIELDS * REYNOLDS)
@@ -103,7 +102,7 @@ def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
     zero = (0.0, 0.0, 0.0)
     grid = Grid(tuple(cells), 1.0 / cells_per_d, (True, False, True),
                 ((zero, zero), (zero, (WALL_SPEED, 0.0, 0.0)), (zero, zero)), y_faces=faces)
-    scheme = coupled_scheme(grid.dx, eta, WALL_SPEED, cfl, np.inf) if viscous == "auto" else viscous
+    scheme = choose_scheme(grid, eta, WALL_SPEED, cfl, np.inf) if viscous == "auto" else viscous
     fluid = FluidModel(grid, eta, 1.0, scheme=scheme, cfl=cfl)
     fluid.set_velocity((
         lambda x, y, z: WALL_SPEED * np.clip((y - bed_top) / (BOX[1] - bed_top), 0.0, 1.0),

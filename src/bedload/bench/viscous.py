@@ -8,7 +8,8 @@ scheme, the Δt the model chooses with that fluid scheme) in CPU time of one thr
 (``time.process_time``), so that the ratios survive a shared machine where wall times mostly
 measure the load; the schemes alternate over ``ROUNDS`` rounds and each entry holds the medians.
 ``ratio_to_y``: time per 1/Γ̇ over that of the ``y`` scheme, every-substep markers;
-``step_ratio_to_y``: the same for the time per step (the cost rule's ``COUPLED_COST``).
+``step_ratio_to_y``: the same for the time per step (what an implicit direction adds to a
+coupled step, where the markers, the forcing, the loads and the DEM cost the same).
 """
 
 from __future__ import annotations
@@ -27,8 +28,7 @@ from bedload.coupling import BEDLOAD_SCHEME
 
 ROUNDS = 3
 VARIANTS = (("y", True), ("explicit", True), ("factored", True), ("all", True), ("factored", False))
-"""(fluid scheme, markers rebuilt every substep) of each entry. The every-substep entries'
-``ms_per_step`` ratios are the bedload scene's ``COUPLED_COST``."""
+"""(fluid scheme, markers rebuilt every substep) of each entry."""
 
 
 @bench_scene("viscous")

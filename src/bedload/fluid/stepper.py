@@ -37,7 +37,6 @@ for the scene's velocity scale U and COST is the measured relative cost of a ste
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 
 import numpy as np
 
@@ -54,9 +53,8 @@ ALPHA = tuple(g + z for g, z in zip(GAMMA, ZETA, strict=True))
 R_MAX = 0.5
 SCHEMES = ("explicit", "y", "factored", "all")
 # Relative wall time of one step on the 40×200×40 reference box, measured by
-# `bedload bench fluid` (docs/fluid.md): base step = 1. The fluid scenes' `auto` chooses among
-# these; `factored` is not among them (chosen by name, or by a coupled scene's own costs:
-# docs/decisions.md).
+# `bedload bench fluid` (docs/fluid.md): base step = 1. `auto` chooses among these; `factored`
+# is chosen by name (docs/decisions.md, 44 and 48).
 COST = {"explicit": 1.0, "y": 1.4, "all": 3.1}
 
 
@@ -117,15 +115,13 @@ def choose_scheme(grid: Grid, nu: float, velocity_scale: float, cfl: float, dt_m
 
 
 def cheapest_scheme(dx: float, periodic: tuple[bool, bool, bool], nu: float, velocity_scale: float,
-                    cfl: float, dt_max: float, costs: Mapping[str, float] = COST) -> str:
-    """``choose_scheme`` from the spacing and the periodic axes alone (no grid needs to exist).
-    ``costs``: the relative cost of a step per candidate scheme (default the fluid's own,
-    ``COST``; a coupled scene passes the cost of its whole step, where the fluid is a part)."""
+                    cfl: float, dt_max: float) -> str:
+    """``choose_scheme`` from the spacing and the periodic axes alone (no grid needs to exist)."""
     dt_adv = cfl * dx / velocity_scale if velocity_scale > 0 else math.inf
     best, best_cost = "all", math.inf
-    for scheme in _allowed(periodic, tuple(costs)):
+    for scheme in _allowed(periodic, tuple(COST)):
         dt = min(dt_max, dt_adv, viscous_dt_limit(scheme, nu, dx))
-        cost = costs[scheme] / dt
+        cost = COST[scheme] / dt
         if cost < best_cost * (1 - 1e-12):
             best, best_cost = scheme, cost
     return best

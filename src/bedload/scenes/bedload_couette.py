@@ -143,10 +143,9 @@ FLUID = Section(
     "fluid",
     (Key("viscous", str, "auto", "", "implicit viscous directions: auto (the cost rule), or one of "
          + ", ".join(SCHEMES), choices=("auto", *SCHEMES)),),
-    doc="The fluid solver's viscous scheme (docs/fluid.md). auto: the scheme of least wall time "
-        "per 1/Γ̇, from each scheme's Δt and the measured cost of a coupled step "
-        "(docs/coupling.md \"Time step\"); a resumed run keeps the scheme of its checkpoint or "
-        "stops with one line.",
+    doc="The fluid solver's viscous scheme (docs/fluid.md). auto: the fluid's cost rule, which "
+        "leaves factored out (chosen by name only; docs/coupling.md \"Time step\"); a resumed "
+        "run keeps the scheme of its checkpoint or stops with one line.",
 )
 
 DEM = Section(
@@ -519,41 +518,15 @@ def scene_time_step(config: Config, derived: Mapping[str, float] | None = None
     return dt, scheme
 
 
-COUPLED_COST = {"explicit": 0.96, "y": 1.0, "factored": 1.5, "all": 1.61}
-"""Relative wall time of one step of the coupled bedload box per fluid scheme (the bedload
-coupling scheme on the 40 × 200 × 40 reference box with 185 grains; ``y`` = 1), measured by
-`bedload bench coupled` (its ``viscous_scheme`` entries; docs/performance.md). The markers,
-the forcing, the loads and the DEM cost the same with every fluid scheme, so the fluid's own
-step costs (``stepper.COST``) would overstate what implicit directions add to a coupled step;
-tests/scenes/test_bedload_scene.py holds these to the shipped benchmark."""
-
-
-FACTORED_MAX_VISCOUS_NUMBER = 4.0
-"""The largest ν Δt/Δx² at which ``auto`` takes the factorised scheme: the largest at which the
-full form of case `fluid_factored_stokes_modes` measures it (second order, its error below the
-unfactorised scheme's). The factorisation's term grows with (ν Δt/Δx²)², so beyond the measured
-range (Re_p = 0.1 at the lid's CFL limit) the exact transform solve (``all``) stays."""
-
-
-def coupled_scheme(dx: float, nu: float, lid_speed: float, cfl: float, dt_max: float) -> str:
-    """The fluid scheme of least wall time per simulated 1/Γ̇ for the bedload box: the cost rule
-    of ``bedload.fluid.stepper.cheapest_scheme`` with the coupled step's costs
-    (``COUPLED_COST``), ``factored`` only within ``FACTORED_MAX_VISCOUS_NUMBER``
-    (docs/decisions.md)."""
-    dt_implicit = min(dt_max, cfl * dx / lid_speed)
-    costs = {s: c for s, c in COUPLED_COST.items()
-             if s != "factored" or nu * dt_implicit / dx**2 <= FACTORED_MAX_VISCOUS_NUMBER}
-    return cheapest_scheme(dx, BOX_PERIODIC, nu, lid_speed, cfl, dt_max, costs=costs)
-
-
 def viscous_scheme(config: Config, derived: Mapping[str, float] | None = None) -> str:
-    """``[fluid] viscous``, or with ``auto`` the coupled cost rule (``coupled_scheme``)."""
+    """``[fluid] viscous``, or with ``auto`` the fluid's cost rule
+    (``bedload.fluid.stepper.cheapest_scheme``; docs/decisions.md, 44 and 48)."""
     chosen = config["fluid"]["viscous"]
     if chosen != "auto":
         return chosen
     derived, run = derived if derived is not None else config.derived, config["run"]
-    return coupled_scheme(derived["dx"], derived["eta_f"], derived["top_wall_speed"], run["cfl"],
-                          run["dt_max"])
+    return cheapest_scheme(derived["dx"], BOX_PERIODIC, derived["eta_f"], derived["top_wall_speed"],
+                           run["cfl"], run["dt_max"])
 
 
 UNRECORDED_SCHEME_KEYS = {"forcing": "subloops"}
