@@ -229,8 +229,11 @@ def stretched_y_faces(uniform_cells: int, dx: float, height: float, growth: floa
     the smallest number whose heights reach ``height`` is taken and all of them are scaled by
     one factor s ≤ 1, so the faces end at ``height`` exactly, the cap still holds and the
     ratio between consecutive stretched cells stays ``growth`` (or 1 where capped); only the
-    step from the last uniform cell to the first stretched one becomes s · growth. A height
-    that would need s · growth < 1 (a stretched cell shorter than dx) is refused.
+    step from the last uniform cell to the first stretched one becomes s · growth. Where that
+    would make the first stretched cell shorter than dx (s · growth < 1), one cell fewer is
+    taken and scaled by s > 1 instead (the cap then exceeded by that factor, less than one
+    capped cell over the stretched height); a height that leaves less than dx above the uniform
+    part is refused.
     """
     if not (int(uniform_cells) == uniform_cells and uniform_cells >= 1):
         raise ConfigError(f"stretched y: uniform_cells = {uniform_cells!r}, expected an integer >= 1")
@@ -250,6 +253,9 @@ def stretched_y_faces(uniform_cells: int, dx: float, height: float, growth: floa
         steps.append(size)
         total += size
     scale = rest / total
+    if scale * steps[0] < dx * (1.0 - 1e-12) and len(steps) > 1:
+        steps = steps[:-1]  # one cell fewer, stretched by s > 1 instead
+        scale = rest / sum(steps)
     if scale * steps[0] < dx * (1.0 - 1e-12):
         raise ConfigError(
             f"stretched y: the height {height!r} leaves {rest:.6g} above the uniform part, which "

@@ -74,6 +74,14 @@ def test_stretched_faces_are_uniform_then_geometric_capped_and_end_at_the_height
     assert g.cells[1] < 0.75 * height / dx  # the point: fewer cells than a uniform grid (200)
     with pytest.raises(ConfigError, match="shorter than dx"):
         stretched_y_faces(10, 0.1, 1.0 + 0.05, 1.2, 4.0)
+    # 7 d above 13 d at dx = 0.2, growth 1.05: the smallest count reaching 7 d overshoots by
+    # most of a capped cell, so one cell fewer is stretched up instead of refusing
+    faces = np.array(stretched_y_faces(65, 0.2, 20.0, 1.05, 4.0))
+    h = np.diff(faces)[65:]
+    assert faces[-1] == 20.0 and h[0] >= 0.2 * (1 - 1e-12)
+    ratio = h[1:] / h[:-1]
+    np.testing.assert_allclose(ratio[:10], 1.05, rtol=1e-12)
+    assert h.max() <= 4.0 * 0.2 * (1 + 4.0 * 0.2 / 7.0)
 
 
 def test_stretched_coordinates_mirror_the_ghosts_about_the_walls():
