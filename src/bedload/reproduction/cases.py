@@ -170,6 +170,16 @@ CASES = {
             "rep1_theta067_dx5_fast", "configs/reproduction/rep1_theta067_dx5_fast.toml", 5,
             "Reference case at d/Δx = 5 at the longest stable time step (factored viscous, CFL 1)",
             beside="rep1_theta067_dx5",
+            readings={
+                "phi_c": "As in rep1_theta067_dx5: φ_m (below) is near the paper's φ_c while φ_c "
+                "and b, both free, rise together and their 95 % intervals span most of the "
+                "physical range.",
+                "max |zeta_b^{f,y}| / (rho_f g) away from the walls": "Half as large again as at "
+                "the default time step (the comparison below), with the grains faster and the flux "
+                "higher: the time step, not the resolution, moves it here. The forcing's slip "
+                "grows with Δt (docs/ibm.md), which lowers the drag on the moving grains; what "
+                "part of the balance error that accounts for is not measured.",
+            },
         ),
         ReproductionCase(
             "rep1_theta067_dx10_from_dx5", "configs/reproduction/rep1_theta067_dx10_from_dx5.toml",
