@@ -24,9 +24,12 @@ def test_quick_bench_scene_runs(scene, tmp_path):
             assert e["ratio_to_floor"] == pytest.approx(e["ms_per_step"] / e["floor_ms_per_step"])
             assert e["floor_arrays"] >= 20  # velocity, pressure, explicit terms, work, force
     if scene == "viscous":  # each scheme at the Δt it allows (equal on the quick form's d/Δx = 5 box)
-        by_scheme = {(e["viscous_scheme"], e["markers_every_substep"]): e for e in entries}
+        by_scheme = {(e["viscous_scheme"], e["markers_every_substep"]): e for e in entries
+                     if e["y_growth"] == 1.0}
         assert set(by_scheme) == {("y", True), ("explicit", True), ("factored", True), ("all", True),
                                   ("factored", False)}
+        stretched = [e for e in entries if e["y_growth"] > 1.0]
+        assert len(stretched) == 1 and stretched[0]["cells"] < by_scheme[("y", True)]["cells"]
         for scheme in ("factored", "all"):
             assert by_scheme[(scheme, True)]["dt"] >= 0.999 * by_scheme[("y", True)]["dt"]
 
