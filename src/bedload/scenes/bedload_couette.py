@@ -238,7 +238,7 @@ DERIVED_DOC = {
     "particles": "N_p: mobile grains",
     "bed_solid_fraction": "φ_bed: grain volume / box volume below the fluid layer",
     "dt": "Γ̇ Δt: fluid time step once started (CFL, viscous limit, dt_max)",
-    "viscous_number": "ν Δt/Δx²: the same along x, y, z (uniform grid)",
+    "viscous_number": "ν Δt/Δx²: along x and z, and along y where Δy = Δx (all of it on a uniform grid)",
     "implicit_directions": "n_implicit: implicit viscous directions of the fluid scheme (1 = y, 3 = all)",
     "length_scale_m": "d [m]: length unit (dimensional input only)",
     "time_scale_s": "1/Γ̇ [s]: time unit (dimensional input only)",
