@@ -303,10 +303,9 @@ def test_stretched_poiseuille_converges_at_second_order_on_a_smooth_mapping(sche
 def test_stretched_poiseuille_converges_on_the_bedload_like_stretching(scheme):
     """The ``stretched_y_faces`` family (uniform, then growing, then capped), refined with the
     growth's square root per level. It is not an exact refinement of one mapping: the cap's
-    onset and the end's scale factor move by O(dx) between levels. The first run with levels
-    0–2 measured orders 1.78 and 1.97, the coarsest pair outside the band fixed beforehand; the
-    band is therefore applied from level 1 on (levels 1–3), and the coarse pair is only
-    required to converge."""
+    onset and the end's scale factor move by O(dx) between levels, so the band applies from
+    level 1 on (levels 1–3) and the coarse pair is only required to converge
+    (docs/notes/2026-12-21-stretched-grid-orders.md)."""
     errors = [_poiseuille_error(_helper_faces(level)[1], scheme) for level in range(4)]
     orders = _orders(errors)
     print(f"poiseuille helper {scheme}: errors {errors}, orders {orders}")
@@ -359,11 +358,9 @@ def _advection_error(ny):
 
 
 def test_stretched_advection_is_second_order_on_a_smooth_mapping():
-    """The first run, on 16, 32, 64 cells, measured orders 1.66 and 1.91: the coarsest pair
-    outside the band fixed beforehand. The same flux formula evaluated with numpy alone (no
-    kernel) approaches 2 as slowly in the rows by the top wall, where the cells are largest
-    (orders 1.64, 1.84, 1.92 from 64 to 512 cells), so this is the simple-average flux's
-    pre-asymptotic range, not a kernel error; the study runs on 32, 64, 128 cells."""
+    """−∇·(uu) of a smooth divergence-free field on 32, 64, 128 cells of a smooth mapping: the
+    simple-average flux approaches second order slowly in the large cells by the top wall, so
+    the study starts at 32 cells (docs/notes/2026-12-21-stretched-grid-orders.md)."""
     errors = [_advection_error(n) for n in (32, 64, 128)]
     orders = [math.log2(a / b) for a, b in zip(errors, errors[1:], strict=False)]
     print(f"advection: errors {errors}, orders {orders}")
