@@ -6,9 +6,10 @@ times ``STEPS`` coupled steps of the reduced box (``reference_model`` at d/Δx =
 scene's scheme) after a warm-up and prints its median. The settings alternate, ``ROUNDS``
 times, so that the machine's drift falls on all of them alike. Each entry is run twice: as the
 machine is (the load average is in the file), and "busy", with one single-threaded competing
-process at the lowest priority running for the
-whole measurement (what a user's editor, another run or a shared node does to a 2-core
-machine). Entries: ``ms_per_step_median`` (median over rounds of each round's median step).
+process running for the whole measurement, once at the lowest priority (nice 19: what a
+user's editor or a background job does) and once at the benchmark's own (nice 0: another run,
+a test suite, a shared node). Entries: ``ms_per_step_median`` (median over rounds of each
+round's median step); ``competitor_nice`` is None for the runs without a competitor.
 """
 
 from __future__ import annotations
@@ -26,10 +27,13 @@ from bedload.bench.coupled import reference_model
 from bedload.coupling import BEDLOAD_SCHEME
 
 STEPS = 15
-ROUNDS = 3
+ROUNDS = 5
 SETTINGS = (
     {"name": "2 threads, OpenMP passive (default)", "threads": 2, "env": {}},
     {"name": "2 threads, OpenMP spinning", "threads": 2, "env": {"OMP_WAIT_POLICY": "ACTIVE"}},
+    # GOMP_SPINCOUNT overrides the wait policy's spin count (libgomp): spin briefly, then sleep.
+    *({"name": f"2 threads, OpenMP spin count {n:.0e}", "threads": 2,
+       "env": {"GOMP_SPINCOUNT": str(n)}} for n in (10000, 30000, 100000)),
     {"name": "2 threads, workqueue", "threads": 2, "env": {"NUMBA_THREADING_LAYER": "workqueue"}},
     {"name": "1 thread", "threads": 1, "env": {}},
 )
@@ -54,18 +58,20 @@ def _child(threads: int, steps: int) -> dict[str, Any]:
 
 
 def _measure(setting: dict[str, Any], steps: int) -> dict[str, Any]:
-    env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "NUMBA_THREADING_LAYER")}
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "NUMBA_THREADING_LAYER")}
     env.update(setting["env"])
     out = subprocess.run([sys.executable, "-m", "bedload.bench.threads", str(setting["threads"]),
                           str(steps)], env=env, capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _rounds(busy: bool, steps: int, rounds: int) -> list[dict[str, Any]]:
+def _rounds(competitor_nice: int | None, steps: int, rounds: int) -> list[dict[str, Any]]:
+    """Every setting ``rounds`` times, alternating; a competing process at ``competitor_nice``
+    (relative to this process; None: none) runs throughout."""
     competitor = None
-    if busy:
+    if competitor_nice is not None:
         competitor = subprocess.Popen([sys.executable, "-c", COMPETITOR],
-                                      preexec_fn=lambda: os.nice(19))
+                                      preexec_fn=lambda: os.nice(competitor_nice))
     try:
         results: dict[str, list[float]] = {s["name"]: [] for s in SETTINGS}
         layers: dict[str, str] = {}
@@ -81,8 +87,11 @@ def _rounds(busy: bool, steps: int, rounds: int) -> list[dict[str, Any]]:
             competitor.kill()
             competitor.wait()
     threads = {s["name"]: s["threads"] for s in SETTINGS}
-    return [{"label": f"{name}, {'one competing process' if busy else 'no competing process started'}",
-             "setting": name, "busy": busy, "threads": threads[name],
+    busy = competitor_nice is not None
+    condition = (f"one competing process at nice {competitor_nice}" if busy
+                 else "no competing process started")
+    return [{"label": f"{name}, {condition}", "setting": name, "busy": busy,
+             "competitor_nice": competitor_nice, "threads": threads[name],
              "threading_layer": layers[name],
              "ms_per_step_median": statistics.median(values), "ms_per_step_rounds": values,
              "load_average_range": [min(loads), max(loads)], "steps": steps}
@@ -93,10 +102,11 @@ def _rounds(busy: bool, steps: int, rounds: int) -> list[dict[str, Any]]:
 def run(quick: bool) -> list[dict[str, Any]]:
     """Every setting alone and busy (module docstring); quick: one round of 2 steps, alone."""
     if quick:
-        return _rounds(False, 2, 1)
-    entries = _rounds(False, STEPS, ROUNDS) + _rounds(True, STEPS, ROUNDS)
-    for busy in (False, True):
-        group = [e for e in entries if e["busy"] == busy]
+        return _rounds(None, 2, 1)
+    conditions = (None, 19, 0)
+    entries = [e for nice in conditions for e in _rounds(nice, STEPS, ROUNDS)]
+    for nice in conditions:
+        group = [e for e in entries if e["competitor_nice"] == nice]
         best = min(e["ms_per_step_median"] for e in group)
         for e in group:
             e["ratio_to_best"] = e["ms_per_step_median"] / best
