@@ -16,7 +16,9 @@
 6. DEM subcycles over Δt_k (Δt_DEM = t_col/50, a shorter remainder step last) with the
    hydrodynamic load held while contacts and gravity are updated every DEM step; with the
    virtual-mass stabilisation (``VirtualMass``, default C_v = ``VIRTUAL_MASS_COEFFICIENT``) the
-   grains carry the extra inertia C_v ρ_f V_p and the held load the matching explicit term. With the
+   grains carry the extra inertia C_v ρ_f V_p and the held load the matching explicit term; with
+   the hydrodynamic virtual mass (``HydroVirtualMass``, off by default) the held load is the
+   hydrodynamic load relaxed towards the substep's own with weight m_p/(m_p + C_h ρ_f V_p). With the
    optional lubrication of Appendix D on, the subcycles run one DEM step at a time and the
    lubrication force is re-evaluated every step (it is stiff: holding it would be unstable).
 
@@ -133,6 +135,11 @@ class CouplingParameters:
     C_v ρ_f V_p times the velocity change of the previous substep (``VirtualMass``).
     0 = the paper's explicit scheme."""
 
+    hydro_virtual_mass: float = 0.0
+    """C_h of the hydrodynamic virtual mass (``HydroVirtualMass``; docs/coupling.md
+    "Stability"): the virtual mass of Schwarz, Kempe & Fröhlich applied to the hydrodynamic
+    load alone, not to the contacts. 0 = off (the held load is the substep's own)."""
+
     relaxation: float = CONVERGED_RELAXATION
     """ω of the converged forcing: the fraction of the slip U_d − ũ one increment removes."""
     increment: str = "full"
@@ -162,6 +169,9 @@ class CouplingParameters:
             raise ConfigError(f"ibm.forcing_subloops = {self.forcing_subloops!r}: expected >= 1")
         if not (self.virtual_mass >= 0 and math.isfinite(self.virtual_mass)):
             raise ConfigError(f"ibm.virtual_mass = {self.virtual_mass!r}: expected a number >= 0")
+        if not (self.hydro_virtual_mass >= 0 and math.isfinite(self.hydro_virtual_mass)):
+            raise ConfigError(f"ibm.hydro_virtual_mass = {self.hydro_virtual_mass!r}: expected a "
+                              "number >= 0")
 
 
 BEDLOAD_SCHEME = CouplingParameters(forcing_subloops=3, subloop_projection=True)
@@ -188,6 +198,19 @@ the ``enclosed_fluid`` mass source (docs/ibm.md "The converged forcing"), otherw
 ``CONVERGED_SCHEME``."""
 
 
+HYDRO_VIRTUAL_MASS_COEFFICIENT = 10.0
+"""C_h of ``HYDRO_SCHEME``, chosen once on the demo bed (d/Δx = 5, r = 2.5) with the full
+increment and the enclosed fluid: C_h = 1 and 2.5 leave the kicked layer ringing up, 5 and 10
+damp it at Δt = 0.0025–0.01, and of those only 10 keeps the released bed's loads within the
+map's criterion over 2/Γ̇ (docs/notes/2026-12-21-hydro-virtual-mass.md). β = C_h/(r + C_h) is
+0.8 at r = 2.5."""
+
+HYDRO_SCHEME = replace(ENCLOSED_SCHEME, hydro_virtual_mass=HYDRO_VIRTUAL_MASS_COEFFICIENT)
+"""The converged forcing with the full increment, the ``enclosed_fluid`` mass source and the
+hydrodynamic virtual mass (``HydroVirtualMass``): every node takes its whole slip, the grains
+hold their load relaxed (docs/coupling.md "Stability")."""
+
+
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,
                     "thickness_min": 0.0, "density_ratio_min_iterated": 1.0}
 """Limits outside which the coupling is known to be unstable (docs/stability.md, generated from
@@ -195,12 +218,15 @@ the ``stability_*`` validation cases); ``check_stability`` refuses such configur
 ``density_ratio_min_iterated`` is that of the schemes that iterate the forcing with
 projections or carry it (the subloop projection, the converged forcing): in
 ``stability_scheme_map`` they blow up for every rising grain tried (r = 0.3, 0.5) and hold from
-r = 1."""
+r = 1, except the converged forcing with the hydrodynamic virtual mass of ``HYDRO_SCHEME`` (or
+more), which the same map shows stable from r = 0.3, its lowest density ratio."""
 
 
 def density_ratio_min(params: CouplingParameters) -> float:
     """The smallest density ratio ``check_stability`` accepts with the scheme ``params``."""
-    iterated = params.subloop_projection or params.forcing == "converged"
+    relaxed = (params.forcing == "converged"
+               and params.hydro_virtual_mass >= HYDRO_VIRTUAL_MASS_COEFFICIENT)
+    iterated = (params.subloop_projection or params.forcing == "converged") and not relaxed
     return STABILITY_LIMITS["density_ratio_min_iterated" if iterated else "density_ratio_min"]
 
 
@@ -287,6 +313,7 @@ class CoupledModel:
         count = dem.particles.n
         self.loads = HydroLoads.zeros(count)
         self._virtual = VirtualMass(dem, params.virtual_mass * fluid.density)
+        self._hydro_virtual = HydroVirtualMass(dem, params.hydro_virtual_mass * fluid.density)
         self._forcing_moment = np.zeros((count, 3, 3))
         self._rate_moment = np.zeros((count, 3, 3))
         self._force = [grid.zeros() for _ in range(3)]
@@ -320,7 +347,7 @@ class CoupledModel:
                 self._converged_substep(k, dt, sub_dt, sums)
                 with timed("loads"):
                     after = self.ibm.field_moments(fluid.velocity)
-                    loads = self._substep_loads(before, after, sums, sub_dt)
+                    loads = self._hydro_virtual.relax(self._substep_loads(before, after, sums, sub_dt))
                 with timed("dem"):
                     self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))
                 self._accumulate(step_loads, loads, sub_dt / dt)
@@ -342,7 +369,8 @@ class CoupledModel:
                 fluid.project(u_tilde, k, dt)                            # 4. projection
             with timed("loads"):
                 after = self.ibm.field_moments(fluid.velocity)
-                loads = self._substep_loads(before, after, sums, sub_dt) # 5. eqs. (6)-(7)
+                loads = self._hydro_virtual.relax(                       # 5. eqs. (6)-(7)
+                    self._substep_loads(before, after, sums, sub_dt))
             with timed("dem"):
                 self._subcycle(sub_dt, self._virtual.drive(loads, sub_dt))  # 6. DEM subcycles
             self._accumulate(step_loads, loads, sub_dt / dt)
@@ -500,6 +528,8 @@ class CoupledModel:
             "loads": {"force": self.loads.force.copy(), "torque": self.loads.torque.copy(),
                       "stresslet": self.loads.stresslet.copy()},
             "virtual_mass": self._virtual.state(),
+            **({"hydro_virtual_mass": self._hydro_virtual.state()}
+               if self._hydro_virtual.enabled else {}),
             **({"carried_force": [f.copy() for f in self._force]}
                if self.params.forcing == "converged" else {}),
         }
@@ -510,6 +540,7 @@ class CoupledModel:
         self.loads = HydroLoads(np.array(state["loads"]["force"]), np.array(state["loads"]["torque"]),
                                 np.array(state["loads"]["stresslet"]))
         self._virtual.load_state(state.get("virtual_mass"))
+        self._hydro_virtual.load_state(state.get("hydro_virtual_mass"))
         if self.params.forcing == "converged":
             carried = state.get("carried_force")
             for c in range(3):
@@ -652,6 +683,60 @@ class VirtualMass:
         else:
             self.velocity_change = np.array(state["velocity_change"], dtype=np.float64)
             self.omega_change = np.array(state["omega_change"], dtype=np.float64)
+
+
+class HydroVirtualMass:
+    """The virtual mass of Schwarz, Kempe & Fröhlich (J. Comput. Phys. 292, 2015) applied to the
+    hydrodynamic load alone (docs/coupling.md "Stability").
+
+    ``VirtualMass`` puts m_v Δu^{k−1} on the right-hand side, Δu the grain's whole velocity
+    change, contacts included; in a dense bed the contacts' share of Δu is fed back too. Here
+    only the hydrodynamic load is stabilised: with m_h = C_h ρ_f V_p the held load over
+    substep k is F̃^k of
+
+        (m_p + m_h) F̃^k = m_p F^k + m_h F̃^{k−1},   F̃^k = (1 − β) F^k + β F̃^{k−1},
+
+    β = m_h/(m_p + m_h) = C_h/(r + C_h), which is Schwarz's grain equation with the contacts and
+    gravity taken out of the estimate (Δu_h = Δt F̃/m_p); the torque alike (I_h = I_p m_h/m_p
+    gives the same β). If the fluid answers a grain's velocity change one substep later with a
+    load of added mass C_a ρ_f V_p, the held load's factor per substep is β − (1 − β) C_a/r,
+    inside (−1, 1) for every r once C_h > (C_a − r)/2. A steady load is unchanged and the lag
+    is β/(1 − β) substeps, so the scheme stays first order in Δt. Fixed and prescribed grains
+    keep their own load (nothing feeds back through them). F̃ starts as the first load (as if
+    steady before) and is part of the checkpoint. ``rho_ch`` = C_h ρ_f; 0 switches it off.
+    """
+
+    def __init__(self, dem: DemSystem, rho_ch: float):
+        self.dem = dem
+        p = dem.particles
+        self.enabled = rho_ch > 0.0
+        hydro_mass = rho_ch * p.volume()
+        self._weight = hydro_mass / (p.mass + hydro_mass)
+        self.force: np.ndarray | None = None
+        self.torque: np.ndarray | None = None
+
+    def relax(self, loads: HydroLoads) -> HydroLoads:
+        """The load the DEM holds over this substep (the stresslet passes unchanged)."""
+        if not self.enabled:
+            return loads
+        if self.force is None or self.torque is None:
+            self.force, self.torque = loads.force.copy(), loads.torque.copy()
+        else:
+            weight = np.where(self.dem.particles.kind == FREE, self._weight, 0.0)[:, None]
+            self.force = weight * self.force + (1.0 - weight) * loads.force
+            self.torque = weight * self.torque + (1.0 - weight) * loads.torque
+        return HydroLoads(self.force.copy(), self.torque.copy(), loads.stresslet)
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {} if self.force is None else {"force": self.force.copy(), "torque": self.torque.copy()}
+
+    def load_state(self, state: dict[str, Any] | None) -> None:
+        """Restore F̃, T̃; without them (a checkpoint of another scheme) the next load starts it."""
+        if not state:
+            self.force = self.torque = None
+        else:
+            self.force = np.array(state["force"], dtype=np.float64)
+            self.torque = np.array(state["torque"], dtype=np.float64)
 
 
 def grain_and_plane_layout(grains: int, planes: int) -> tuple[dict[str, Any], dict[str, Any]]:

@@ -25,6 +25,10 @@ KNOWN_FAILING = {
     "fix); with the enclosed fluid it does not, but below a gap of Δx the resolved force jumps as "
     "nodes enter the forced set, and a reading between steps then differs with Δt by up to 2 % "
     "(docs/ibm.md, \"Lubrication\")",
+    "ibm_hydro_moving": "the converged forcing's reported stresslet of the torque-free sphere in "
+    "shear is 4.4 % above Batchelor & Green's at d/Δx = 10 (tolerance 2.5 %), with the hydrodynamic "
+    "virtual mass as without it (ibm_converged_moving's S_xy record; docs/ibm.md, \"The stresslet "
+    "the flow carries\")",
     "ibm_flow_stresslet": "the stresslet the forcing integrals report exceeds the one the flow "
     "carries outside the shell by 5-14 % with every scheme, and the paper's sphere carries a "
     "flow stresslet 5-12 % low (docs/ibm.md, \"The stresslet the flow carries\")",

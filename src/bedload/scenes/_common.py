@@ -27,6 +27,9 @@ FORCING_KEYS = (
         "'enclosed_fluid' (every cell the forced faces cut off from the fluid, which then "
         "takes their sum back; stable in the dense bed with 'capped'; docs/ibm.md)",
         choices=MASS_SOURCES),
+    Key("hydro_virtual_mass", float, 0.0, "", "C_h of the hydrodynamic virtual mass: the "
+        "grains hold their hydrodynamic load relaxed with weight C_h/(r + C_h) towards the "
+        "last substep's (docs/coupling.md \"Stability\"; 0 = off)", low=0),
 )
 """The ``[ibm]`` keys choosing the forcing scheme, shared by every scene kind with an IBM."""
 

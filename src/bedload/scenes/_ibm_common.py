@@ -72,6 +72,7 @@ def coupling_parameters(config: Config) -> CouplingParameters:
         lubrication=ibm["lubrication"], virtual_mass=ibm["virtual_mass"],
         subloop_projection=ibm["subloop_projection"], forcing=ibm["forcing"],
         relaxation=ibm["relaxation"], increment=ibm["increment"], mass_source=ibm["mass_source"],
+        hydro_virtual_mass=ibm["hydro_virtual_mass"],
     )
 
 

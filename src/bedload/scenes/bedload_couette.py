@@ -616,6 +616,7 @@ def build_bedload_simulation(config: Any) -> Any:
                                 forcing=config["ibm"]["forcing"], relaxation=config["ibm"]["relaxation"],
                                 increment=config["ibm"]["increment"],
                                 mass_source=config["ibm"]["mass_source"],
+                                hydro_virtual_mass=config["ibm"]["hydro_virtual_mass"],
                                 markers_every_substep=config["ibm"]["markers_every_substep"],
                                 lubrication=dem_cfg["lubrication"])
     # referred to the lid above the box's centre, so that the planes' hydrostatic part (taken at

@@ -19,7 +19,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from bedload.coupling import BEDLOAD_SCHEME, CAPPED_SCHEME, CONVERGED_SCHEME, CouplingParameters
+from bedload.coupling import (
+    BEDLOAD_SCHEME,
+    CAPPED_SCHEME,
+    CONVERGED_SCHEME,
+    HYDRO_SCHEME,
+    CouplingParameters,
+)
 from bedload.scenes.periodic_settling import hindered_settling
 from bedload.validation import Record, compare, validation_case
 
@@ -34,7 +40,7 @@ DENSITY_RATIO = 2.0
 SETTLING_REYNOLDS = 0.01
 """r and V_s d/ν of the runs: a heavy grain in Stokes flow."""
 SCHEMES = {"paper": CouplingParameters(), "bedload": BEDLOAD_SCHEME, "converged": CONVERGED_SCHEME,
-           "converged, capped": CAPPED_SCHEME}
+           "converged, capped": CAPPED_SCHEME, "converged, hydrodynamic virtual mass": HYDRO_SCHEME}
 
 
 def hasimoto_k(phi: float) -> float:

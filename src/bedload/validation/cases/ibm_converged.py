@@ -28,6 +28,10 @@ increment, the ``forced_cells`` mass source) and ``CAPPED_SCHEME`` (the capped i
 suffix ``_capped``; case 3 runs the full increment with each mass source (``ENCLOSED_SCHEME``,
 suffix ``_enclosed``). Quantities without the retraction carry the suffix ``_no_retraction``;
 those of ``ibm_converged_moving`` the suffix ``_converged``.
+
+5. ``ibm_hydro_moving``: case 4's free spheres with ``HYDRO_SCHEME`` (the full increment, the
+   enclosed fluid and the hydrodynamic virtual mass; suffix ``_converged_hydro``). Its fixed
+   and prescribed grains hold their own loads, so the records of cases 1–3 stand for it.
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ from bedload.coupling import (
     CONVERGED_RETRACTION,
     CONVERGED_SCHEME,
     ENCLOSED_SCHEME,
+    HYDRO_SCHEME,
     CouplingParameters,
 )
 from bedload.scenes.periodic_array import drag_coefficient
@@ -157,16 +162,42 @@ def periodic_array(form: Mapping[str, Any]) -> list[Record]:
           "bounce St": [27, 152]},
 )
 def moving(form: Mapping[str, Any]) -> list[Record]:
+    return moving_records(MOVING_CASE, form, FORMS)
+
+
+def moving_records(case: str, form: Mapping[str, Any],
+                   forms: Mapping[str, CouplingParameters]) -> list[Record]:
+    """The moving-sphere records of ``case`` for each of ``forms`` (suffix → scheme)."""
     records = []
-    for name, form_scheme in FORMS.items():
+    for name, form_scheme in forms.items():
         scheme, suffix = converged(scheme=form_scheme), f"_converged{name}"
         if form["rotating"]:
-            records += rotating_records(scheme, MOVING_CASE, suffix)
+            records += rotating_records(scheme, case, suffix)
         if form["shear"]:
-            records += shear_records(scheme, MOVING_CASE, suffix)
-        records += (settling_records(form["ten Cate"], scheme, MOVING_CASE, suffix)
-                    + bouncing_records(form["bounce St"], scheme, MOVING_CASE, suffix))
+            records += shear_records(scheme, case, suffix)
+        records += (settling_records(form["ten Cate"], scheme, case, suffix)
+                    + bouncing_records(form["bounce St"], scheme, case, suffix))
     return records
+
+
+HYDRO_MOVING_CASE = "ibm_hydro_moving"
+
+
+@validation_case(
+    HYDRO_MOVING_CASE,
+    title="Converged forcing with the hydrodynamic virtual mass: the moving spheres of "
+    "ibm_converged_moving at d/Δx = 10",
+    reference_source=f"Stokes: T = 8π η a³ ω; {SHEAR_SOURCE}; {TEN_CATE}; {BOUNCE_SOURCE}",
+    tolerance_note="the tolerances of the paper-scheme cases (ibm_*) at d/Δx = 10, unchanged",
+    topic="ibm",
+    quick={"rotating": False, "shear": True, "ten Cate": [], "bounce St": []},
+    full={"rotating": False, "shear": True, "ten Cate": ["E1", "E2", "E3", "E4"],
+          "bounce St": [27, 152]},
+)
+def hydro_moving(form: Mapping[str, Any]) -> list[Record]:
+    """``HYDRO_SCHEME`` in the cases of ``ibm_converged_moving`` whose grains are free (the
+    rotating sphere is prescribed, so its records would be the full increment's)."""
+    return moving_records(HYDRO_MOVING_CASE, form, {"_hydro": HYDRO_SCHEME})
 
 
 WALL_CASE = "ibm_wall_approach"

@@ -19,7 +19,7 @@ too (with the check bypassed), recorded with ``parameters["refused"] = True``.
 
 ``stability_scheme_map`` runs the same column over density ratio × CFL target (the Δt the run
 takes scales with it) once per coupling scheme: the paper's, the bedload scene's, and the
-converged forcing with each increment (``SCHEME_MAP``). A configuration the guard (told the scheme)
+converged forcing with each increment and with the hydrodynamic virtual mass (``SCHEME_MAP``). A configuration the guard (told the scheme)
 accepts and the scheme blows up in is a failing record of that scheme.
 """
 
@@ -32,7 +32,13 @@ from typing import Any
 
 import numpy as np
 
-from bedload.coupling import BEDLOAD_SCHEME, CONVERGED_SCHEME, CouplingParameters, check_stability
+from bedload.coupling import (
+    BEDLOAD_SCHEME,
+    CONVERGED_SCHEME,
+    HYDRO_SCHEME,
+    CouplingParameters,
+    check_stability,
+)
 from bedload.dem.contacts import ContactLaw
 from bedload.errors import ConfigError
 from bedload.scenes.settling_sphere import SettlingSetup, settle, settling_model
@@ -53,6 +59,7 @@ SCHEME_MAP = {
     "bedload scheme": BEDLOAD_SCHEME,
     "converged": CONVERGED_SCHEME,
     "converged, α increment": replace(CONVERGED_SCHEME, increment="alpha"),
+    "converged, hydrodynamic virtual mass": HYDRO_SCHEME,
 }
 """The schemes of ``stability_scheme_map`` (the IBM thickness of each is the column's 1.3)."""
 MAP_DENSITY_RATIOS = (0.3, 0.5, 1.0, 1.16, 1.5, 2.5, 10.0)

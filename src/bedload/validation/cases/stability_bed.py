@@ -20,7 +20,8 @@ default (``BEDLOAD_SCHEME``). The code accepts every
 one of these configurations (a run that goes unstable stops with a
 message and keeps its last good checkpoint), so the expected value of every record is 1
 (stable): an unstable record is a configuration the code lets a user run. The quick form runs
-the bedload scene's scheme at Δt = 0.005 and 0.0025 and ``CAPPED_SCHEME``'s form at 0.005.
+the bedload scene's scheme at Δt = 0.005 and 0.0025, ``CAPPED_SCHEME``'s and
+``HYDRO_SCHEME``'s forms at 0.005.
 
 ``stability_refined_bed`` maps the same schemes and time steps at the paper's resolution
 d/Δx = 10 (``refined_bed_run``): the bed of the checkpoint on the finer grid, its fluid
@@ -38,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from bedload import build_simulation, load_config
-from bedload.coupling import BEDLOAD_SCHEME, CAPPED_SCHEME
+from bedload.coupling import BEDLOAD_SCHEME, CAPPED_SCHEME, HYDRO_SCHEME
 from bedload.io.checkpoint import load_checkpoint
 from bedload.scenes.refine import carry_coupled_state
 from bedload.validation import Record, compare, validation_case
@@ -72,16 +73,23 @@ SCHEMES: dict[str, dict[str, Any]] = {
         "forcing": "converged", "forcing_subloops": 1, "subloop_projection": False,
         "virtual_mass": 0.0, "relaxation": 1.0, "increment": CAPPED_SCHEME.increment,
         "mass_source": CAPPED_SCHEME.mass_source},
+    "converged, full increment, enclosed fluid, hydrodynamic virtual mass": {
+        "forcing": "converged", "forcing_subloops": 1, "subloop_projection": False,
+        "virtual_mass": 0.0, "relaxation": 1.0, "increment": HYDRO_SCHEME.increment,
+        "mass_source": HYDRO_SCHEME.mass_source,
+        "hydro_virtual_mass": HYDRO_SCHEME.hydro_virtual_mass},
 }
 """The schemes compared; "subloop projection, 3" is the bedload scene's (``BEDLOAD_SCHEME``),
 its "markers once per step" form the faster option of ``[ibm] markers_every_substep = false``
 (decision 34), "converged" the forcing of docs/ibm.md "The converged forcing" with each
 increment removing the whole slip (ω = 1) and a quarter of it, with eq. (3)'s α kept in the
 increment (``increment = "alpha"``), and with the ``enclosed_fluid`` mass source, alone and with
-the ``capped`` increment (``CAPPED_SCHEME``)."""
+the ``capped`` increment (``CAPPED_SCHEME``), and with the full increment, the enclosed fluid
+and the hydrodynamic virtual mass (``HYDRO_SCHEME``)."""
 TIME_STEPS = (0.01, 0.005, 0.0025)
 QUICK = (("subloop projection, 3", 0.005), ("subloop projection, 3", 0.0025),
-         ("converged, capped increment, enclosed fluid", 0.005))
+         ("converged, capped increment, enclosed fluid", 0.005),
+         ("converged, full increment, enclosed fluid, hydrodynamic virtual mass", 0.005))
 SOURCE = ("criterion: healthy and the kicked layer's alternating response decays over "
           f"{STEPS} steps (module docstring)")
 
