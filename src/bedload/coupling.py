@@ -203,12 +203,14 @@ HYDRO_VIRTUAL_MASS_COEFFICIENT = 10.0
 increment and the enclosed fluid: C_h = 1 and 2.5 leave the kicked layer ringing up, 5 and 10
 damp it at Δt = 0.0025–0.01, and of those only 10 keeps the released bed's loads within the
 map's criterion over 2/Γ̇ (docs/notes/2026-12-21-hydro-virtual-mass.md). β = C_h/(r + C_h) is
-0.8 at r = 2.5."""
+0.8 at r = 2.5. Larger values hold the load longer and brought a mode inside the bed on
+sooner in a long demo run, which went unstable with 10 too (decision 77)."""
 
 HYDRO_SCHEME = replace(ENCLOSED_SCHEME, hydro_virtual_mass=HYDRO_VIRTUAL_MASS_COEFFICIENT)
 """The converged forcing with the full increment, the ``enclosed_fluid`` mass source and the
 hydrodynamic virtual mass (``HydroVirtualMass``): every node takes its whole slip, the grains
-hold their load relaxed (docs/coupling.md "Stability")."""
+hold their load relaxed (docs/coupling.md "Stability"). Stable on the short maps (the dense
+beds, rising grains from r = 0.3), not over a long sheared run (decision 77)."""
 
 
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,

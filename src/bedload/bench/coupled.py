@@ -17,8 +17,9 @@ the memory-bandwidth floor of the step measured right after it (``bench._floor``
 the step's arrays once per substep) and ``ratio_to_floor`` the step's multiple of it. ``wall_s_per_time_unit`` = time per step / Δt,
 the cost of a simulated 1/Γ̇ at the Δt the model chooses. Entries on the reduced box of the
 d/Δx = 5 reproduction (``REDUCED_CELLS_PER_D``) time the bedload scene's scheme, the paper's
-and the converged forcing (``CONVERGED_SCHEME``, also with two increments, and ``CAPPED_SCHEME``,
-the form stable in the dense bed), which has entries on the reference box too, beside the paper's; ``default`` marks the entries of the bedload
+and the converged forcing (``CONVERGED_SCHEME``, also with two increments, ``CAPPED_SCHEME`` and
+``HYDRO_SCHEME``, the forms stable in the dense bed), which has entries on the reference box too,
+beside the paper's; ``default`` marks the entries of the bedload
 scene's own scheme.
 """
 
@@ -41,6 +42,7 @@ from bedload.coupling import (
     BEDLOAD_SCHEME,
     CAPPED_SCHEME,
     CONVERGED_SCHEME,
+    HYDRO_SCHEME,
     CoupledModel,
     CouplingParameters,
     reduced_gravity,
@@ -137,19 +139,22 @@ another, so a change of load hits all configurations alike; the entry is the rou
 @bench_scene("coupled")
 def run(quick: bool) -> list[dict[str, Any]]:
     """The paper's scheme with markers rebuilt every substep (the default) and once per step,
-    the converged forcing (``CONVERGED_SCHEME`` and ``CAPPED_SCHEME``), and the bedload scene's
+    the converged forcing (``CONVERGED_SCHEME``, ``CAPPED_SCHEME``, ``HYDRO_SCHEME``, the last
+    also with factored viscous terms at CFL 1 on both boxes), and the bedload scene's
     default (3 forcing subloops, each but the last ended by a projection; docs/coupling.md
     "Stability"); on the reduced box the bedload scene's default, the paper's scheme and the
     converged forcing with one increment and with two (the default of ``forcing_subloops``, a
-    subloop projection between them) and ``CAPPED_SCHEME``; in ``ROUNDS`` rounds (one in the
+    subloop projection between them), ``CAPPED_SCHEME`` and ``HYDRO_SCHEME``; in ``ROUNDS`` rounds (one in the
     quick form)."""
     paper = CouplingParameters()
     configurations = [
         *({"params": p} for p in (paper, CouplingParameters(markers_every_substep=False),
-                                   CONVERGED_SCHEME, CAPPED_SCHEME, BEDLOAD_SCHEME)),
+                                   CONVERGED_SCHEME, CAPPED_SCHEME, HYDRO_SCHEME, BEDLOAD_SCHEME)),
         *({"params": p, "cells_per_d": REDUCED_CELLS_PER_D}
           for p in (BEDLOAD_SCHEME, paper, CONVERGED_SCHEME, replace(CONVERGED_SCHEME, forcing_subloops=2),
-                    CAPPED_SCHEME)),
+                    CAPPED_SCHEME, HYDRO_SCHEME)),
+        *({"params": HYDRO_SCHEME, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
+          for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
         *({"params": p, "viscous": "factored"}
           for p in (BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))),
         *({"params": BEDLOAD_SCHEME, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
@@ -255,7 +260,9 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     if params.forcing == "converged":
         subloops = (f"converged forcing ({params.increment} increment, {params.mass_source} mass "
                     f"source), {params.forcing_subloops} increment") + (
-            "s (a projection between them)" if params.forcing_subloops > 1 else "")
+            "s (a projection between them)" if params.forcing_subloops > 1 else "") + (
+            f", hydrodynamic virtual mass C_h = {params.hydro_virtual_mass:g}"
+            if params.hydro_virtual_mass > 0 else "")
     else:
         subloops = f"{params.forcing_subloops} forcing subloops" + (
             " (each but the last ended by a projection)" if params.subloop_projection else "")
@@ -268,6 +275,7 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
         "markers_every_substep": params.markers_every_substep, "forcing": params.forcing,
         "increment": params.increment if params.forcing == "converged" else None,
         "mass_source": params.mass_source if params.forcing == "converged" else None,
+        "hydro_virtual_mass": params.hydro_virtual_mass,
         "viscous_requested": viscous, "viscous_scheme": model.fluid.scheme, "cfl": cfl,
         "y_growth": y_growth, "uniform_top": model.fluid.grid.uniform_top,
         "cells": cells, "particles": n, "threads": numba.get_num_threads(),
