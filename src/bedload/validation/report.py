@@ -7,7 +7,9 @@ map, built from the record files only (no number in them is typed by hand).
   topic, one curve per case, one point per resolution (``_chart_points``).
 - ``docs/stability.md`` and ``docs/validation/stability_map.png``: the records of the cases whose
   name or topic starts with "stability", placed by the values varied in their ``parameters``
-  (the first two parameter names give the axes), marked stable (value 1) or unstable (0).
+  (a case that varies a scheme or a bed gets a grid with one row per scheme; a case of numbers
+  only, or one scheme of the column map, is placed by its first two parameters), marked
+  stable (value 1) or unstable (0).
 """
 
 from __future__ import annotations
@@ -245,39 +247,106 @@ def _map_panels(records: list[Record]) -> dict[str, list[Record]]:
     return panels
 
 
+def _categorical_axes(records: list[Record]) -> tuple[str | None, list[str]] | None:
+    """(x, y names) of a case whose varied inputs include words (a scheme, a bed): x the first
+    numeric input, y the varied word inputs; None for a case whose varied inputs are numbers. Inputs are the
+    leading parameters up to the first result the cases record (``RESULTS``)."""
+    inputs = []
+    for name in _parameter_names(records):
+        if name in RESULTS:
+            break
+        inputs.append(name)
+    words = [n for n in inputs if any(isinstance(r.parameters.get(n), str) for r in records)]
+    varied = [n for n in words if len({r.parameters.get(n) for r in records}) > 1]
+    if not varied:
+        return None
+    numbers = [n for n in inputs if n not in words]
+    return (numbers[0] if numbers else None), varied
+
+
+RESULTS = ("decay", "growth", "steps", "problem", "refused")
+"""Parameters the stability cases record as results of a run, not as its inputs."""
+
+
+def _draw_categorical(ax: Any, records: list[Record], x_name: str | None, y_names: list[str]) -> None:
+    """Stable/unstable marks on a grid: one row per value of ``y_names`` (in record order),
+    one column per value of ``x_name`` (ascending)."""
+    def label(r: Record) -> str:
+        return ", ".join(str(r.parameters.get(n)) for n in y_names)
+
+    rows = list(dict.fromkeys(label(r) for r in records))
+    columns = sorted({r.parameters.get(x_name) for r in records}) if x_name else [None]
+    for stable, marker, colour, text in ((True, "o", "tab:green", "stable"),
+                                         (False, "x", "tab:red", "unstable")):
+        sel = [r for r in records if _is_stable(r) is stable]
+        if sel:
+            ax.scatter([columns.index(r.parameters.get(x_name)) if x_name else 0 for r in sel],
+                       [rows.index(label(r)) for r in sel], marker=marker, c=colour, s=80,
+                       label=text)
+    ax.set_yticks(range(len(rows)), rows, fontsize=8)
+    ax.set_ylim(len(rows) - 0.5, -0.5)
+    ax.set_xticks(range(len(columns)), [f"{c:g}" if c is not None else "" for c in columns])
+    ax.set_xlim(-0.5, len(columns) - 0.5)
+    ax.set_xlabel(x_name or "")
+    ax.grid(True, alpha=0.3)
+
+
+def _draw_numeric(ax: Any, records: list[Record]) -> None:
+    """Stable/unstable marks placed by the first two parameters (log axes where they span a
+    decade)."""
+    params = _parameter_names(records)
+    x_name = params[0] if params else None
+    y_name = params[1] if len(params) > 1 else None
+    for stable, marker, colour, label in ((True, "o", "tab:green", "stable"),
+                                          (False, "x", "tab:red", "unstable")):
+        sel = [r for r in records if _is_stable(r) is stable]
+        if not sel:
+            continue
+        xs = [r.parameters.get(x_name, i) if x_name else i for i, r in enumerate(sel)]
+        ys = [r.parameters.get(y_name, 0) if y_name else 0 for r in sel]
+        ax.scatter(xs, ys, marker=marker, c=colour, label=label)
+    ax.set_xlabel(x_name or "run")
+    ax.set_ylabel(y_name or "")
+    for name_, set_scale in ((x_name, ax.set_xscale), (y_name, ax.set_yscale)):
+        values = [r.parameters.get(name_) for r in records] if name_ else []
+        if values and all(isinstance(v, (int, float)) and v > 0 for v in values) and \
+                max(values) >= 10 * min(values):
+            set_scale("log")  # parameters spanning decades
+
+
 def _stability_map(path: Path, records: list[Record]) -> Path:
+    """One figure: first the cases that vary a scheme or a bed (a grid of marks per case, the
+    schemes as rows), then the cases of numbers only, and the per-scheme 2-D maps, four to a
+    row."""
     plt = _figure()
     grouped = _map_panels(records)
-    columns = min(8, max(1, len(grouped)))
-    rows = -(-max(1, len(grouped)) // columns)
-    fig, grid = plt.subplots(rows, columns, figsize=(5 * columns, 4 * rows), squeeze=False)
-    panel_axes = list(grid.ravel())
-    for ax in panel_axes[len(grouped):]:
-        ax.set_visible(False)
+    categorical = {n: (rs, spec) for n, rs in grouped.items()
+                   if (spec := _categorical_axes(rs)) is not None}
+    numeric = {n: rs for n, rs in grouped.items() if n not in categorical}
+    columns = 4
+    numeric_rows = -(-len(numeric) // columns)
+    heights = [0.35 * len({tuple(r.parameters.get(k) for k in spec[1]) for r in rs}) + 1.2
+               for rs, spec in categorical.values()] + [3.2] * numeric_rows
+    fig = plt.figure(figsize=(16, max(3.0, sum(heights))), layout="constrained")
     if not grouped:
-        panel_axes[0].text(0.5, 0.5, "no stability records yet", ha="center", va="center")
-    for ax, (name, rs) in zip(panel_axes, grouped.items(), strict=False):
-        params = _parameter_names(rs)
-        x_name = params[0] if params else None
-        y_name = params[1] if len(params) > 1 else None
-        for stable, marker, colour, label in ((True, "o", "tab:green", "stable"),
-                                              (False, "x", "tab:red", "unstable")):
-            sel = [r for r in rs if _is_stable(r) is stable]
-            if not sel:
-                continue
-            xs = [r.parameters.get(x_name, i) if x_name else i for i, r in enumerate(sel)]
-            ys = [r.parameters.get(y_name, 0) if y_name else 0 for r in sel]
-            ax.scatter(xs, ys, marker=marker, c=colour, label=label)
-        ax.set_xlabel(x_name or "run")
-        ax.set_ylabel(y_name or "")
-        for name_, set_scale in ((x_name, ax.set_xscale), (y_name, ax.set_yscale)):
-            values = [r.parameters.get(name_) for r in rs] if name_ else []
-            if values and all(isinstance(v, (int, float)) and v > 0 for v in values) and \
-                    max(values) >= 10 * min(values):
-                set_scale("log")  # parameters spanning decades
+        fig.text(0.5, 0.5, "no stability records yet", ha="center", va="center")
+    parts = fig.subfigures(len(heights), 1, height_ratios=heights, squeeze=False)[:, 0] if heights else []
+    for part, (name, (rs, (x_name, y_names))) in zip(parts, categorical.items(), strict=False):
+        ax = part.subplots()
+        _draw_categorical(ax, rs, x_name, y_names)
         ax.set_title(name)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    names = list(numeric)
+    for row, part in enumerate(parts[len(categorical):]):
+        axes = part.subplots(1, columns, squeeze=False)[0]
+        for col, ax in enumerate(axes):
+            index = row * columns + col
+            if index >= len(names):
+                ax.set_visible(False)
+                continue
+            _draw_numeric(ax, numeric[names[index]])
+            ax.set_title(names[index], fontsize=9)
+            ax.legend(fontsize=7)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
