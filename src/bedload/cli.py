@@ -94,7 +94,8 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     )
 
     p = sub.add_parser("bench", help="measure speed; writes src/bedload/data/benchmarks/<scene>.json")
-    p.add_argument("scenes", nargs="*", metavar="SCENE", help="fluid, dem, coupled, upscale")
+    p.add_argument("scenes", nargs="*", metavar="SCENE",
+                   help="coupled, dem, fft, fluid, threading, upscale, viscous (default: all)")
     p.add_argument("--json", metavar="FILE", help="also write all results to FILE")
     p.add_argument("--quick", action="store_true", help="a short smoke run, nothing saved")
     p.add_argument("--report", action="store_true", help="rebuild docs/performance.md")

@@ -98,3 +98,14 @@ def test_the_median_round_is_kept_with_every_rounds_value():
     assert entry["label"] == "r2" and entry["ms_per_step"] == 20.0
     assert entry["ms_per_step_rounds"] == [30.0, 10.0, 20.0] and entry["rounds"] == 3
     assert entry["load_average_rounds"] == [1.0, 2.0, 3.0]
+
+
+def test_bench_help_names_every_registered_scene():
+    from bedload.bench import all_scenes
+    from bedload.cli import build_parser
+
+    parser = build_parser(["bench", "--help"])
+    bench = next(a for a in parser._subparsers._group_actions[0].choices["bench"]._actions
+                 if a.dest == "scenes")
+    named = {n.strip() for n in bench.help.split("(")[0].split(",")}
+    assert named == set(all_scenes())
