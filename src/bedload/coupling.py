@@ -213,6 +213,11 @@ hold their load relaxed (docs/coupling.md "Stability"). Stable on the short maps
 beds, rising grains from r = 0.3), not over a long sheared run (decision 77)."""
 
 
+CAPPED_HYDRO_SCHEME = replace(CAPPED_SCHEME, hydro_virtual_mass=HYDRO_VIRTUAL_MASS_COEFFICIENT)
+"""``CAPPED_SCHEME`` with the hydrodynamic virtual mass of ``HYDRO_SCHEME``: the form that ran the
+demo bed to t = 300/Γ̇, where each of the two alone went unstable (decision 77)."""
+
+
 STABILITY_LIMITS = {"density_ratio_min": 0.3, "cfl_max": 1.0, "dt_dem_over_tcol_max": 1.0,
                     "thickness_min": 0.0, "density_ratio_min_iterated": 1.0}
 """Limits outside which the coupling is known to be unstable (docs/stability.md, generated from

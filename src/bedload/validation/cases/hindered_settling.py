@@ -21,6 +21,7 @@ from typing import Any
 
 from bedload.coupling import (
     BEDLOAD_SCHEME,
+    CAPPED_HYDRO_SCHEME,
     CAPPED_SCHEME,
     CONVERGED_SCHEME,
     HYDRO_SCHEME,
@@ -40,7 +41,8 @@ DENSITY_RATIO = 2.0
 SETTLING_REYNOLDS = 0.01
 """r and V_s d/ν of the runs: a heavy grain in Stokes flow."""
 SCHEMES = {"paper": CouplingParameters(), "bedload": BEDLOAD_SCHEME, "converged": CONVERGED_SCHEME,
-           "converged, capped": CAPPED_SCHEME, "converged, hydrodynamic virtual mass": HYDRO_SCHEME}
+           "converged, capped": CAPPED_SCHEME, "converged, hydrodynamic virtual mass": HYDRO_SCHEME,
+           "converged, capped, hydrodynamic virtual mass": CAPPED_HYDRO_SCHEME}
 
 
 def hasimoto_k(phi: float) -> float:

@@ -30,7 +30,8 @@ suffix ``_enclosed``). Quantities without the retraction carry the suffix ``_no_
 those of ``ibm_converged_moving`` the suffix ``_converged``.
 
 5. ``ibm_hydro_moving``: case 4's free spheres with ``HYDRO_SCHEME`` (the full increment, the
-   enclosed fluid and the hydrodynamic virtual mass; suffix ``_converged_hydro``). Its fixed
+   enclosed fluid and the hydrodynamic virtual mass; suffix ``_converged_hydro``) and
+   ``CAPPED_HYDRO_SCHEME`` (the capped increment instead; ``_converged_capped_hydro``). Its fixed
    and prescribed grains hold their own loads, so the records of cases 1–3 stand for it.
 """
 
@@ -42,6 +43,7 @@ from dataclasses import replace
 from typing import Any
 
 from bedload.coupling import (
+    CAPPED_HYDRO_SCHEME,
     CAPPED_SCHEME,
     CONVERGED_RETRACTION,
     CONVERGED_SCHEME,
@@ -195,9 +197,11 @@ HYDRO_MOVING_CASE = "ibm_hydro_moving"
           "bounce St": [27, 152]},
 )
 def hydro_moving(form: Mapping[str, Any]) -> list[Record]:
-    """``HYDRO_SCHEME`` in the cases of ``ibm_converged_moving`` whose grains are free (the
+    """``HYDRO_SCHEME`` and ``CAPPED_HYDRO_SCHEME`` in the cases of ``ibm_converged_moving``
+    whose grains are free (the
     rotating sphere is prescribed, so its records would be the full increment's)."""
-    return moving_records(HYDRO_MOVING_CASE, form, {"_hydro": HYDRO_SCHEME})
+    return moving_records(HYDRO_MOVING_CASE, form,
+                          {"_hydro": HYDRO_SCHEME, "_capped_hydro": CAPPED_HYDRO_SCHEME})
 
 
 WALL_CASE = "ibm_wall_approach"

@@ -34,6 +34,7 @@ import numpy as np
 
 from bedload.coupling import (
     BEDLOAD_SCHEME,
+    CAPPED_HYDRO_SCHEME,
     CONVERGED_SCHEME,
     HYDRO_SCHEME,
     CouplingParameters,
@@ -60,6 +61,7 @@ SCHEME_MAP = {
     "converged": CONVERGED_SCHEME,
     "converged, α increment": replace(CONVERGED_SCHEME, increment="alpha"),
     "converged, hydrodynamic virtual mass": HYDRO_SCHEME,
+    "converged, capped, hydrodynamic virtual mass": CAPPED_HYDRO_SCHEME,
 }
 """The schemes of ``stability_scheme_map`` (the IBM thickness of each is the column's 1.3)."""
 MAP_DENSITY_RATIOS = (0.3, 0.5, 1.0, 1.16, 1.5, 2.5, 10.0)

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from bedload import build_simulation, load_config
-from bedload.coupling import BEDLOAD_SCHEME, CAPPED_SCHEME, HYDRO_SCHEME
+from bedload.coupling import BEDLOAD_SCHEME, CAPPED_HYDRO_SCHEME, CAPPED_SCHEME, HYDRO_SCHEME
 from bedload.io.checkpoint import load_checkpoint
 from bedload.scenes.refine import carry_coupled_state
 from bedload.validation import Record, compare, validation_case
@@ -78,6 +78,11 @@ SCHEMES: dict[str, dict[str, Any]] = {
         "virtual_mass": 0.0, "relaxation": 1.0, "increment": HYDRO_SCHEME.increment,
         "mass_source": HYDRO_SCHEME.mass_source,
         "hydro_virtual_mass": HYDRO_SCHEME.hydro_virtual_mass},
+    "converged, capped increment, enclosed fluid, hydrodynamic virtual mass": {
+        "forcing": "converged", "forcing_subloops": 1, "subloop_projection": False,
+        "virtual_mass": 0.0, "relaxation": 1.0, "increment": CAPPED_HYDRO_SCHEME.increment,
+        "mass_source": CAPPED_HYDRO_SCHEME.mass_source,
+        "hydro_virtual_mass": CAPPED_HYDRO_SCHEME.hydro_virtual_mass},
 }
 """The schemes compared; "subloop projection, 3" is the bedload scene's (``BEDLOAD_SCHEME``),
 its "markers once per step" form the faster option of ``[ibm] markers_every_substep = false``
@@ -85,7 +90,8 @@ its "markers once per step" form the faster option of ``[ibm] markers_every_subs
 increment removing the whole slip (ω = 1) and a quarter of it, with eq. (3)'s α kept in the
 increment (``increment = "alpha"``), and with the ``enclosed_fluid`` mass source, alone and with
 the ``capped`` increment (``CAPPED_SCHEME``), and with the full increment, the enclosed fluid
-and the hydrodynamic virtual mass (``HYDRO_SCHEME``)."""
+and the hydrodynamic virtual mass (``HYDRO_SCHEME``), and the capped increment with it
+(``CAPPED_HYDRO_SCHEME``)."""
 TIME_STEPS = (0.01, 0.005, 0.0025)
 QUICK = (("subloop projection, 3", 0.005), ("subloop projection, 3", 0.0025),
          ("converged, capped increment, enclosed fluid", 0.005),
