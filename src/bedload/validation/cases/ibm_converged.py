@@ -153,15 +153,21 @@ def periodic_array(form: Mapping[str, Any]) -> list[Record]:
     return records
 
 
+MOVING_REFERENCES = {
+    "reference_source": f"Stokes: T = 8π η a³ ω; {SHEAR_SOURCE}; {TEN_CATE}; {BOUNCE_SOURCE}",
+    "tolerance_note": "the tolerances of the paper-scheme cases (ibm_*) at d/Δx = 10, unchanged",
+    "topic": "ibm",
+}
+"""What the moving-sphere cases compare against (``ibm_converged_moving``, ``ibm_hydro_moving``)."""
+MOVING_FULL = {"shear": True, "ten Cate": ["E1", "E2", "E3", "E4"], "bounce St": [27, 152]}
+
+
 @validation_case(
     MOVING_CASE,
     title="Converged forcing: rotating, shear-free-rotating, settling and bouncing spheres at d/Δx = 10",
-    reference_source=f"Stokes: T = 8π η a³ ω; {SHEAR_SOURCE}; {TEN_CATE}; {BOUNCE_SOURCE}",
-    tolerance_note="the tolerances of the paper-scheme cases (ibm_*) at d/Δx = 10, unchanged",
-    topic="ibm",
+    **MOVING_REFERENCES,
     quick={"rotating": True, "shear": False, "ten Cate": [], "bounce St": []},
-    full={"rotating": True, "shear": True, "ten Cate": ["E1", "E2", "E3", "E4"],
-          "bounce St": [27, 152]},
+    full={"rotating": True, **MOVING_FULL},
 )
 def moving(form: Mapping[str, Any]) -> list[Record]:
     return moving_records(MOVING_CASE, form, FORMS)
@@ -189,12 +195,9 @@ HYDRO_MOVING_CASE = "ibm_hydro_moving"
     HYDRO_MOVING_CASE,
     title="Converged forcing with the hydrodynamic virtual mass: the moving spheres of "
     "ibm_converged_moving at d/Δx = 10",
-    reference_source=f"Stokes: T = 8π η a³ ω; {SHEAR_SOURCE}; {TEN_CATE}; {BOUNCE_SOURCE}",
-    tolerance_note="the tolerances of the paper-scheme cases (ibm_*) at d/Δx = 10, unchanged",
-    topic="ibm",
+    **MOVING_REFERENCES,
     quick={"rotating": False, "shear": True, "ten Cate": [], "bounce St": []},
-    full={"rotating": False, "shear": True, "ten Cate": ["E1", "E2", "E3", "E4"],
-          "bounce St": [27, 152]},
+    full={"rotating": False, **MOVING_FULL},
 )
 def hydro_moving(form: Mapping[str, Any]) -> list[Record]:
     """``HYDRO_SCHEME`` and ``CAPPED_HYDRO_SCHEME`` in the cases of ``ibm_converged_moving``
