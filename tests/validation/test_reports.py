@@ -79,3 +79,22 @@ def test_performance_report(tmp_path):
     assert "| fluid | 20x100x20 | 40000 | 2 | 1.75 | - | - |" in text
     empty = write_performance(tmp_path / "none", tmp_path / "p.md")
     assert "No benchmark results yet." in empty.read_text()
+
+
+def test_stability_map_draws_scheme_cases_as_grids_and_number_cases_as_maps():
+    """A case varying a scheme is placed by Δt (x) and scheme (rows); a per-scheme column map,
+    whose scheme is one value, by its two numbers; the run's results are not axes."""
+    from bedload.validation.report import _categorical_axes
+
+    kicked = [compare("stability_kicked", "stable", "range", 1.0, [1, 1], None, "criterion",
+                      parameters={"dt": dt, "scheme": s, "decay": 0.1, "problem": ""})
+              for s in ("a", "b") for dt in (0.01, 0.005)]
+    assert _categorical_axes(kicked) == ("dt", ["scheme"])
+    beds = [compare("stability_viscous", "stable", "range", 1.0, [1, 1], None, "criterion",
+                    parameters={"bed": b, "viscous": v, "dt": 0.01, "scheme": "one", "steps": 3})
+            for b in ("kicked", "released") for v in ("y", "factored")]
+    assert _categorical_axes(beds) == ("dt", ["bed", "viscous"])
+    column = [compare("stability_scheme_map", "stable", "range", 1.0, [1, 1], None, "criterion",
+                      parameters={"density_ratio": r, "cfl": 0.5, "scheme": "paper", "refused": False})
+              for r in (0.5, 2.5)]
+    assert _categorical_axes(column) is None
