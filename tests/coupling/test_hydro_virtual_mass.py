@@ -102,3 +102,23 @@ def test_it_damps_the_dense_bed_mode_of_the_full_increment() -> None:
     assert problem is None
     assert plain[-4:].mean() > plain[:4].mean()  # the data still probe the instability
     assert relaxed[-4:].mean() < 0.5 * relaxed[:4].mean()
+
+
+def test_the_config_block_of_docs_ibm_builds_capped_hydro_scheme(tmp_path) -> None:
+    """docs/ibm.md "Using it" gives the [ibm] block of CAPPED_HYDRO_SCHEME; the bedload scene
+    built with it carries that scheme's forcing parameters."""
+    import tomllib
+
+    from conftest import ROOT
+
+    from bedload import build_simulation, load_config
+    from bedload.coupling import CAPPED_HYDRO_SCHEME
+
+    text = (ROOT / "docs" / "ibm.md").read_text()
+    block = text[text.index("```toml\n[ibm]") + len("```toml\n"):]
+    ibm = tomllib.loads(block[:block.index("```")])["ibm"]
+    config = load_config(ROOT / "configs" / "demo.toml").replace(
+        run={"output": str(tmp_path / "run.h5"), "checkpoint_interval": 0.0}, ibm=ibm)
+    params = build_simulation(config).model.params
+    for name in ibm:
+        assert getattr(params, name) == getattr(CAPPED_HYDRO_SCHEME, name), name
