@@ -291,24 +291,33 @@ def released_bed(form: Mapping[str, Any]) -> list[Record]:
 
 
 # ---------------------------------------------------------------------- the viscous scheme
-VISCOUS_RUNS = (("kicked", "factored", 0.04), ("kicked", "factored", 0.02), ("kicked", "factored", 0.01),
-                ("released", "factored", 0.04), ("released", "factored", 0.02),
-                ("released", "factored", 0.01),
-                ("released", "all", 0.02), ("released", "all", 0.01), ("released", "y", 0.01),
-                ("refined", "factored", 0.01), ("refined", "factored", 0.005),
-                ("refined", "factored", 0.0025))
-"""(bed, fluid scheme, Δt) of ``stability_viscous_scheme``. On the demo bed (d/Δx = 5) Δt = 0.04
-and 0.02 are the lid's CFL 1 and 0.5 limits, which the schemes implicit in all directions
-(``factored``, ``all``) allow, and 0.01 the explicit x and z limit of ``y``, the scheme ``auto``
-picks; on the refined bed (d/Δx = 10) 0.01, 0.005 and 0.0025 are the same three limits."""
+BEDLOAD = "subloop projection, 3"
+CAPPED_HYDRO = "converged, capped increment, enclosed fluid, hydrodynamic virtual mass"
+VISCOUS_RUNS = (*((bed, viscous, dt, BEDLOAD) for bed, viscous, dt in (
+                    ("kicked", "factored", 0.04), ("kicked", "factored", 0.02),
+                    ("kicked", "factored", 0.01), ("released", "factored", 0.04),
+                    ("released", "factored", 0.02), ("released", "factored", 0.01),
+                    ("released", "all", 0.02), ("released", "all", 0.01), ("released", "y", 0.01),
+                    ("refined", "factored", 0.01), ("refined", "factored", 0.005),
+                    ("refined", "factored", 0.0025))),
+                *((bed, "factored", dt, CAPPED_HYDRO) for bed, dt in (
+                    ("kicked", 0.04), ("kicked", 0.02), ("released", 0.04), ("released", 0.02),
+                    ("refined", 0.01), ("refined", 0.005))))
+"""(bed, fluid scheme, Δt, coupling scheme of ``SCHEMES``) of ``stability_viscous_scheme``. On the
+demo bed (d/Δx = 5) Δt = 0.04 and 0.02 are the lid's CFL 1 and 0.5 limits, which the schemes
+implicit in all directions (``factored``, ``all``) allow, and 0.01 the explicit x and z limit of
+``y``, the scheme ``auto`` picks; on the refined bed (d/Δx = 10) 0.01, 0.005 and 0.0025 are the
+same three limits. The bedload scene's coupling at each, and the converged forcing of
+``CAPPED_HYDRO_SCHEME`` at the lid's limits."""
 VISCOUS_SOURCE = ("criteria of the kicked, released and refined beds (stability_kicked_bed, "
                   "stability_released_bed, stability_refined_bed)")
 
 
-def viscous_scheme_stable(bed: str, viscous: str, dt: float) -> tuple[bool, dict[str, Any]]:
-    """The bedload coupling scheme with the fluid scheme ``viscous`` on ``bed`` at ``dt``,
-    judged by that bed's own criterion."""
-    scheme = SCHEMES["subloop projection, 3"]
+def viscous_scheme_stable(bed: str, viscous: str, dt: float,
+                          coupling: str = BEDLOAD) -> tuple[bool, dict[str, Any]]:
+    """The coupling scheme ``coupling`` (a key of ``SCHEMES``) with the fluid scheme ``viscous``
+    on ``bed`` at ``dt``, judged by that bed's own criterion."""
+    scheme = SCHEMES[coupling]
     if bed == "kicked":
         return kicked_verdict(*kicked_layer_response(scheme, dt, viscous=viscous))
     if bed == "released":
@@ -324,18 +333,17 @@ def viscous_scheme_stable(bed: str, viscous: str, dt: float) -> tuple[bool, dict
     reference_source=VISCOUS_SOURCE,
     tolerance_note="stable (1) expected for every configuration: the code accepts them all",
     topic="stability",
-    quick={"runs": [["kicked", "factored", 0.01]]},
+    quick={"runs": [["kicked", "factored", 0.01, BEDLOAD]]},
     full={"runs": [list(run) for run in VISCOUS_RUNS]},
 )
 def viscous_scheme_map(form: Mapping[str, Any]) -> list[Record]:
     records = []
-    for bed, viscous, dt in form["runs"]:
+    for bed, viscous, dt, coupling in form["runs"]:
         start = time.perf_counter()
-        stable, parameters = viscous_scheme_stable(bed, viscous, dt)
+        stable, parameters = viscous_scheme_stable(bed, viscous, dt, coupling)
         records.append(compare(
             "stability_viscous_scheme", "stable", "range", 1.0 if stable else 0.0, [1.0, 1.0], None,
             VISCOUS_SOURCE, resolution=REFINED_CELLS_PER_D if bed == "refined" else 5,
             wall_s=time.perf_counter() - start,
-            parameters={"bed": bed, "viscous": viscous, "dt": dt, "scheme": "subloop projection, 3",
-                        **parameters}))
+            parameters={"bed": bed, "viscous": viscous, "dt": dt, "scheme": coupling, **parameters}))
     return records
