@@ -270,7 +270,7 @@ def test_the_enclosed_fluid_fill_finds_the_largest_body_on_random_grids():
             continue
         top, share = rng.integers(0, cells[1] + 1), rng.uniform(0.05, 0.7)
         shape = np.array([[n + 2 for n in cells]] * 3, np.int64)
-        forced, marks, nodes = [], [], []
+        forced, marks = [], []
         for c in range(3):
             counts = [n + 1 if a == c and not periodic[a] else n for a, n in enumerate(cells)]
             f = rng.random(counts) < share
@@ -285,11 +285,11 @@ def test_the_enclosed_fluid_fill_finds_the_largest_body_on_random_grids():
             mark[tuple(at.T)] = 1
             forced.append(f)
             marks.append(mark.reshape(-1))
-            nodes.append(np.ravel_multi_index(tuple(at.T), shape[c]).astype(np.int64))
         count = int(np.prod(cells))
         flags = np.zeros(count, np.int8)
+        highest = max(int(np.flatnonzero(f.any(axis=(0, 2))).max(initial=-1)) for f in forced)
         _enclosed_fluid(np.array(cells, np.int64), np.array(periodic), np.ones((3, 3), np.int64),
-                        shape, nodes[0], nodes[1], nodes[2], marks[0], marks[1], marks[2],
+                        shape, highest, marks[0], marks[1], marks[2],
                         np.full(count + 1, -7, np.int32), np.full(count + 1, 99, np.int64), flags)
         index = np.arange(count).reshape(cells)
         rows, cols = [], []

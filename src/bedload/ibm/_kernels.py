@@ -969,8 +969,19 @@ def _join(parent, a, b):
 
 
 @njit(cache=True)
-def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, mark_u, mark_v,
-                    mark_w, parent, size, flags):
+def _highest_row(rows, row_range):
+    """The highest wrapped row j of the chords (−1 if none): for the u and w markers the row of
+    cells, for the v markers that of the cells above their faces."""
+    highest = -1
+    for p in range(row_range.shape[0]):
+        for c in range(row_range[p, 0], row_range[p, 1]):
+            highest = max(highest, rows[c, 5])
+    return highest
+
+
+@njit(cache=True)
+def _enclosed_fluid(cells, periodic, ghost, shape, highest, mark_u, mark_v, mark_w, parent, size,
+                    flags):
     """flags[cell] = 1 for every cell outside the largest component of the cells connected
     through faces that carry no entry (``mark_c`` 0; a wall face connects nothing): the grains'
     insides and the pores the forced faces close. Such a component's divergence is fixed by
@@ -979,36 +990,41 @@ def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, ma
 
     One pass over the cells in memory order joins each cell to its lower x, y and z neighbours
     through unforced faces (union-find in ``parent``, int32; ``size`` int64; both one longer
-    than ``cells``' size, any contents), then the periodic seams. Only the rows of y up to the
-    highest with a forced face (``nodes_c``, the markers' flat nodes) are visited: the rows
+    than ``cells``' size, any contents), then the periodic seams. Only the rows of y up to
+    ``highest``, the highest with a forced face (a y face: the cell above it), are visited: the rows
     above have none, so they are one slab of fluid (one more set), joined by every cell below
-    whose upper face is unforced. Returns the number of cells flagged."""
+    whose upper face is unforced. Every root is its set's smallest index, so parent[b] <= b
+    and one ascending pass flattens the forest. A cell joined to its lower z neighbour skips
+    the x or y join that neighbour already made (both neighbours in one run along z): in open
+    fluid one join per run, not per cell. Returns the number of cells flagged."""
     n0, n1, n2 = cells[0], cells[1], cells[2]
-    highest = 0  # the highest row of cells with a forced face (a y face: the cell above it)
-    for c, nodes in enumerate((nodes_u, nodes_v, nodes_w)):
-        for q in nodes:
-            highest = max(highest, (q // shape[c, 2]) % shape[c, 1] - ghost[c, 1])
     band = min(n1, highest + 1) if not periodic[1] else n1
     rows = band * n2  # band-local index b = (i band + j) n2 + k
     count = n0 * rows
     slab = count  # the set of the rows above the band, if any
-    for b in range(count + 1):
-        parent[b] = b
+    parent[slab] = slab
+    w_row, w_plane = shape[2, 2], shape[2, 1] * shape[2, 2]  # w index steps of j and i
+    to_slab = band < n1
     for i in range(n0):
         for j in range(band):
             qu = ((i + ghost[0, 0]) * shape[0, 1] + j + ghost[0, 1]) * shape[0, 2] + ghost[0, 2]
             qv = ((i + ghost[1, 0]) * shape[1, 1] + j + ghost[1, 1]) * shape[1, 2] + ghost[1, 2]
             qw = ((i + ghost[2, 0]) * shape[2, 1] + j + ghost[2, 1]) * shape[2, 2] + ghost[2, 2]
             b0 = i * rows + j * n2
+            top = to_slab and j + 1 == band  # its upper face: no forced face is above the band
+            x_open = y_open = False  # the previous cell's lower x and y faces unforced
             for k in range(n2):
                 b = b0 + k
-                if i > 0 and mark_u[qu + k] == 0:
+                z_open = k > 0 and mark_w[qw + k] == 0
+                parent[b] = parent[b - 1] if z_open else b  # b is still a set of its own
+                x_was, y_was = x_open, y_open
+                x_open = i > 0 and mark_u[qu + k] == 0
+                y_open = j > 0 and mark_v[qv + k] == 0
+                if x_open and not (z_open and x_was and mark_w[qw - w_plane + k] == 0):
                     _join(parent, b, b - rows)
-                if j > 0 and mark_v[qv + k] == 0:
+                if y_open and not (z_open and y_was and mark_w[qw - w_row + k] == 0):
                     _join(parent, b, b - n2)
-                if k > 0 and mark_w[qw + k] == 0:
-                    _join(parent, b, b - 1)
-                if j + 1 == band and band < n1:  # its upper face: no forced face is above the band
+                if top and not z_open:
                     _join(parent, b, slab)
     for j in range(band):  # the seams: the first cell's lower face is the last one's upper
         for k in range(n2):
@@ -1027,23 +1043,24 @@ def _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, ma
                 q = ((i + ghost[1, 0]) * shape[1, 1] + ghost[1, 1]) * shape[1, 2] + k + ghost[1, 2]
                 if mark_v[q] == 0:
                     _join(parent, i * rows + k, i * rows + (n1 - 1) * n2 + k)
-    for b in range(count + 1):
+    for b in range(count + 1):  # ascending: parent[b] < b is already a root
+        parent[b] = parent[parent[b]]
         size[b] = 0
     for b in range(count):
-        size[_root(parent, b)] += 1
+        size[parent[b]] += 1
     if band < n1:
-        size[_root(parent, slab)] += (n1 - band) * n0 * n2
+        size[parent[slab]] += (n1 - band) * n0 * n2
     largest = 0
     for b in range(count + 1):
         if size[b] > size[largest]:
             largest = b
-    slab_root = _root(parent, slab)
+    slab_root = parent[slab]
     flagged = 0
     for i in range(n0):
         for j in range(n1):
             for k in range(n2):
                 cell = (i * n1 + j) * n2 + k
-                root = _root(parent, i * rows + j * n2 + k) if j < band else slab_root
+                root = parent[i * rows + j * n2 + k] if j < band else slab_root
                 flags[cell] = 0 if root == largest else 1
                 flagged += flags[cell]
     return flagged
@@ -1112,8 +1129,10 @@ def carry_force(cells, periodic, ghost, shape, rows_u, row_range_u, rows_v, row_
     _drop_unmarked(force_v, kept_v, mark_v)
     _drop_unmarked(force_w, kept_w, mark_w)
     if enclosed_fluid:
-        found = _enclosed_fluid(cells, periodic, ghost, shape, nodes_u, nodes_v, nodes_w, mark_u,
-                                mark_v, mark_w, parent=parent, size=size, flags=flags)
+        highest = max(_highest_row(rows_u, row_range_u), _highest_row(rows_v, row_range_v),
+                      _highest_row(rows_w, row_range_w))
+        found = _enclosed_fluid(cells, periodic, ghost, shape, highest, mark_u, mark_v, mark_w,
+                                parent=parent, size=size, flags=flags)
     else:
         found = _six_forced_faces(cells, periodic, ghost, shape, rows_u, row_range_u, mark_u,
                                   mark_v, mark_w, flags)
