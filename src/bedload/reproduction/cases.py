@@ -186,6 +186,23 @@ CASES = {
             "Reference case at d/Δx = 5 with the converged forcing (CAPPED_HYDRO_SCHEME) at the "
             "longest stable time step (factored viscous, CFL 1)",
             beside="rep1_theta067_dx5",
+            readings={
+                "beta": "Its 95 % interval contains the paper's β and it agrees with "
+                "rep1_theta067_dx5's (the comparison below), whose interval is several times "
+                "narrower: the window does not fix this run's β to the band's width. What differs "
+                "between the two runs is the bed, not the fluid's law: the grain flux and φ_m "
+                "differ at the 5 % level (below; docs/notes/2026-12-21-converged-reproduction.md).",
+                "phi_c": "As in rep1_theta067_dx5: φ_c and b, both free, rise together and their "
+                "95 % intervals span most of the physical range. Here φ_m (below) is also below "
+                "the paper's φ_c and the other run's φ_m: this forcing's bed creeps at a lower "
+                "solid fraction.",
+                "mu1": "Its 95 % interval is many times the band and contains the paper's μ₁; "
+                "it agrees with rep1_theta067_dx5's, which is inside the band: this run's μ(K) "
+                "does not fix μ₁.",
+                "max |zeta_b^{f,y}| / (rho_f g) away from the walls": "As in rep1_theta067_dx5: "
+                "just above the paper's bound, which is its d/Δx = 10 value; at d/Δx = 5 the "
+                "steep stress gradients at the bed surface have half the paper's points.",
+            },
         ),
         ReproductionCase(
             "rep1_theta067_dx10_from_dx5", "configs/reproduction/rep1_theta067_dx10_from_dx5.toml",
