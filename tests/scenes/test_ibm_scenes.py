@@ -152,3 +152,29 @@ def test_steady_value_does_not_depend_on_a_t_end_between_steps(tmp_path) -> None
     assert len(ends[10.5]["t"]) == 12  # t = 0 and 11 steps
     np.testing.assert_allclose(ends[10.5]["dt"][1:], 0.005, rtol=1e-12)
     assert ends[10.5]["K"][-1] == pytest.approx(ends[11.0]["K"][-1], rel=1e-12)
+
+
+def test_every_ibm_key_of_every_scene_reaches_the_coupling() -> None:
+    """Each scene kind's ``[ibm]`` keys set the ``CouplingParameters`` field of their name
+    (``transition_width``: ``thickness``): a key the builder dropped would leave the run on
+    its default scheme without a word."""
+    import dataclasses
+
+    from bedload.coupling import CouplingParameters
+    from bedload.scenes import all_kinds
+    from bedload.scenes._common import SECTION_FIELDS, coupling_parameters
+
+    defaults = CouplingParameters()
+    checked = 0
+    for kind in all_kinds().values():
+        for section in kind.sections:
+            if section.name != "ibm":
+                continue
+            for key in section.keys:
+                field = SECTION_FIELDS.get(key.name, key.name)
+                assert field in {f.name for f in dataclasses.fields(CouplingParameters)}, key.name
+                value = {bool: not getattr(defaults, field), float: 0.123, int: 7,
+                         str: key.choices[-1] if key.choices else "x"}[key.type]
+                assert getattr(coupling_parameters({key.name: value}), field) == value
+                checked += 1
+    assert checked > 20

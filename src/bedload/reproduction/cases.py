@@ -183,8 +183,9 @@ CASES = {
         ),
         ReproductionCase(
             "rep1_theta067_dx5_converged", "configs/reproduction/rep1_theta067_dx5_converged.toml", 5,
-            "Reference case at d/Δx = 5 with the converged forcing (CAPPED_HYDRO_SCHEME) at the "
-            "longest stable time step (factored viscous, CFL 1)",
+            "Reference case at d/Δx = 5 with the converged forcing (CAPPED_HYDRO_SCHEME's "
+            "forcing, the paper's α profile) at the longest stable time step (factored viscous, "
+            "CFL 1)",
             beside="rep1_theta067_dx5",
             readings={
                 "beta": "Its 95 % interval contains the paper's β and it agrees with "

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from bedload.coupling import CONVERGED_RELAXATION, FORCING_SCHEMES, INCREMENTS, MASS_SOURCES
+from bedload.coupling import (
+    CONVERGED_RELAXATION,
+    CONVERGED_RETRACTION,
+    FORCING_SCHEMES,
+    INCREMENTS,
+    MASS_SOURCES,
+    CouplingParameters,
+)
 from bedload.schema import Key, Section
-
-if TYPE_CHECKING:
-    pass
 
 FORCING_KEYS = (
     Key("forcing", str, "subloops", "", "IBM forcing: 'subloops' (eq. 3 rebuilt from zero "
@@ -30,8 +35,24 @@ FORCING_KEYS = (
     Key("hydro_virtual_mass", float, 0.0, "", "C_h of the hydrodynamic virtual mass: the "
         "grains hold their hydrodynamic load relaxed with weight C_h/(r + C_h) towards the "
         "last substep's (docs/coupling.md \"Stability\"; 0 = off)", low=0),
+    Key("radius_shift", float, 0.0, "Δx", "optional hydrodynamic-radius correction of the α "
+        f"profile (0 = the paper's method; the converged forcing's validated retraction is "
+        f"{-CONVERGED_RETRACTION:g}, docs/ibm.md)"),
 )
 """The ``[ibm]`` keys choosing the forcing scheme, shared by every scene kind with an IBM."""
+
+SECTION_FIELDS = {"transition_width": "thickness"}
+"""``[ibm]`` keys whose ``CouplingParameters`` field has another name."""
+
+
+def coupling_parameters(ibm: Mapping[str, Any], **fields: Any) -> CouplingParameters:
+    """The coupling scheme of an ``[ibm]`` section: every key naming a field of
+    ``CouplingParameters`` (or one of ``SECTION_FIELDS``), then ``fields`` (what a scene keeps
+    in another section, e.g. the bedload scene's ``[dem] lubrication``)."""
+    names = {f.name for f in dataclasses.fields(CouplingParameters)}
+    chosen = {SECTION_FIELDS.get(key, key): value for key, value in ibm.items()
+              if SECTION_FIELDS.get(key, key) in names}
+    return CouplingParameters(**{**chosen, **fields})
 
 RUN_SECTION = Section(
     "run",

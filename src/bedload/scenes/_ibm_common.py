@@ -53,7 +53,6 @@ IBM_SECTION = Section(
         Key("transition_width", float, 1.3, "Δx", "width Δ_α of the α_IBM transition", low=0, open_low=True),
         Key("forcing_subloops", int, 2, "", "forcing/Crank-Nicolson subloops per RK substep", low=1),
         Key("lubrication", bool, False, "", "normal lubrication force of Appendix D (eq. D1)"),
-        Key("radius_shift", float, 0.0, "Δx", "optional hydrodynamic-radius correction of the α profile (0 = the paper's method)"),
         Key("virtual_mass", float, VIRTUAL_MASS_COEFFICIENT, "",
             "C_v of the virtual-mass stabilisation (docs/coupling.md; 0 = the paper's explicit coupling)", low=0),
         Key("subloop_projection", bool, False, "", "end each forcing subloop but the last with "
@@ -62,18 +61,6 @@ IBM_SECTION = Section(
     ),
     doc="Immersed boundary (Sec. II A) and the optional lubrication of Appendix D.",
 )
-
-
-def coupling_parameters(config: Config) -> CouplingParameters:
-    ibm = config["ibm"]
-    return CouplingParameters(
-        radius_shift=ibm["radius_shift"],
-        thickness=ibm["transition_width"], forcing_subloops=ibm["forcing_subloops"],
-        lubrication=ibm["lubrication"], virtual_mass=ibm["virtual_mass"],
-        subloop_projection=ibm["subloop_projection"], forcing=ibm["forcing"],
-        relaxation=ibm["relaxation"], increment=ibm["increment"], mass_source=ibm["mass_source"],
-        hydro_virtual_mass=ibm["hydro_virtual_mass"],
-    )
 
 
 def coupled_model(

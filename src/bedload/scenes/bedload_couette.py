@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bedload import scaling
-from bedload.coupling import CoupledModel, CouplingParameters, reduced_gravity
+from bedload.coupling import CoupledModel, reduced_gravity
 from bedload.dem import packing
 from bedload.dem.contacts import ContactLaw
 from bedload.dem.particles import FIXED, FREE
@@ -39,7 +39,12 @@ from bedload.io.output import attach_run_output
 from bedload.io.paths import checkpointing
 from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import FORCING_KEYS, RUN_SECTION, apply_thread_count
+from bedload.scenes._common import (
+    FORCING_KEYS,
+    RUN_SECTION,
+    apply_thread_count,
+    coupling_parameters,
+)
 from bedload.scenes.refine import carry_coupled_state
 from bedload.schema import Key, Section
 from bedload.simulation import Simulation
@@ -609,16 +614,7 @@ def build_bedload_simulation(config: Any) -> Any:
                 y_faces=y_faces(config))
     fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=viscous_scheme(config), cfl=run["cfl"], dt_max=run["dt_max"],
                        body_force=(gravity[0], 0.0, 0.0))
-    params = CouplingParameters(thickness=config["ibm"]["transition_width"],
-                                forcing_subloops=config["ibm"]["forcing_subloops"],
-                                virtual_mass=config["ibm"]["virtual_mass"],
-                                subloop_projection=config["ibm"]["subloop_projection"],
-                                forcing=config["ibm"]["forcing"], relaxation=config["ibm"]["relaxation"],
-                                increment=config["ibm"]["increment"],
-                                mass_source=config["ibm"]["mass_source"],
-                                hydro_virtual_mass=config["ibm"]["hydro_virtual_mass"],
-                                markers_every_substep=config["ibm"]["markers_every_substep"],
-                                lubrication=dem_cfg["lubrication"])
+    params = coupling_parameters(config["ibm"], lubrication=dem_cfg["lubrication"])
     # referred to the lid above the box's centre, so that the planes' hydrostatic part (taken at
     # the centre, bedload.upscaling.source) and the grains' agree for a tilted gravity too
     model = CoupledModel(fluid, dem, params, hydrostatic,

@@ -29,12 +29,11 @@ from bedload.coupling import CouplingParameters
 from bedload.dem.contacts import ContactLaw
 from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION
+from bedload.scenes._common import RUN_SECTION, coupling_parameters
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     attach_scene_output,
     coupled_model,
-    coupling_parameters,
 )
 from bedload.scenes.settling_sphere import HISTORY, settle
 from bedload.schema import Key, Section
@@ -118,7 +117,7 @@ def bounce_measures(down: np.ndarray, height: np.ndarray, stokes: float, wall_s:
 def build(config: Config):
     b = config["bounce"]
     model = bouncing_model(b["stokes"], b["reynolds"], b["box"], b["start_gap"], b["cells_per_d"],
-                           b["restitution"], b["t_col"], coupling_parameters(config),
+                           b["restitution"], b["t_col"], coupling_parameters(config["ibm"]),
                            b["lubrication_cutoff"])
     simulation = Simulation(model, config["run"]["t_end"], config["run"]["dt_max"])
 

@@ -30,6 +30,7 @@ import numpy as np
 from bedload.coupling import CouplingParameters
 from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
+from bedload.scenes._common import coupling_parameters
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     STEADY_RUN_SECTION,
@@ -37,7 +38,6 @@ from bedload.scenes._ibm_common import (
     attach_scene_output,
     check_steps,
     coupled_model,
-    coupling_parameters,
     steady_note,
     viscous_step_simulation,
 )
@@ -152,7 +152,7 @@ def drag_of(model) -> float:
 
 def build(config: Config):
     arr = config["array"]
-    model = array_model(arr["solid_fraction"], arr["cells_per_d"], coupling_parameters(config))
+    model = array_model(arr["solid_fraction"], arr["cells_per_d"], coupling_parameters(config["ibm"]))
     simulation = viscous_step_simulation(config, model, arr["viscous_number"] / model.fluid.grid.cells[0] ** 2)
     d_over_dx = float(model.dem.particles.diameter[0]) / model.fluid.grid.dx
 

@@ -29,12 +29,12 @@ import numpy as np
 from bedload.coupling import CouplingParameters
 from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
+from bedload.scenes._common import coupling_parameters
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     STEADY_RUN_SECTION,
     attach_scene_output,
     coupled_model,
-    coupling_parameters,
     steady_note,
     viscous_step_simulation,
 )
@@ -122,7 +122,7 @@ def hindered_settling(solid_fraction: float, cells_per_d: float, params: Couplin
 def build(config: Config):
     s = config["periodic_settling"]
     model = settling_model(s["solid_fraction"], s["cells_per_d"], s["density_ratio"],
-                           s["settling_reynolds"], coupling_parameters(config))
+                           s["settling_reynolds"], coupling_parameters(config["ibm"]))
     simulation = viscous_step_simulation(config, model, s["viscous_number"] / model.fluid.grid.cells[0] ** 2)
     d_over_dx = float(model.dem.particles.diameter[0]) / model.fluid.grid.dx
 

@@ -23,6 +23,7 @@ import numpy as np
 from bedload.coupling import CouplingParameters
 from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
+from bedload.scenes._common import coupling_parameters
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     STEADY_RUN_SECTION,
@@ -30,7 +31,6 @@ from bedload.scenes._ibm_common import (
     attach_scene_output,
     check_steps,
     coupled_model,
-    coupling_parameters,
     steady_note,
     viscous_step_simulation,
 )
@@ -124,7 +124,7 @@ def torque_ratio(model) -> float:
 
 def build(config: Config):
     s = config["sphere"]
-    model = rotating_model(s["box"], s["cells_per_d"], s["viscosity"], coupling_parameters(config))
+    model = rotating_model(s["box"], s["cells_per_d"], s["viscosity"], coupling_parameters(config["ibm"]))
     simulation = viscous_step_simulation(config, model, viscous_dt(model, s["viscous_number"]))
 
     def summary(sim, output, monitor) -> str:

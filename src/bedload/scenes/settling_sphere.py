@@ -29,12 +29,11 @@ from bedload.dem.contacts import ContactLaw
 from bedload.errors import ConfigError, SimulationBlowup
 from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION
+from bedload.scenes._common import RUN_SECTION, coupling_parameters
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     attach_scene_output,
     coupled_model,
-    coupling_parameters,
 )
 from bedload.schema import Key, Section
 from bedload.simulation import COLLAPSED_DT_FRACTION, Simulation
@@ -170,7 +169,7 @@ def settle(model, t_end: float, dt_max: float = 0.05) -> SettlingRun:
 def build(config: Config):
     st = config["settling"]
     law = ContactLaw(restitution=0.97, t_col=st["t_col"])
-    model = settling_model(setup(st), st["cells_per_d"], coupling_parameters(config), law,
+    model = settling_model(setup(st), st["cells_per_d"], coupling_parameters(config["ibm"]), law,
                            st["steps_per_contact"], config["run"]["cfl"])
     simulation = Simulation(model, config["run"]["t_end"], config["run"]["dt_max"])
 

@@ -24,12 +24,12 @@ from bedload.coupling import CouplingParameters
 from bedload.grid import Grid
 from bedload.ibm.surface import surface_stresslet
 from bedload.scenes import SceneKind, register_kind
+from bedload.scenes._common import coupling_parameters
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     STEADY_RUN_SECTION,
     attach_scene_output,
     coupled_model,
-    coupling_parameters,
     steady_note,
     viscous_step_simulation,
 )
@@ -121,7 +121,7 @@ def monitored(model) -> float:
 
 def build(config: Config):
     s = config["shear"]
-    model = shear_model(s["box"], s["cells_per_d"], s["viscosity"], coupling_parameters(config))
+    model = shear_model(s["box"], s["cells_per_d"], s["viscosity"], coupling_parameters(config["ibm"]))
     simulation = viscous_step_simulation(config, model, viscous_dt(model, s["viscous_number"]))
 
     def summary(sim, output, monitor) -> str:
