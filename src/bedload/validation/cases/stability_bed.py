@@ -253,25 +253,34 @@ def released_verdict(largest: np.ndarray, problem: str | None, steps: int) -> tu
             {"growth": None if growth is None else round(growth, 3), "steps": steps, "problem": problem or ""})
 
 
-def released_bed_loads(ibm: dict[str, Any], dt: float, steps: int,
-                       viscous: str = "auto") -> tuple[np.ndarray, str | None]:
-    """(largest |F_hydro| over the grains after each step, problem) of the demo bed stepped from
-    its checkpoint at t = 54.5 with a fixed Δt ``dt``, the ``[ibm]`` settings ``ibm`` and the
-    fluid scheme ``viscous``."""
+def demo_bed_series(ibm: dict[str, Any], dt: float, steps: int,
+                    measure: Callable[[Any], float],
+                    viscous: str = "auto") -> tuple[np.ndarray, str | None]:
+    """(``measure(model)`` after each step, problem) of the demo bed stepped from its checkpoint
+    at t = 54.5 with a fixed Δt ``dt``, the ``[ibm]`` settings ``ibm`` and the fluid scheme
+    ``viscous``; the series stops at the first unhealthy step, ``problem`` its message."""
     with tempfile.TemporaryDirectory() as scratch:
         config = load_config(ROOT / "configs" / "demo.toml").replace(
             run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm,
             fluid={"viscous": viscous})
         sim = build_simulation(config)
         restore_demo_bed(sim)
-        largest = []
+        series = []
         for _ in range(steps):
             sim.model.time_step(dt)
             problem = sim.model.health()
             if problem is not None:
-                return np.array(largest), problem
-            largest.append(float(np.abs(sim.model.loads.force).max()))
-    return np.array(largest), None
+                return np.array(series), problem
+            series.append(measure(sim.model))
+    return np.array(series), None
+
+
+def released_bed_loads(ibm: dict[str, Any], dt: float, steps: int,
+                       viscous: str = "auto") -> tuple[np.ndarray, str | None]:
+    """(largest |F_hydro| over the grains after each step, problem) of the demo bed stepped from
+    its checkpoint (``demo_bed_series``)."""
+    return demo_bed_series(ibm, dt, steps, lambda model: float(np.abs(model.loads.force).max()),
+                           viscous)
 
 
 @validation_case(
