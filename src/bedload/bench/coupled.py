@@ -40,6 +40,7 @@ from bedload.bench import bench_scene
 from bedload.bench._floor import step_floor
 from bedload.coupling import (
     BEDLOAD_SCHEME,
+    CAPPED_HYDRO_SCHEME,
     CAPPED_SCHEME,
     CONVERGED_SCHEME,
     HYDRO_SCHEME,
@@ -140,7 +141,8 @@ another, so a change of load hits all configurations alike; the entry is the rou
 def run(quick: bool) -> list[dict[str, Any]]:
     """The paper's scheme with markers rebuilt every substep (the default) and once per step,
     the converged forcing (``CONVERGED_SCHEME``, ``CAPPED_SCHEME``, ``HYDRO_SCHEME``, the last
-    also with factored viscous terms at CFL 1 on both boxes), and the bedload scene's
+    and ``CAPPED_HYDRO_SCHEME`` also with factored viscous terms at CFL 1 on both boxes: the
+    converged reproduction's settings), and the bedload scene's
     default (3 forcing subloops, each but the last ended by a projection; docs/coupling.md
     "Stability"); on the reduced box the bedload scene's default, the paper's scheme and the
     converged forcing with one increment and with two (the default of ``forcing_subloops``, a
@@ -153,8 +155,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
         *({"params": p, "cells_per_d": REDUCED_CELLS_PER_D}
           for p in (BEDLOAD_SCHEME, paper, CONVERGED_SCHEME, replace(CONVERGED_SCHEME, forcing_subloops=2),
                     CAPPED_SCHEME, HYDRO_SCHEME)),
-        *({"params": HYDRO_SCHEME, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
-          for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
+        *({"params": p, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
+          for p in (HYDRO_SCHEME, CAPPED_HYDRO_SCHEME) for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
         *({"params": p, "viscous": "factored"}
           for p in (BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))),
         *({"params": BEDLOAD_SCHEME, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
