@@ -38,6 +38,8 @@ START = 54.5
 VISCOUS = "factored"
 SOURCE = "the same scheme from the same bed at the smallest Δt (a self-convergence reference)"
 TIME_STEPS = (0.005, 0.01, 0.02)
+LABELS = {BEDLOAD: "bedload scheme", CAPPED_HYDRO: "CAPPED_HYDRO_SCHEME"}
+"""How a record's quantity names its scheme."""
 
 
 def bed_flux(scheme: str, dt: float, duration: float) -> dict[str, Any]:
@@ -76,7 +78,8 @@ def flux_time_step(form: Mapping[str, Any]) -> list[Record]:
             start = time.perf_counter()
             measured = bed_flux(scheme, dt, form["duration"])
             records.append(compare(
-                CASE, f"mean grain flux q/(d²Γ̇) at Δt = {dt:g} over {form['duration']:g}/Γ̇",
+                CASE, f"mean grain flux q/(d²Γ̇) at Δt = {dt:g} over {form['duration']:g}/Γ̇, "
+                f"{LABELS[scheme]}",
                 "relative", measured["q_mean"], reference["q_mean"], TOLERANCE, SOURCE,
                 resolution=5, wall_s=time.perf_counter() - start,
                 parameters={"scheme": scheme, "dt": dt, "dt_reference": smallest,
