@@ -235,3 +235,15 @@ def test_a_grain_whose_forcing_reaches_the_stretched_cells_stops_the_run(tmp_pat
     model.dem.particles.position[-1, 1] = 2.9
     problem = model.health()
     assert problem is not None and "above the uniform part of the grid" in problem
+
+
+def test_the_dem_section_chooses_the_lubrication_form(tmp_path):
+    """[dem] lubrication switches eq. (D1) on; lubrication_cutoff > 0 (in Δx) makes it the
+    resolved-gap correction below δ_c = cutoff Δx, 0 the paper's form to R/2."""
+    paper = build_simulation(load_config(tiny_config(tmp_path, "d1", dem={"lubrication": True}))).model
+    assert paper.lubrication is not None and paper.lubrication.cutoff is None
+    path = tiny_config(tmp_path, "gap", dem={"lubrication": True, "lubrication_cutoff": 1.0})
+    model = build_simulation(load_config(path)).model
+    assert model.params.lubrication_cutoff == 1.0
+    assert model.lubrication.cutoff == pytest.approx(model.fluid.grid.dx)
+    assert build_simulation(load_config(tiny_config(tmp_path, "off"))).model.lubrication is None

@@ -41,6 +41,12 @@ FORCING_KEYS = (
 )
 """The ``[ibm]`` keys choosing the forcing scheme, shared by every scene kind with an IBM."""
 
+LUBRICATION_CUTOFF = Key(
+    "lubrication_cutoff", float, 0.0, "Δx",
+    "0: eq. (D1) for gaps <= R/2 (the paper); > 0: the resolved-gap correction below it "
+    "(docs/ibm.md \"Lubrication\")", low=0)
+"""δ_c of the lubrication force, in whichever section of a scene switches lubrication on."""
+
 SECTION_FIELDS = {"transition_width": "thickness"}
 """``[ibm]`` keys whose ``CouplingParameters`` field has another name."""
 

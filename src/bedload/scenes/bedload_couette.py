@@ -41,6 +41,7 @@ from bedload.progress import Progress, format_duration
 from bedload.scenes import SceneKind, register_kind
 from bedload.scenes._common import (
     FORCING_KEYS,
+    LUBRICATION_CUTOFF,
     RUN_SECTION,
     apply_thread_count,
     coupling_parameters,
@@ -165,6 +166,7 @@ DEM = Section(
             low=0, open_low=True),
         Key("steps_per_collision", int, 50, "", "DEM steps per contact, t_col/Δt_DEM", low=10),
         Key("lubrication", bool, False, "", "add a lubrication force near contact (paper: off)"),
+        LUBRICATION_CUTOFF,
     ),
     doc="Soft-sphere contacts (Sec. II B): linear spring-dashpot, tangential spring with "
     "Coulomb slip, third-order Gear predictor-corrector.",
@@ -614,7 +616,8 @@ def build_bedload_simulation(config: Any) -> Any:
                 y_faces=y_faces(config))
     fluid = FluidModel(grid, derived["eta_f"], 1.0, scheme=viscous_scheme(config), cfl=run["cfl"], dt_max=run["dt_max"],
                        body_force=(gravity[0], 0.0, 0.0))
-    params = coupling_parameters(config["ibm"], lubrication=dem_cfg["lubrication"])
+    params = coupling_parameters(config["ibm"], lubrication=dem_cfg["lubrication"],
+                                 lubrication_cutoff=dem_cfg["lubrication_cutoff"])
     # referred to the lid above the box's centre, so that the planes' hydrostatic part (taken at
     # the centre, bedload.upscaling.source) and the grains' agree for a tilted gravity too
     model = CoupledModel(fluid, dem, params, hydrostatic,

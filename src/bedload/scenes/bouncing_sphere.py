@@ -29,7 +29,7 @@ from bedload.coupling import CouplingParameters
 from bedload.dem.contacts import ContactLaw
 from bedload.grid import Grid
 from bedload.scenes import SceneKind, register_kind
-from bedload.scenes._common import RUN_SECTION, coupling_parameters
+from bedload.scenes._common import LUBRICATION_CUTOFF, RUN_SECTION, coupling_parameters
 from bedload.scenes._ibm_common import (
     IBM_SECTION,
     attach_scene_output,
@@ -52,9 +52,7 @@ BOUNCE = Section(
         Key("cells_per_d", int, 8, "", "d/Δx", low=2),
         Key("restitution", float, 0.97, "", "dry restitution e_dry", low=0, open_low=True, high=1),
         Key("t_col", float, 0.02, "d/u_in", "contact duration", low=0, open_low=True),
-        Key("lubrication_cutoff", float, 0.0, "Δx",
-            "0: eq. (D1) for gaps <= R/2 (the paper); > 0: the resolved-gap correction below it",
-            low=0),
+        LUBRICATION_CUTOFF,
     ),
     doc="Immersed sphere bouncing on the bottom wall.",
     required=True,
