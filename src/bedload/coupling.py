@@ -42,6 +42,7 @@ from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
 from bedload.ibm import ForcingSums, HydroLoads, ImmersedBoundary, Lubrication, NodeSet, hydrodynamic_loads
 from bedload.ibm.boundary import FieldMoments
+from bedload.ibm.lubrication import PAIR_SKIN, CandidatePairs
 from bedload.ibm.planes import fluid_plane_means
 from bedload.io.fields import cell_fields, field_layout
 from bedload.timers import Timers
@@ -317,6 +318,10 @@ class CoupledModel:
             cutoff = params.lubrication_cutoff * grid.dx if params.lubrication_cutoff > 0 else None
             self.lubrication = Lubrication(fluid.viscosity, params.lubrication_roughness, grid.box,
                                            tuple(grid.periodic), walls, cutoff)
+            radii = dem.particles.radius
+            self._lubrication_pairs = CandidatePairs(
+                self.lubrication.reach(radii), PAIR_SKIN * 2.0 * float(np.max(radii)), grid.box,
+                tuple(grid.periodic))
         count = dem.particles.n
         self.loads = HydroLoads.zeros(count)
         self._virtual = VirtualMass(dem, params.virtual_mass * fluid.density)
@@ -451,8 +456,9 @@ class CoupledModel:
             remaining = duration
             while remaining > 1e-9 * dem.dt_dem:
                 step = min(dem.dt_dem, remaining)
-                dem.step(step, force + self.lubrication.forces(p.position, p.velocity, p.radius),
-                         torque)
+                pairs = self._lubrication_pairs.pairs(p.position, p.radius)
+                dem.step(step, force + self.lubrication.forces(p.position, p.velocity, p.radius,
+                                                               pairs), torque)
                 remaining -= step
         self._virtual.end_substep()
 

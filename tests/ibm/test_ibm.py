@@ -260,3 +260,26 @@ def test_stress_integral_of_linear_shear_and_uniform_pressure():
     volume = ib.alpha[3].sum() * h**3
     expected = volume * (-2.0 * np.eye(3) + 0.3 * 0.7 * (np.eye(3)[0][:, None] * np.eye(3)[1] + np.eye(3)[1][:, None] * np.eye(3)[0]))
     assert np.allclose(sigma[0], expected)
+
+
+@pytest.mark.parametrize("cutoff", [None, 0.1])
+def test_candidate_pairs_give_the_all_pairs_force_bit_for_bit(cutoff):
+    """A random walk of a dense periodic packing: at every step the force over the Verlet list
+    of ``CandidatePairs`` equals the force over all pairs to the bit, the list is rebuilt as the
+    grains move and not at every step, and it holds far fewer pairs than all of them."""
+    from bedload.ibm.lubrication import CandidatePairs
+
+    rng = np.random.default_rng(5)
+    box, count = (4.0, 4.0, 4.0), 60
+    radii = rng.uniform(0.45, 0.55, count)
+    positions = rng.uniform(0.0, 4.0, (count, 3))
+    velocities = rng.standard_normal((count, 3))
+    lub = Lubrication(0.7, box=box, periodic=(True, False, True), walls=(0.0, 4.0), cutoff=cutoff)
+    candidates = CandidatePairs(lub.reach(radii), 0.1, box, (True, False, True))
+    for _ in range(200):
+        positions += 0.004 * rng.standard_normal((count, 3))
+        pairs = candidates.pairs(positions, radii)
+        assert np.array_equal(lub.forces(positions, velocities, radii, pairs),
+                              lub.forces(positions, velocities, radii))
+    assert 1 < candidates.builds < 100
+    assert pairs.shape[0] < count * (count - 1) // 4

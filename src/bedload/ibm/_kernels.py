@@ -1194,9 +1194,9 @@ def lubrication_forces(positions, velocities, radii, pairs, viscosity, roughness
     positions, velocities (P, 3), radii (P,): the grains; viscosity η; box (3,) the period and
     periodic (3,) the periodic axes; force (P, 3) added into.
     """
+    d = np.empty(3)  # one buffer for every pair: an allocation per pair costs more than the law
     for m in range(pairs.shape[0]):
         i, j = pairs[m, 0], pairs[m, 1]
-        d = np.empty(3)
         for a in range(3):
             d[a] = positions[j, a] - positions[i, a]
             if periodic[a]:

@@ -20,6 +20,8 @@ from bedload.ibm import _kernels
 
 PAPER_ROUGHNESS = 4e-4
 """η_e / R of Appendix D."""
+PAIR_SKIN = 0.1
+"""Skin of ``CandidatePairs`` in largest grain diameters (the DEM neighbour list's)."""
 
 
 @dataclass(frozen=True)
@@ -36,6 +38,10 @@ class Lubrication:
     periodic: tuple[bool, bool, bool] = (True, True, True)
     walls: tuple[float, float] | None = None
     cutoff: float | None = None
+
+    def reach(self, radii: np.ndarray) -> float:
+        """The largest surface gap at which the force acts: δ_c, or R/2 of the largest grains."""
+        return float(self.cutoff) if self.cutoff is not None else 0.5 * float(np.max(radii))
 
     def forces(self, positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray,
                pairs: np.ndarray | None = None) -> np.ndarray:
@@ -62,3 +68,39 @@ class Lubrication:
                     roughness=self.roughness, cutoff=cutoff, subtract=subtract, force=out,
                 )
         return out
+
+
+class CandidatePairs:
+    """The pairs a ``Lubrication`` can act on, as a Verlet list: every pair whose surface gap is
+    below ``reach + skin`` when the list is built, rebuilt once a grain has moved more than
+    ``skin``/2 since (two grains closing on each other then cover at most the skin, so no pair
+    within ``reach`` is missed). Listed in ``np.triu_indices`` order: the force kernel skips
+    the pairs out of reach, so the sum over this list has the bits of the sum over all pairs.
+    """
+
+    def __init__(self, reach: float, skin: float, box: tuple[float, float, float],
+                 periodic: tuple[bool, bool, bool]):
+        self.reach, self.skin = float(reach), float(skin)
+        self.box = np.asarray(box, dtype=float)
+        self.periodic = np.asarray(periodic, dtype=bool)
+        self._built_at: np.ndarray | None = None
+        self._pairs = np.zeros((0, 2), np.int64)
+        self.builds = 0
+        """How many times the list was built (the tests read it)."""
+
+    def pairs(self, positions: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """(M, 2) candidate pairs for ``positions`` (rebuilt if a grain moved too far)."""
+        if (self._built_at is None or self._built_at.shape != positions.shape
+                or np.max(np.sum((positions - self._built_at) ** 2, axis=1)) > (0.5 * self.skin) ** 2):
+            self._build(positions, radii)
+        return self._pairs
+
+    def _build(self, positions: np.ndarray, radii: np.ndarray) -> None:
+        i, j = np.triu_indices(positions.shape[0], 1)
+        d = positions[j] - positions[i]
+        d[:, self.periodic] -= self.box[self.periodic] * np.round(d[:, self.periodic] / self.box[self.periodic])
+        gap = np.sqrt(np.einsum("ij,ij->i", d, d)) - radii[i] - radii[j]
+        near = gap < self.reach + self.skin
+        self._pairs = np.ascontiguousarray(np.stack([i[near], j[near]], axis=1), dtype=np.int64)
+        self._built_at = np.array(positions, dtype=float)
+        self.builds += 1
