@@ -17,6 +17,10 @@ growing as 1/Δt (the forcing rebuilt from zero each substep, docs/ibm.md) moves
 more. Each record's parameters carry both runs' 95 % intervals (``flux_plateau``: block means
 over the run). The schemes: the bedload scene's (``BEDLOAD_SCHEME``) and the converged forcing
 that ran the reproduction (``CAPPED_HYDRO_SCHEME``; ``stability_bed.SCHEMES``).
+
+``bedload_flux_time_step_lubricated`` repeats it for ``CAPPED_HYDRO_SCHEME`` with the
+resolved-gap lubrication below δ_c = Δx (``[dem] lubrication = true, lubrication_cutoff = 1``;
+docs/ibm.md "Lubrication"), the film the grid does not resolve.
 """
 
 from __future__ import annotations
@@ -32,6 +36,9 @@ from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.stability_bed import BEDLOAD, CAPPED_HYDRO, SCHEMES, demo_bed_series
 
 CASE = "bedload_flux_time_step"
+LUBRICATED_CASE = "bedload_flux_time_step_lubricated"
+LUBRICATION = {"lubrication": True, "lubrication_cutoff": 1.0}
+"""The ``[dem]`` settings of the lubricated case: the resolved-gap form below one cell."""
 TOLERANCE = 0.2
 START = 54.5
 """t (1/Γ̇) of the demo bed's checkpoint, where every run starts."""
@@ -42,13 +49,15 @@ LABELS = {BEDLOAD: "bedload scheme", CAPPED_HYDRO: "CAPPED_HYDRO_SCHEME"}
 """How a record's quantity names its scheme."""
 
 
-def bed_flux(scheme: str, dt: float, duration: float) -> dict[str, Any]:
-    """Mean grain flux of the demo bed stepped with ``scheme`` (a key of ``SCHEMES``) at the
-    fixed ``dt`` for ``duration``/Γ̇ from its checkpoint, with its 95 % interval; ``problem``
-    if the run went unhealthy (the mean is then over the steps before it)."""
+def bed_flux(scheme: str, dt: float, duration: float,
+             dem: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Mean grain flux of the demo bed stepped with ``scheme`` (a key of ``SCHEMES``) and the
+    ``[dem]`` settings ``dem`` at the fixed ``dt`` for ``duration``/Γ̇ from its checkpoint, with
+    its 95 % interval; ``problem`` if the run went unhealthy (the mean is then over the steps
+    before it)."""
     steps = round(duration / dt)
     q, problem = demo_bed_series(SCHEMES[scheme], dt, steps, lambda model: model.grain_flux(),
-                                 viscous=VISCOUS)
+                                 viscous=VISCOUS, dem=dem)
     if q.size < 4:
         return {"q_mean": float("nan"), "q_ci_low": float("nan"), "q_ci_high": float("nan"),
                 "problem": problem or ""}
@@ -58,32 +67,56 @@ def bed_flux(scheme: str, dt: float, duration: float) -> dict[str, Any]:
         "problem": problem or ""}
 
 
+TOLERANCE_NOTE = (f"relative {TOLERANCE:g} (twice the 95 % half-width of one run's mean flux "
+                  "over 50/Γ̇, module docstring), fixed before the runs")
+
+
 @validation_case(
     CASE,
     title="Grain flux of the demo bed against Δt: each coupling scheme against itself at the "
     "smallest Δt",
     reference_source=SOURCE,
-    tolerance_note=f"relative {TOLERANCE:g} (twice the 95 % half-width of one run's mean flux "
-    "over 50/Γ̇, module docstring), fixed before the runs",
+    tolerance_note=TOLERANCE_NOTE,
     topic="coupling",
     quick={"schemes": [BEDLOAD, CAPPED_HYDRO], "time_steps": [0.01, 0.02], "duration": 2.0},
     full={"schemes": [BEDLOAD, CAPPED_HYDRO], "time_steps": list(TIME_STEPS), "duration": 50.0},
 )
 def flux_time_step(form: Mapping[str, Any]) -> list[Record]:
+    return flux_records(CASE, form)
+
+
+@validation_case(
+    LUBRICATED_CASE,
+    title="Grain flux of the demo bed against Δt with the resolved-gap lubrication: the "
+    "converged forcing against itself at the smallest Δt",
+    reference_source=SOURCE,
+    tolerance_note=TOLERANCE_NOTE,
+    topic="coupling",
+    quick={"schemes": [CAPPED_HYDRO], "time_steps": [0.01, 0.02], "duration": 1.0,
+           "dem": LUBRICATION},
+    full={"schemes": [CAPPED_HYDRO], "time_steps": list(TIME_STEPS), "duration": 50.0,
+          "dem": LUBRICATION},
+)
+def flux_time_step_lubricated(form: Mapping[str, Any]) -> list[Record]:
+    return flux_records(LUBRICATED_CASE, form)
+
+
+def flux_records(case: str, form: Mapping[str, Any]) -> list[Record]:
+    """Per scheme of ``form``, each larger Δt's mean flux against the smallest Δt's."""
     records = []
+    dem = form.get("dem")
     for scheme in form["schemes"]:
         smallest, *others = sorted(form["time_steps"])
-        reference = bed_flux(scheme, smallest, form["duration"])
+        reference = bed_flux(scheme, smallest, form["duration"], dem)
         for dt in others:
             start = time.perf_counter()
-            measured = bed_flux(scheme, dt, form["duration"])
+            measured = bed_flux(scheme, dt, form["duration"], dem)
             records.append(compare(
-                CASE, f"mean grain flux q/(d²Γ̇) at Δt = {dt:g} over {form['duration']:g}/Γ̇, "
-                f"{LABELS[scheme]}",
-                "relative", measured["q_mean"], reference["q_mean"], TOLERANCE, SOURCE,
-                resolution=5, wall_s=time.perf_counter() - start,
+                case, f"mean grain flux q/(d²Γ̇) at Δt = {dt:g} over {form['duration']:g}/Γ̇, "
+                f"{LABELS[scheme]}", "relative", measured["q_mean"], reference["q_mean"],
+                TOLERANCE, SOURCE, resolution=5, wall_s=time.perf_counter() - start,
                 parameters={"scheme": scheme, "dt": dt, "dt_reference": smallest,
-                            "viscous": VISCOUS, "duration": form["duration"],
+                            "viscous": VISCOUS, "duration": form["duration"], "dem": dem or {},
                             **{k: v for k, v in measured.items() if k != "q_mean"},
                             **{f"reference_{k}": v for k, v in reference.items()}}))
     return records

@@ -254,15 +254,16 @@ def released_verdict(largest: np.ndarray, problem: str | None, steps: int) -> tu
 
 
 def demo_bed_series(ibm: dict[str, Any], dt: float, steps: int,
-                    measure: Callable[[Any], float],
-                    viscous: str = "auto") -> tuple[np.ndarray, str | None]:
+                    measure: Callable[[Any], float], viscous: str = "auto",
+                    dem: dict[str, Any] | None = None) -> tuple[np.ndarray, str | None]:
     """(``measure(model)`` after each step, problem) of the demo bed stepped from its checkpoint
-    at t = 54.5 with a fixed Δt ``dt``, the ``[ibm]`` settings ``ibm`` and the fluid scheme
-    ``viscous``; the series stops at the first unhealthy step, ``problem`` its message."""
+    at t = 54.5 with a fixed Δt ``dt``, the ``[ibm]`` settings ``ibm``, the fluid scheme
+    ``viscous`` and the ``[dem]`` settings ``dem`` (e.g. lubrication); the series stops at the
+    first unhealthy step, ``problem`` its message."""
     with tempfile.TemporaryDirectory() as scratch:
         config = load_config(ROOT / "configs" / "demo.toml").replace(
             run={"output": str(Path(scratch) / "unused.h5"), "checkpoint_interval": 0.0}, ibm=ibm,
-            fluid={"viscous": viscous})
+            fluid={"viscous": viscous}, dem=dem or {})
         sim = build_simulation(config)
         restore_demo_bed(sim)
         series = []
