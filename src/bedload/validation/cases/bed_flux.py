@@ -40,6 +40,8 @@ LUBRICATED_CASE = "bedload_flux_time_step_lubricated"
 LUBRICATION = {"lubrication": True, "lubrication_cutoff": 1.0}
 """The ``[dem]`` settings of the lubricated case: the resolved-gap form below one cell."""
 TOLERANCE = 0.2
+TOLERANCE_NOTE = (f"relative {TOLERANCE:g} (twice the 95 % half-width of one run's mean flux "
+                  "over 50/Γ̇, module docstring), fixed before the runs")
 START = 54.5
 """t (1/Γ̇) of the demo bed's checkpoint, where every run starts."""
 VISCOUS = "factored"
@@ -65,10 +67,6 @@ def bed_flux(scheme: str, dt: float, duration: float,
     plateau = flux_plateau(t, q, (float(t[0]), float(t[-1])))
     return {key: plateau[key] for key in ("q_mean", "q_ci_low", "q_ci_high")} | {
         "problem": problem or ""}
-
-
-TOLERANCE_NOTE = (f"relative {TOLERANCE:g} (twice the 95 % half-width of one run's mean flux "
-                  "over 50/Γ̇, module docstring), fixed before the runs")
 
 
 @validation_case(
