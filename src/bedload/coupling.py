@@ -19,8 +19,8 @@
    grains carry the extra inertia C_v ρ_f V_p and the held load the matching explicit term; with
    the hydrodynamic virtual mass (``HydroVirtualMass``, off by default) the held load is the
    hydrodynamic load relaxed towards the substep's own with weight m_p/(m_p + C_h ρ_f V_p). With the
-   optional lubrication of Appendix D on, the subcycles run one DEM step at a time and the
-   lubrication force is re-evaluated every step (it is stiff: holding it would be unstable).
+   optional lubrication of Appendix D on, the lubrication force is re-evaluated before every DEM
+   step in the same compiled call (it is stiff: holding it would be unstable).
 
 Gravity is not in the fluid equations; the DEM uses the reduced gravity (1 − ρ_f/ρ_p) g, i.e.
 the buoyancy is added explicitly (docs/ibm.md). Grains are free, fixed or prescribed (constant
@@ -35,14 +35,14 @@ from typing import Any
 
 import numpy as np
 
+from bedload.dem.lubrication import PAIR_SKIN, CandidatePairs, Lubrication
 from bedload.dem.particles import FREE
 from bedload.dem.system import DemSystem
 from bedload.errors import ConfigError
 from bedload.fluid.model import FluidModel
 from bedload.grid import Grid
-from bedload.ibm import ForcingSums, HydroLoads, ImmersedBoundary, Lubrication, NodeSet, hydrodynamic_loads
+from bedload.ibm import ForcingSums, HydroLoads, ImmersedBoundary, NodeSet, hydrodynamic_loads
 from bedload.ibm.boundary import FieldMoments
-from bedload.ibm.lubrication import PAIR_SKIN, CandidatePairs
 from bedload.ibm.planes import fluid_plane_means
 from bedload.io.fields import cell_fields, field_layout
 from bedload.timers import Timers
@@ -452,14 +452,8 @@ class CoupledModel:
         elif self.lubrication is None:
             dem.advance(duration, force, torque)
         else:
-            p = dem.particles
-            remaining = duration
-            while remaining > 1e-9 * dem.dt_dem:
-                step = min(dem.dt_dem, remaining)
-                pairs = self._lubrication_pairs.pairs(p.position, p.radius)
-                dem.step(step, force + self.lubrication.forces(p.position, p.velocity, p.radius,
-                                                               pairs), torque)
-                remaining -= step
+            dem.advance_lubricated(duration, force, torque, self.lubrication,
+                                   self._lubrication_pairs)
         self._virtual.end_substep()
 
     def _accumulate(self, step: HydroLoads, loads: HydroLoads, weight: float) -> None:

@@ -1,4 +1,4 @@
-"""Unit tests of the IBM kernels: solid fraction, forcing (eq. 3), load sums, lubrication."""
+"""Unit tests of the IBM kernels: solid fraction, forcing (eq. 3), load sums."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,6 @@ import pytest
 from bedload.ibm import (
     ForcingSums,
     ImmersedBoundary,
-    Lubrication,
     NodeSet,
     _kernels,
     build_markers,
@@ -217,37 +216,6 @@ def test_loads_assembly_signs():
     assert np.allclose(loads.stresslet[0], -3.0 * np.pi / 6 * np.eye(3))
 
 
-def test_lubrication_formula_and_cutoff():
-    eta, R = 0.7, 0.5
-    lub = Lubrication(eta, box=(10.0, 10.0, 10.0))
-    gap = 0.1
-    pos = np.array([[1.0, 1.0, 1.0], [1.0 + 2 * R + gap, 1.0, 1.0]])
-    vel = np.array([[0.2, 0.0, 0.0], [-0.1, 0.0, 0.0]])
-    f = lub.forces(pos, vel, np.array([R, R]))
-    expected = -6 * np.pi * eta * 0.3 / (gap + 4e-4 * R) * (R / 2) ** 2
-    assert f[0, 0] == pytest.approx(expected)
-    assert np.allclose(f[0], -f[1])
-    far = pos.copy()
-    far[1, 0] += 0.2  # gap 0.3 > R/2
-    assert np.all(lub.forces(far, vel, np.array([R, R])) == 0)
-    wall = Lubrication(eta, box=(10.0, 10.0, 10.0), walls=(0.0, 10.0))
-    fw = wall.forces(np.array([[5.0, R + gap, 5.0]]), np.array([[0.0, -1.0, 0.0]]), np.array([R]))
-    assert fw[0, 1] == pytest.approx(6 * np.pi * eta * R**2 / (gap + 4e-4 * R))
-
-
-def test_resolved_gap_lubrication_adds_only_the_unresolved_part():
-    """cutoff δ_c: eq. (D1) less its value at δ_c, zero at and above δ_c, for pairs and walls."""
-    eta, R, cut = 0.7, 0.5, 0.1
-    lub = Lubrication(eta, box=(10.0, 10.0, 10.0), walls=(0.0, 10.0), cutoff=cut)
-    vel = np.array([[0.2, 0.0, 0.0], [-0.1, 0.0, 0.0]])
-    for gap, factor in ((0.04, 1 / (0.04 + 2e-4) - 1 / (cut + 2e-4)), (cut, 0.0), (0.2, 0.0)):
-        pos = np.array([[1.0, 5.0, 1.0], [1.0 + 2 * R + gap, 5.0, 1.0]])
-        f = lub.forces(pos, vel, np.array([R, R]))
-        assert f[0, 0] == pytest.approx(-6 * np.pi * eta * 0.3 * factor * (R / 2) ** 2, abs=1e-12)
-        fw = lub.forces(np.array([[5.0, R + gap, 5.0]]), np.array([[0.0, -1.0, 0.0]]), np.array([R]))
-        assert fw[0, 1] == pytest.approx(6 * np.pi * eta * R**2 * factor, abs=1e-12)
-
-
 def test_stress_integral_of_linear_shear_and_uniform_pressure():
     """u = Γ̇ y, p = p0: ∫α_p σ = V_α [−p0 I + η Γ̇ (e_x⊗e_y + e_y⊗e_x)] with V_α = Σ α_p h³."""
     h, n = 0.1, 24
@@ -260,26 +228,3 @@ def test_stress_integral_of_linear_shear_and_uniform_pressure():
     volume = ib.alpha[3].sum() * h**3
     expected = volume * (-2.0 * np.eye(3) + 0.3 * 0.7 * (np.eye(3)[0][:, None] * np.eye(3)[1] + np.eye(3)[1][:, None] * np.eye(3)[0]))
     assert np.allclose(sigma[0], expected)
-
-
-@pytest.mark.parametrize("cutoff", [None, 0.1])
-def test_candidate_pairs_give_the_all_pairs_force_bit_for_bit(cutoff):
-    """A random walk of a dense periodic packing: at every step the force over the Verlet list
-    of ``CandidatePairs`` equals the force over all pairs to the bit, the list is rebuilt as the
-    grains move and not at every step, and it holds far fewer pairs than all of them."""
-    from bedload.ibm.lubrication import CandidatePairs
-
-    rng = np.random.default_rng(5)
-    box, count = (4.0, 4.0, 4.0), 60
-    radii = rng.uniform(0.45, 0.55, count)
-    positions = rng.uniform(0.0, 4.0, (count, 3))
-    velocities = rng.standard_normal((count, 3))
-    lub = Lubrication(0.7, box=box, periodic=(True, False, True), walls=(0.0, 4.0), cutoff=cutoff)
-    candidates = CandidatePairs(lub.reach(radii), 0.1, box, (True, False, True))
-    for _ in range(200):
-        positions += 0.004 * rng.standard_normal((count, 3))
-        pairs = candidates.pairs(positions, radii)
-        assert np.array_equal(lub.forces(positions, velocities, radii, pairs),
-                              lub.forces(positions, velocities, radii))
-    assert 1 < candidates.builds < 100
-    assert pairs.shape[0] < count * (count - 1) // 4

@@ -6,6 +6,8 @@ This is the object the coupling uses (docs/dem.md, "Coupling API"):
 - ``advance(duration, external_force, external_torque)``: as many steps of dt_dem as fit in
   ``duration`` and one shorter remainder step, in one compiled call, the external load held
   fixed (the subcycles of one fluid substep);
+- ``advance_lubricated(...)``: the same with the lubrication force of Appendix D re-evaluated
+  before every step (``bedload.dem.lubrication``);
 - ``contact_moment()``: per-grain contact moment and the contact list at the current state;
 - ``set_virtual_mass(mass)``: integrate the grains with an extra inertia (the coupling's
   virtual-mass stabilisation, docs/coupling.md); gravity keeps acting on the true mass;
@@ -21,7 +23,9 @@ from typing import Any
 import numpy as np
 
 from bedload.dem import _kernels as K
+from bedload.dem import _lubrication_kernels as LK
 from bedload.dem.contacts import ContactLaw
+from bedload.dem.lubrication import CandidatePairs, Lubrication
 from bedload.dem.neighbours import NeighbourList
 from bedload.dem.particles import Particles
 from bedload.dem.walls import FlatWall, wall_arrays
@@ -233,6 +237,39 @@ class DemSystem:
             self.run_steps(1, remainder, external_force, external_torque)
             return n_full + 1
         return n_full
+
+    def advance_lubricated(self, duration: float, external_force: np.ndarray,
+                           external_torque: np.ndarray, lubrication: Lubrication,
+                           candidates: CandidatePairs) -> None:
+        """Advance by ``duration`` in steps of dt_dem (the last one shorter) with the external
+        load of each step = ``external_force`` + the lubrication force at the step's start
+        (``lubrication`` over the pairs ``candidates`` lists), ``external_torque`` held."""
+        p, nb = self.particles, self.neighbours
+        drive = np.ascontiguousarray(external_force, dtype=np.float64)
+        if drive.shape != (p.n, 3):
+            raise ValueError(f"external load has shape {drive.shape}, expected ({p.n}, 3)")
+        # the force part of the load is set step by step in the kernel: hold it as it is here
+        self._set_external(self.external_force, external_torque)
+        work = np.empty((2, p.n, 3))
+        remaining, predicted = float(duration), False
+        while True:
+            pairs = candidates.pairs(p.position, p.radius)
+            remaining, status = LK.advance_lubricated(
+                **self._contact_arguments(), acc=p.acceleration, jrk=p.jerk, omg1=p.omega_dot,
+                omg2=p.omega_ddot, inertia=self.integration_inertia, force=self.force,
+                torque=self.torque, drive_force=drive, held_force=self.external_force,
+                ext_force=work[0], ext_torque=self.external_torque, gravity=self.gravity,
+                virtual_mass=self.virtual_mass, ref_pos=nb.ref_pos, skin=nb.skin,
+                damping=self.damping, dt_dem=self.dt_dem, duration=remaining,
+                predicted=predicted, clock=self._clock, counters=self.counters, pairs=pairs,
+                listed_at=candidates.listed_at, half_skin=0.5 * candidates.skin,
+                **lubrication.kernel_arguments(), lub=work[1],
+            )
+            if status == K.STATUS_OK:
+                return
+            predicted = status == K.STATUS_LIST_FULL
+            if predicted:
+                nb.grow()
 
     # ------------------------------------------------------------------ output
     def contact_moment(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:

@@ -3,16 +3,14 @@
 - ``nodes``: ``NodeSet`` (geometry of one staggered set), ``build_markers``, ``solid_fraction``;
 - ``boundary``: ``ImmersedBoundary`` (markers of u, v, w and the centres, forcing, integrals);
 - ``loads``: ``hydrodynamic_loads`` → ``HydroLoads`` (force, torque, stresslet);
-- ``lubrication``: the optional normal lubrication force of Appendix D.
 See docs/ibm.md.
 """
 
 from bedload.ibm.boundary import FieldMoments, ForcingSums, ImmersedBoundary
 from bedload.ibm.loads import HydroLoads, hydrodynamic_loads
-from bedload.ibm.lubrication import Lubrication
 from bedload.ibm.nodes import Markers, NodeSet, build_markers, solid_fraction
 
 __all__ = [
-    "FieldMoments", "ForcingSums", "HydroLoads", "ImmersedBoundary", "Lubrication", "Markers",
+    "FieldMoments", "ForcingSums", "HydroLoads", "ImmersedBoundary", "Markers",
     "NodeSet", "build_markers", "hydrodynamic_loads", "solid_fraction",
 ]

@@ -48,7 +48,7 @@ Solid-fraction profile (sinusoidal transition of thickness Δ_α around the sphe
                    α_p = ½ (1 − sin(π s / Δ_α))     |s| <  Δ_α/2
                    α_p = 0                         s >=  Δ_α/2
 
-Arguments. Called from Python by keyword (``boundary``, ``nodes``, ``lubrication``), so two swapped
+Arguments. Called from Python by keyword (``boundary``, ``nodes``), so two swapped
 arrays cannot pass silently. The groups that recur:
 
     centres (P, 3), radii (P,)        the particles (in the order of their markers)
@@ -1168,79 +1168,6 @@ def add_increment(increment, field, force, dt, rows, row_range, ghost, shape):
                 field[q] += dt * f
                 force[q] += f
                 increment[q] = 0.0
-
-
-@njit(cache=True)
-def _film_resistance(gap, roughness, cutoff, subtract):
-    """1/(δ + η_e), less its value at the cut-off δ_c where ``subtract`` (eq. D1's gap factor)."""
-    value = 1.0 / (gap + roughness)
-    if subtract:
-        value -= 1.0 / (cutoff + roughness)
-    return value
-
-
-@njit(cache=True)
-def lubrication_forces(positions, velocities, radii, pairs, viscosity, roughness, box, periodic,
-                       cutoff, subtract, force):
-    """Normal lubrication force of Appendix D, eq. (D1), added into ``force`` (P, 3).
-
-    f_lub on i = −6π η (u_i·n − u_j·n) [1/(δ_n + η_e) − s/(δ_c + η_e)] (R_i R_j / (R_i + R_j))² n,
-    n the unit vector from i to j, δ_n the surface gap, R = (R_i + R_j)/2, η_e = ``roughness`` · R
-    (paper: 4e-4); active for 0 <= δ_n <= δ_c. The paper: δ_c = R/2 (``cutoff`` <= 0), s = 0.
-    ``cutoff`` > 0 is an absolute δ_c; ``subtract`` (s = 1) removes the law's value at δ_c, the
-    part a grid resolves above δ_c (docs/ibm.md). Equal and opposite on j. ``pairs`` (M, 2) lists
-    the candidate pairs (e.g. the DEM neighbour list); periodic axes use the minimum image.
-
-    positions, velocities (P, 3), radii (P,): the grains; viscosity η; box (3,) the period and
-    periodic (3,) the periodic axes; force (P, 3) added into.
-    """
-    d = np.empty(3)  # one buffer for every pair: an allocation per pair costs more than the law
-    for m in range(pairs.shape[0]):
-        i, j = pairs[m, 0], pairs[m, 1]
-        for a in range(3):
-            d[a] = positions[j, a] - positions[i, a]
-            if periodic[a]:
-                d[a] -= box[a] * round(d[a] / box[a])
-        dist = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-        mean_r = 0.5 * (radii[i] + radii[j])
-        gap = dist - radii[i] - radii[j]
-        limit = cutoff if cutoff > 0.0 else 0.5 * mean_r
-        if gap < 0.0 or gap > limit or dist == 0.0:
-            continue
-        reduced = radii[i] * radii[j] / (radii[i] + radii[j])
-        approach = 0.0
-        for a in range(3):
-            approach += (velocities[i, a] - velocities[j, a]) * d[a] / dist
-        magnitude = -6.0 * math.pi * viscosity * approach * reduced * reduced * _film_resistance(
-            gap, roughness * mean_r, limit, subtract)
-        for a in range(3):
-            f = magnitude * d[a] / dist
-            force[i, a] += f
-            force[j, a] -= f
-
-
-@njit(cache=True)
-def wall_lubrication_forces(positions, velocities, radii, axis, wall, side, viscosity, roughness,
-                            cutoff, subtract, force):
-    """Eq. (D1) between each sphere and the plane wall x_axis = ``wall`` (the limit R_j → ∞).
-
-    ``side`` = +1 for a wall below the spheres (bottom), −1 above (top); the wall is at rest.
-    f = −6π η (u·n) [1/(δ_n + η_e) − s/(δ_c + η_e)] R² n, n = −side e_axis the unit vector
-    towards the wall, η_e = ``roughness`` · R, active for 0 <= δ_n <= δ_c; ``cutoff`` and
-    ``subtract`` as in ``lubrication_forces`` (the paper: δ_c = R/2, s = 0).
-
-    positions, velocities (P, 3), radii (P,): the grains; ``axis`` the wall normal; viscosity η;
-    force (P, 3) added into.
-    """
-    for p in range(positions.shape[0]):
-        gap = side * (positions[p, axis] - wall) - radii[p]
-        limit = cutoff if cutoff > 0.0 else 0.5 * radii[p]
-        if gap < 0.0 or gap > limit:
-            continue
-        approach = -side * velocities[p, axis]
-        magnitude = -6.0 * math.pi * viscosity * approach * radii[p] ** 2 * _film_resistance(
-            gap, roughness * radii[p], limit, subtract)
-        force[p, axis] += -side * magnitude
 
 
 @njit(cache=True)

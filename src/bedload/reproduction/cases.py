@@ -206,6 +206,13 @@ CASES = {
             },
         ),
         ReproductionCase(
+            "rep1_theta067_dx5_converged_lubricated",
+            "configs/reproduction/rep1_theta067_dx5_converged_lubricated.toml", 5,
+            "Reference case at d/Δx = 5 with the converged forcing of rep1_theta067_dx5_converged "
+            "and the resolved-gap lubrication below one cell",
+            beside="rep1_theta067_dx5_converged",
+        ),
+        ReproductionCase(
             "rep1_theta067_dx10_from_dx5", "configs/reproduction/rep1_theta067_dx10_from_dx5.toml",
             10, "Reference case at d/Δx = 10 from the d/Δx = 5 state at t = 550/Γ̇",
             window=(600.0, 750.0), samples=31, quick_window=(4.0, 6.0), quick_samples=5,

@@ -6,7 +6,7 @@ a column periodic in x and z; gravity g = 18ν(1 + 0.15 Re^0.687)/(r − 1) (Sch
 keeps u_in its terminal velocity. Contacts: dry restitution ``restitution`` (0.97 in the
 experiments), t_col = ``t_col``; the normal lubrication of Appendix D is on, in the paper's form
 (``lubrication_cutoff = 0``) or as the resolved-gap correction below δ_c = ``lubrication_cutoff``
-Δx (``bedload.ibm.lubrication``).
+Δx (``bedload.dem.lubrication``).
 Measured: e_wet = u_r/u_a, u_a the largest approach velocity once the sphere has travelled 1 d
 (the launch transient left out) and before the first contact, u_r the largest rebound velocity
 after it; St_a = St · u_a/u_in the Stokes number of that impact; the closest approach is the

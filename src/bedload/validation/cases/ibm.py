@@ -276,7 +276,7 @@ BOUNCE_SOURCE = ("Gondret, Lance & Petit (2002), Phys. Fluids 14, 643 and Joseph
 # experiments' scatter about it, not a measured one).
 BOUNCE_TOLERANCE = 0.1
 BOUNCE_CASES = {27.0: 30.0, 152.0: 164.0}  # St: Re (bedload/data/reference/gondret_2002_cases.csv)
-# Lubrication forms (bedload.ibm.lubrication): the paper's eq. (D1) for gaps <= R/2, and the
+# Lubrication forms (bedload.dem.lubrication): the paper's eq. (D1) for gaps <= R/2, and the
 # resolved-gap correction below δ_c = 1 Δx (the gap down to which the grid carries the film).
 BOUNCE_LUBRICATION = {"D1": ("", 0.0), "resolved-gap": (" resolved-gap lubrication", 1.0)}
 """Form: (quantity suffix, cut-off δ_c in Δx; 0 = eq. D1 to R/2)."""

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bedload.ibm import _kernels
+from bedload.dem import _lubrication_kernels as _kernels
 
 PAPER_ROUGHNESS = 4e-4
 """η_e / R of Appendix D."""
@@ -43,6 +43,17 @@ class Lubrication:
         """The largest surface gap at which the force acts: δ_c, or R/2 of the largest grains."""
         return float(self.cutoff) if self.cutoff is not None else 0.5 * float(np.max(radii))
 
+    def kernel_arguments(self) -> dict[str, object]:
+        """The law's keyword arguments of ``_lubrication_kernels.advance_lubricated``."""
+        # the kernels read cutoff <= 0 as the paper's range R/2 (without subtraction)
+        cutoff, subtract = (0.0, False) if self.cutoff is None else (float(self.cutoff), True)
+        walls = () if self.walls is None else tuple(float(w) for w in self.walls)
+        return dict(
+            viscosity=self.viscosity, roughness=self.roughness, box=np.asarray(self.box, float),
+            periodic=np.asarray(self.periodic, np.bool_), cutoff=cutoff, subtract=subtract,
+            lub_walls=np.asarray(walls, float), lub_sides=np.asarray((1, -1)[:len(walls)], np.int64),
+        )
+
     def forces(self, positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray,
                pairs: np.ndarray | None = None) -> np.ndarray:
         """Lubrication force on each sphere; ``pairs`` (M, 2) candidate pairs (None: all pairs)."""
@@ -50,23 +61,20 @@ class Lubrication:
         if pairs is None:
             i, j = np.triu_indices(count, 1)
             pairs = np.stack([i, j], axis=1).astype(np.int64)
-        # the kernels read cutoff <= 0 as the paper's range R/2 (without subtraction)
-        cutoff, subtract = (0.0, False) if self.cutoff is None else (float(self.cutoff), True)
+        law = self.kernel_arguments()
+        walls, sides = law.pop("lub_walls"), law.pop("lub_sides")
         out = np.zeros((count, 3))
         _kernels.lubrication_forces(
             positions=positions, velocities=velocities, radii=radii,
-            pairs=np.ascontiguousarray(pairs, dtype=np.int64), viscosity=self.viscosity,
-            roughness=self.roughness, box=np.asarray(self.box, float),
-            periodic=np.asarray(self.periodic, np.bool_), cutoff=cutoff, subtract=subtract,
-            force=out,
+            pairs=np.ascontiguousarray(pairs, dtype=np.int64), force=out, **law,
         )
-        if self.walls is not None:
-            for wall, side in zip(self.walls, (1, -1), strict=False):
-                _kernels.wall_lubrication_forces(
-                    positions=positions, velocities=velocities, radii=radii, axis=1,
-                    wall=float(wall), side=side, viscosity=self.viscosity,
-                    roughness=self.roughness, cutoff=cutoff, subtract=subtract, force=out,
-                )
+        for wall, side in zip(walls, sides, strict=True):
+            _kernels.wall_lubrication_forces(
+                positions=positions, velocities=velocities, radii=radii, axis=1,
+                wall=float(wall), side=int(side), viscosity=law["viscosity"],
+                roughness=law["roughness"], cutoff=law["cutoff"], subtract=law["subtract"],
+                force=out,
+            )
         return out
 
 
@@ -87,6 +95,12 @@ class CandidatePairs:
         self._pairs = np.zeros((0, 2), np.int64)
         self.builds = 0
         """How many times the list was built (the tests read it)."""
+
+    @property
+    def listed_at(self) -> np.ndarray:
+        """The positions the list was built at (call ``pairs`` first)."""
+        assert self._built_at is not None
+        return self._built_at
 
     def pairs(self, positions: np.ndarray, radii: np.ndarray) -> np.ndarray:
         """(M, 2) candidate pairs for ``positions`` (rebuilt if a grain moved too far)."""
