@@ -20,6 +20,9 @@ KNOWN_FAILING = {
     "ibm_converged_periodic_array": "with the capped increment (CAPPED_SCHEME) the array at "
     "d/Δx = 10 is not steady within its 2 L²/ν: a weight below 1 in the outer shell settles on a "
     "near-stationary state and creeps (docs/ibm.md, \"In the dense bed\")",
+    "ibm_converged_array_resolution": "at φ = 0.343 and the nominal d/Δx = 10 the box leaves "
+    "1.6 Δx of fluid between neighbouring spheres, which the forcing does not resolve: K is 13 % "
+    "high; from a gap of 1.7 Δx on it is within the 8 % (docs/ibm.md, \"What it measured\")",
     "ibm_wall_approach": "with the six-faces mass source the force below a gap of about Δx grows "
     "as Δt shrinks (the cells between the shell and the wall are asked for a divergence the targets "
     "fix); with the enclosed fluid it does not, but below a gap of Δx the resolved force jumps as "

@@ -11,6 +11,11 @@ Two criteria, each with its tolerance written before the runs and not changed af
    Zick & Homsy for φ <= 0.216 and 8 % for φ = 0.343 at d/Δx = 10; within 3 % for φ <= 0.216 at
    d/Δx = 20.
 
+   ``ibm_converged_array_resolution``: where the dense array's 8 % fails. K at φ = 0.343 over
+   d/Δx from 9 to 20 with the frozen c_r, each against the same 8 %, with the gap between
+   neighbouring spheres in cells recorded (the box is a whole number of cells, so d/Δx is
+   near, not at, the nominal value).
+
 3. ``ibm_wall_approach``: a sphere driven towards a wall in Stokes flow
    (``scenes.wall_approach``) at three Δt: at every gap from 0.4 d down to 0.02 d the force
    may vary by less than 1 % over Δt, and at gaps of at least 2 Δx F/λ, divided by the box
@@ -65,6 +70,7 @@ from bedload.validation.cases.ibm_scheme import (
 
 TIME_STEP_CASE = "ibm_converged_time_step"
 ARRAY_CASE = "ibm_converged_periodic_array"
+RESOLUTION_CASE = "ibm_converged_array_resolution"
 MOVING_CASE = "ibm_converged_moving"
 TIME_STEP_SPREAD = 0.005
 ARRAY_TOLERANCE = {10: {"dilute": 0.05, "dense": 0.08}, 20: {"dilute": 0.03}}
@@ -150,6 +156,39 @@ def periodic_array(form: Mapping[str, Any]) -> list[Record]:
                                    table[phi], tol, ZICK_HOMSY, **common))
             records.append(steady_record(ARRAY_CASE, f"steady (phi={phi:g}){suffix}",
                                          result.converged, **common))
+    return records
+
+
+@validation_case(
+    RESOLUTION_CASE,
+    title="Converged forcing: the dense array's drag against resolution (φ = 0.343, the gap "
+    "between spheres in cells)",
+    reference_source=ZICK_HOMSY,
+    tolerance_note="8 % at every d/Δx, the dense tolerance of ibm_converged_periodic_array "
+    "(issue 14's at d/Δx = 10); every run steady within its time limit",
+    topic="ibm",
+    quick={"cells_per_d": [10, 13]},
+    full={"cells_per_d": [9, 10, 11, 12, 13, 15, 20]},
+)
+def array_resolution(form: Mapping[str, Any]) -> list[Record]:
+    """K at φ = 0.343 with ``CONVERGED_SCHEME`` and the frozen retraction at each nominal
+    d/Δx; ``gap_cells`` = (L − d)/Δx, the fluid between neighbours along an axis."""
+    phi = 0.343
+    reference = zick_homsy_table()[phi]
+    tol = ARRAY_TOLERANCE[10]["dense"]
+    records = []
+    for cells in form["cells_per_d"]:
+        result = drag_coefficient(phi, cells, converged(), tolerance=STEADY)
+        gap_cells = result.cells_per_side - result.cells_per_d
+        common = dict(resolution=round(result.cells_per_d, 3), wall_s=result.wall_s,
+                      parameters={"solid_fraction": phi, "d_over_dx": result.cells_per_d,
+                                  "gap_cells": gap_cells, "retraction": CONVERGED_RETRACTION,
+                                  "steps": result.steps})
+        label = f"phi={phi:g}, d/dx={result.cells_per_d:.3g}, gap {gap_cells:.2f} dx"
+        records.append(compare(RESOLUTION_CASE, f"K({label})", "relative", result.K, reference,
+                               tol, ZICK_HOMSY, **common))
+        records.append(steady_record(RESOLUTION_CASE, f"steady ({label})", result.converged,
+                                     **common))
     return records
 
 
