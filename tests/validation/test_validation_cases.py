@@ -20,6 +20,9 @@ KNOWN_FAILING = {
     "ibm_converged_periodic_array": "with the capped increment (CAPPED_SCHEME) the array at "
     "d/Δx = 10 is not steady within its 2 L²/ν: a weight below 1 in the outer shell settles on a "
     "near-stationary state and creeps (docs/ibm.md, \"In the dense bed\")",
+    "ibm_converged_bounce": "the converged forcing's bounce at St = 27 is more than twice as "
+    "elastic as the fit with either lubrication form: e_wet reads the rebound velocity's peak "
+    "as the contact ends (docs/ibm.md, \"What it measured\")",
     "ibm_converged_array_resolution": "at φ = 0.343 and the nominal d/Δx = 10 the box leaves "
     "1.6 Δx of fluid between neighbouring spheres, which the forcing does not resolve: K is 13 % "
     "high; from a gap of 1.7 Δx on it is within the 8 % (docs/ibm.md, \"What it measured\")",

@@ -21,6 +21,13 @@ and keeps the closest approach to the wall (``closest_gap`` in d; negative: the 
 Wherever the records of one resolution change with Δt by more than that tolerance, the case's
 d/Δx = 10 result is not converged in time. The quick form is the two contact durations at
 d/Δx = 5 and Δt = 0.02.
+
+``ibm_converged_bounce`` is issue 14's gate 4 for the converged forcing in its bed form
+(``CAPPED_HYDRO_SCHEME``, with its retraction c_r): at d/Δx = 10, St = 10, 27 and 152, Δt = 0.02,
+0.01 and 0.005 d/u_in, with the resolved-gap lubrication below δ_c = Δx and with eq. (D1) to
+R/2, e_wet/e_dry within ±0.1 of the fit (``ibm_bouncing_sphere``'s tolerance) and its spread
+over the three Δt below 0.03 (max − min). St = 10 is not one of Gondret's trajectory cases: it
+runs at the St = 27 case's density ratio (Re = 9 St/r).
 """
 
 from __future__ import annotations
@@ -30,7 +37,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from bedload.coupling import ENCLOSED_SCHEME, CouplingParameters
+from bedload.coupling import CAPPED_HYDRO_SCHEME, ENCLOSED_SCHEME, CouplingParameters
 from bedload.validation import Record, compare, validation_case
 from bedload.validation.cases.ibm import (
     BOUNCE_CASES,
@@ -79,4 +86,61 @@ def bounce_time_step(form: Mapping[str, Any]) -> list[Record]:
                                 "closest_gap": result.closest_gap, "reynolds": reynolds,
                                 "problem": result.problem or ""},
                 ))
+    return records
+
+
+CONVERGED_CASE = "ibm_converged_bounce"
+CONVERGED_SPREAD = 0.03
+"""Largest max − min of e_wet/e_dry over the time steps (issue 14, gate 4)."""
+CONVERGED_LUBRICATION = {"resolved-gap": 1.0, "D1": 0.0}
+"""Lubrication form: cut-off δ_c in Δx (0 = eq. D1 to R/2)."""
+
+
+def bounce_reynolds(stokes: float) -> float:
+    """Re of a bounce at ``stokes``: Gondret's case where there is one, else at the St = 27
+    case's density ratio r = 9 St/Re."""
+    if stokes in BOUNCE_CASES:
+        return BOUNCE_CASES[stokes]
+    return 9.0 * stokes / (9.0 * STOKES / BOUNCE_CASES[STOKES])
+
+
+@validation_case(
+    CONVERGED_CASE,
+    title="Converged forcing (CAPPED_HYDRO_SCHEME) with lubrication: the bounce at St = 10, 27 "
+    "and 152 against the fluid step",
+    reference_source=BOUNCE_SOURCE,
+    tolerance_note=f"absolute {BOUNCE_TOLERANCE:g} in e_wet/e_dry (ibm_bouncing_sphere's) and a "
+    f"spread over Δt below {CONVERGED_SPREAD:g} (issue 14, gate 4)",
+    topic="ibm",
+    quick={"cells_per_d": 5, "stokes": [27.0], "dt": [0.02, 0.01], "lubrication": ["resolved-gap"]},
+    full={"cells_per_d": 10, "stokes": [10.0, 27.0, 152.0], "dt": [0.02, 0.01, 0.005],
+          "lubrication": ["resolved-gap", "D1"]},
+)
+def converged_bounce(form: Mapping[str, Any]) -> list[Record]:
+    """Per lubrication form and St: one record per Δt and the spread over the Δt."""
+    cells, records = form["cells_per_d"], []
+    params = replace(CAPPED_HYDRO_SCHEME, lubrication=True)
+    for lubrication in form["lubrication"]:
+        cutoff = CONVERGED_LUBRICATION[lubrication]
+        for stokes in form["stokes"]:
+            reynolds, ratios = bounce_reynolds(stokes), []
+            for dt in form["dt"]:
+                result = bounce_run(stokes, reynolds, cells, params, cutoff=cutoff, dt=dt)
+                ratios.append(result.e_wet / 0.97)
+                records.append(compare(
+                    CONVERGED_CASE, f"e_wet/e_dry (St={stokes:g}, Δt={dt:g}), {lubrication}",
+                    "absolute", ratios[-1], math.exp(-35.0 / result.stokes_impact),
+                    BOUNCE_TOLERANCE, BOUNCE_SOURCE, resolution=cells, wall_s=result.wall_s,
+                    parameters={"dt": dt, "lubrication_cutoff_dx": cutoff, "reynolds": reynolds,
+                                "stokes_impact": result.stokes_impact,
+                                "approach_velocity": result.approach,
+                                "closest_gap": result.closest_gap,
+                                "problem": result.problem or ""},
+                ))
+            records.append(compare(
+                CONVERGED_CASE, f"e_wet/e_dry spread over Δt (St={stokes:g}), {lubrication}",
+                "bound", max(ratios) - min(ratios), 0.0, CONVERGED_SPREAD,
+                "Δt independence (issue 14, gate 4)", resolution=cells,
+                parameters={"dt": list(form["dt"]), "e_wet_over_e_dry": ratios},
+            ))
     return records
