@@ -21,6 +21,8 @@ that ran the reproduction (``CAPPED_HYDRO_SCHEME``; ``stability_bed.SCHEMES``).
 ``bedload_flux_time_step_lubricated`` repeats it for ``CAPPED_HYDRO_SCHEME`` with the
 resolved-gap lubrication below δ_c = Δx (``[dem] lubrication = true, lubrication_cutoff = 1``;
 docs/ibm.md "Lubrication"), the film the grid does not resolve.
+``bedload_flux_time_step_markers_once`` repeats it for ``CAPPED_HYDRO_SCHEME`` with the markers
+placed once per fluid step (``[ibm] markers_every_substep = false``), the cheaper placement.
 """
 
 from __future__ import annotations
@@ -37,6 +39,9 @@ from bedload.validation.cases.stability_bed import BEDLOAD, CAPPED_HYDRO, SCHEME
 
 CASE = "bedload_flux_time_step"
 LUBRICATED_CASE = "bedload_flux_time_step_lubricated"
+MARKERS_ONCE_CASE = "bedload_flux_time_step_markers_once"
+MARKERS_ONCE = {"markers_every_substep": False}
+"""The ``[ibm]`` setting of the markers-once case, on top of the scheme's."""
 LUBRICATION = {"lubrication": True, "lubrication_cutoff": 1.0}
 """The ``[dem]`` settings of the lubricated case: the resolved-gap form below one cell."""
 TOLERANCE = 0.2
@@ -51,15 +56,15 @@ LABELS = {BEDLOAD: "bedload scheme", CAPPED_HYDRO: "CAPPED_HYDRO_SCHEME"}
 """How a record's quantity names its scheme."""
 
 
-def bed_flux(scheme: str, dt: float, duration: float,
-             dem: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Mean grain flux of the demo bed stepped with ``scheme`` (a key of ``SCHEMES``) and the
-    ``[dem]`` settings ``dem`` at the fixed ``dt`` for ``duration``/Γ̇ from its checkpoint, with
-    its 95 % interval; ``problem`` if the run went unhealthy (the mean is then over the steps
-    before it)."""
+def bed_flux(scheme: str, dt: float, duration: float, dem: dict[str, Any] | None = None,
+             ibm: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Mean grain flux of the demo bed stepped with ``scheme`` (a key of ``SCHEMES``; ``ibm``
+    overrides some of its ``[ibm]`` settings) and the ``[dem]`` settings ``dem`` at the fixed
+    ``dt`` for ``duration``/Γ̇ from its checkpoint, with its 95 % interval; ``problem`` if the
+    run went unhealthy (the mean is then over the steps before it)."""
     steps = round(duration / dt)
-    q, problem = demo_bed_series(SCHEMES[scheme], dt, steps, lambda model: model.grain_flux(),
-                                 viscous=VISCOUS, dem=dem)
+    q, problem = demo_bed_series(SCHEMES[scheme] | (ibm or {}), dt, steps,
+                                 lambda model: model.grain_flux(), viscous=VISCOUS, dem=dem)
     if q.size < 4:
         return {"q_mean": float("nan"), "q_ci_low": float("nan"), "q_ci_high": float("nan"),
                 "problem": problem or ""}
@@ -99,22 +104,39 @@ def flux_time_step_lubricated(form: Mapping[str, Any]) -> list[Record]:
     return flux_records(LUBRICATED_CASE, form)
 
 
+@validation_case(
+    MARKERS_ONCE_CASE,
+    title="Grain flux of the demo bed against Δt with the markers placed once per fluid step: "
+    "the converged forcing against itself at the smallest Δt",
+    reference_source=SOURCE,
+    tolerance_note=TOLERANCE_NOTE,
+    topic="coupling",
+    quick={"schemes": [CAPPED_HYDRO], "time_steps": [0.01, 0.02], "duration": 2.0,
+           "ibm": MARKERS_ONCE},
+    full={"schemes": [CAPPED_HYDRO], "time_steps": list(TIME_STEPS), "duration": 50.0,
+          "ibm": MARKERS_ONCE},
+)
+def flux_time_step_markers_once(form: Mapping[str, Any]) -> list[Record]:
+    return flux_records(MARKERS_ONCE_CASE, form)
+
+
 def flux_records(case: str, form: Mapping[str, Any]) -> list[Record]:
     """Per scheme of ``form``, each larger Δt's mean flux against the smallest Δt's."""
     records = []
-    dem = form.get("dem")
+    dem, ibm = form.get("dem"), form.get("ibm")
     for scheme in form["schemes"]:
         smallest, *others = sorted(form["time_steps"])
-        reference = bed_flux(scheme, smallest, form["duration"], dem)
+        reference = bed_flux(scheme, smallest, form["duration"], dem, ibm)
         for dt in others:
             start = time.perf_counter()
-            measured = bed_flux(scheme, dt, form["duration"], dem)
+            measured = bed_flux(scheme, dt, form["duration"], dem, ibm)
             records.append(compare(
                 case, f"mean grain flux q/(d²Γ̇) at Δt = {dt:g} over {form['duration']:g}/Γ̇, "
                 f"{LABELS[scheme]}", "relative", measured["q_mean"], reference["q_mean"],
                 TOLERANCE, SOURCE, resolution=5, wall_s=time.perf_counter() - start,
                 parameters={"scheme": scheme, "dt": dt, "dt_reference": smallest,
                             "viscous": VISCOUS, "duration": form["duration"], "dem": dem or {},
+                            "ibm": ibm or {},
                             **{k: v for k, v in measured.items() if k != "q_mean"},
                             **{f"reference_{k}": v for k, v in reference.items()}}))
     return records
