@@ -75,6 +75,10 @@ REDUCED_CELLS_PER_D = 5
 per cell it costs more than the reference box, so it is an entry of its own."""
 
 
+CAPPED_HYDRO_ONCE = replace(CAPPED_HYDRO_SCHEME, markers_every_substep=False)
+"""The converged forcing's bed form with the markers placed once per fluid step."""
+
+
 def reference_model(cells_per_d: int = CELLS_PER_D, seed: int = 1,
                     params: CouplingParameters = CouplingParameters(), viscous: str = "auto",
                     cfl: float = 0.5, y_growth: float = 1.0) -> CoupledModel:
@@ -142,7 +146,8 @@ def run(quick: bool) -> list[dict[str, Any]]:
     """The paper's scheme with markers rebuilt every substep (the default) and once per step,
     the converged forcing (``CONVERGED_SCHEME``, ``CAPPED_SCHEME``, ``HYDRO_SCHEME``, the last
     and ``CAPPED_HYDRO_SCHEME`` also with factored viscous terms at CFL 1 on both boxes: the
-    converged reproduction's settings), and the bedload scene's
+    converged reproduction's settings; ``CAPPED_HYDRO_SCHEME`` there also with the markers once
+    per step, without and with the resolved-gap lubrication below one cell), and the bedload scene's
     default (3 forcing subloops, each but the last ended by a projection; docs/coupling.md
     "Stability"); on the reduced box the bedload scene's default, the paper's scheme and the
     converged forcing with one increment and with two (the default of ``forcing_subloops``, a
@@ -156,7 +161,9 @@ def run(quick: bool) -> list[dict[str, Any]]:
           for p in (BEDLOAD_SCHEME, paper, CONVERGED_SCHEME, replace(CONVERGED_SCHEME, forcing_subloops=2),
                     CAPPED_SCHEME, HYDRO_SCHEME)),
         *({"params": p, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
-          for p in (HYDRO_SCHEME, CAPPED_HYDRO_SCHEME) for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
+          for p in (HYDRO_SCHEME, CAPPED_HYDRO_SCHEME, CAPPED_HYDRO_ONCE,
+                    replace(CAPPED_HYDRO_ONCE, lubrication=True, lubrication_cutoff=1.0))
+          for n in (CELLS_PER_D, REDUCED_CELLS_PER_D)),
         *({"params": p, "viscous": "factored"}
           for p in (BEDLOAD_SCHEME, replace(BEDLOAD_SCHEME, markers_every_substep=False))),
         *({"params": BEDLOAD_SCHEME, "viscous": "factored", "cfl": 1.0, "cells_per_d": n}
@@ -259,6 +266,9 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
     n = model.dem.particles.n
     dem_steps = total_dt / model.dem.dt_dem
     markers = "markers every substep" if params.markers_every_substep else "markers once per step"
+    if params.lubrication:
+        markers += (f", lubrication below {params.lubrication_cutoff:g} Δx"
+                    if params.lubrication_cutoff > 0 else ", lubrication (D1 to R/2)")
     if params.forcing == "converged":
         subloops = (f"converged forcing ({params.increment} increment, {params.mass_source} mass "
                     f"source), {params.forcing_subloops} increment") + (
@@ -275,6 +285,7 @@ def measure(quick: bool, params: CouplingParameters = CouplingParameters(),
                  + (f", y stretched (growth {y_growth:g})" if y_growth > 1.0 else ""),
         "forcing_subloops": params.forcing_subloops, "subloop_projection": params.subloop_projection,
         "markers_every_substep": params.markers_every_substep, "forcing": params.forcing,
+        "lubrication": params.lubrication,
         "increment": params.increment if params.forcing == "converged" else None,
         "mass_source": params.mass_source if params.forcing == "converged" else None,
         "hydro_virtual_mass": params.hydro_virtual_mass,

@@ -536,7 +536,7 @@ def viscous_scheme(config: Config, derived: Mapping[str, float] | None = None) -
                            run["cfl"], run["dt_max"])
 
 
-UNRECORDED_SCHEME_KEYS = {"forcing": "subloops"}
+UNRECORDED_SCHEME_KEYS = {"forcing": "subloops", "lubrication": False}
 """What a benchmark entry written before a scheme key existed ran with: that key's default."""
 UNRECORDED_VISCOUS_SCHEME = "y"
 """The fluid scheme of a ``coupled`` benchmark entry that does not record it: the cost rule's
@@ -552,7 +552,8 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
     ibm = config["ibm"]
     scheme = {"forcing_subloops": ibm["forcing_subloops"],
               "subloop_projection": ibm["subloop_projection"], "forcing": ibm["forcing"],
-              "markers_every_substep": ibm["markers_every_substep"]}
+              "markers_every_substep": ibm["markers_every_substep"],
+              "lubrication": config["dem"]["lubrication"]}
     entries = [
         e for e in benchmarks.get("coupled", {}).get("scenes", [])
         if e.get("ms_per_step") and e.get("cells") and e.get("dem_steps_per_fluid_step")
