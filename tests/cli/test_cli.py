@@ -123,6 +123,27 @@ def test_info_estimates_the_wall_time_from_the_entry_of_the_runs_scheme(tmp_path
         {**benchmarks["coupled"]["scenes"][1], "cells": 20000}]}})[0] == pytest.approx(demo / 2)
 
 
+def test_info_reads_the_lubricated_entry_and_falls_back_to_the_unlubricated_one():
+    """A lubricated run reads the entry measured with lubrication; where there is none, the
+    same scheme's entry without it, and the estimate says so."""
+    from bedload.config import load_config
+    from bedload.scenes.bedload_couette import estimate_wall_s
+
+    cfg = load_config(ROOT / "configs" / "demo.toml").replace(dem={"lubrication": True})
+    entry = {"scene": "coupled", "cells": 10000, "dem_steps_per_fluid_step": 100.0,
+             "breakdown": {"dem": 0.0}, "threads": 2, "forcing_subloops": 3,
+             "subloop_projection": True, "markers_every_substep": True}
+    plain = {**entry, "label": "plain", "ms_per_step": 3.0}
+    lubricated = {**entry, "label": "lubricated", "ms_per_step": 6.0, "lubrication": True}
+    both = estimate_wall_s(cfg, {"coupled": {"scenes": [plain, lubricated]}})
+    alone = estimate_wall_s(cfg, {"coupled": {"scenes": [plain]}})
+    assert both[0] == pytest.approx(2.0 * alone[0])
+    assert "without lubrication" in alone[1] and "without lubrication" not in both[1]
+    unlubricated = estimate_wall_s(cfg.replace(dem={"lubrication": False}),
+                                   {"coupled": {"scenes": [lubricated]}})
+    assert unlubricated is None  # a lubricated entry does not stand for a run without it
+
+
 def test_info_summarises_a_run_file(tmp_path, capsys):
     path = tmp_path / "run.h5"
     write_run(path, snapshots=3)

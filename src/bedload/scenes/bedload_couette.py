@@ -554,11 +554,17 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
               "subloop_projection": ibm["subloop_projection"], "forcing": ibm["forcing"],
               "markers_every_substep": ibm["markers_every_substep"],
               "lubrication": config["dem"]["lubrication"]}
-    entries = [
-        e for e in benchmarks.get("coupled", {}).get("scenes", [])
-        if e.get("ms_per_step") and e.get("cells") and e.get("dem_steps_per_fluid_step")
-        and all(e.get(k, UNRECORDED_SCHEME_KEYS.get(k)) == v for k, v in scheme.items())
-    ]
+    measured = [e for e in benchmarks.get("coupled", {}).get("scenes", [])
+                if e.get("ms_per_step") and e.get("cells") and e.get("dem_steps_per_fluid_step")]
+
+    def matching(keys: dict[str, Any]) -> list[dict[str, Any]]:
+        return [e for e in measured
+                if all(e.get(k, UNRECORDED_SCHEME_KEYS.get(k)) == v for k, v in keys.items())]
+
+    entries, caveat = matching(scheme), ""
+    if not entries and scheme["lubrication"]:  # the scheme measured without lubrication
+        entries = matching({k: v for k, v in scheme.items() if k != "lubrication"})
+        caveat = ", measured without lubrication"
     if not entries:
         return None
     dt, fluid_scheme = scene_time_step(config)
@@ -579,8 +585,8 @@ def estimate_wall_s(config: Config, benchmarks: Mapping[str, Any]) -> tuple[floa
         f"at most: t_end + {derived['couette_max_time']:g}/Γ̇ of fixed-bed flow in "
         f"{steps:.3g} steps of Δt = {dt:.3g} (fluid scheme {fluid_scheme}); from benchmark "
         f"'coupled' {label} ({nearest['cells']} cells, {nearest['ms_per_step']:.3g} ms per step, "
-        f"{nearest.get('threads', '?')} threads), fluid and IBM time scaled with the cells, DEM "
-        f"time per DEM step"
+        f"{nearest.get('threads', '?')} threads{caveat}), fluid and IBM time scaled with the "
+        f"cells, DEM time per DEM step"
     )
 
 
