@@ -105,6 +105,14 @@ sum back. Only the second makes the targets of a dense bed compatible with a div
 fluid: with the first, the carried force and the pore pressure of a held bed grow linearly
 (docs/ibm.md "The converged forcing")."""
 
+STRESSLET_INNER = ("stress", "pressure")
+"""What of the stress in a grain's α-weighted region its reported stresslet integrates
+(``CouplingParameters.stresslet_inner``): ``stress``, ∫α_p σ dv with σ's viscous part (the
+volume form of docs/ibm.md as derived); ``pressure``, −∫α_p p dv I only, the sharp-interface
+limit where the fluid inside a grain moves rigidly (no strain): the viscous part is the strain
+of the diffuse shell, an O(Δx) excess over the stresslet the flow carries
+(``ibm_flow_stresslet``)."""
+
 
 @dataclass(frozen=True)
 class CouplingParameters:
@@ -151,12 +159,17 @@ class CouplingParameters:
     """``subloops``: the force rebuilt from zero every substep (``forcing_subloops``,
     ``subloop_projection``); ``converged``: the force carried from substep to substep and
     corrected by one increment of eq. (3) (docs/ibm.md "The converged forcing")."""
+    stresslet_inner: str = "stress"
+    """The inner stress of the reported stresslet (``STRESSLET_INNER``)."""
 
     def __post_init__(self) -> None:
         if self.forcing not in FORCING_SCHEMES:
             raise ConfigError(f"ibm.forcing = {self.forcing!r}: expected one of {', '.join(FORCING_SCHEMES)}")
         if self.increment not in INCREMENTS:
             raise ConfigError(f"ibm.increment = {self.increment!r}: expected one of {', '.join(INCREMENTS)}")
+        if self.stresslet_inner not in STRESSLET_INNER:
+            raise ConfigError(f"ibm.stresslet_inner = {self.stresslet_inner!r}: expected one of "
+                              f"{', '.join(STRESSLET_INNER)}")
         if self.mass_source not in MASS_SOURCES:
             raise ConfigError(f"ibm.mass_source = {self.mass_source!r}: expected one of "
                               f"{', '.join(MASS_SOURCES)}")
@@ -463,10 +476,13 @@ class CoupledModel:
         step.stresslet += weight * loads.stresslet
 
     # ------------------------------------------------------------------ outputs
-    def stresslets(self) -> np.ndarray:
-        """Fluid stresslet of every grain (P, 3, 3) at the end of the last step (docs/ibm.md)."""
+    def stresslets(self, inner: str | None = None) -> np.ndarray:
+        """Fluid stresslet of every grain (P, 3, 3) at the end of the last step (docs/ibm.md),
+        its inner stress ``inner`` (one of ``STRESSLET_INNER``; default the parameters')."""
         fluid, p = self.fluid, self.dem.particles
-        stress = self.ibm.stress_integral(fluid.velocity, fluid.pressure, fluid.viscosity, fluid.density)
+        inner = self.params.stresslet_inner if inner is None else inner
+        viscosity = fluid.viscosity if inner == "stress" else 0.0
+        stress = self.ibm.stress_integral(fluid.velocity, fluid.pressure, viscosity, fluid.density)
         volume = math.pi / 6.0 * p.diameter**3
         hydrostatic = fluid.density * (p.position - self.hydrostatic_reference) @ self.gravity
         return self.loads.stresslet + stress - (hydrostatic * volume)[:, None, None] * np.eye(3)

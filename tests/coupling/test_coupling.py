@@ -9,6 +9,7 @@ import pytest
 from conftest import ROOT, advance, restarted_state_matches
 
 from bedload.coupling import CoupledModel, CouplingParameters
+from bedload.errors import ConfigError
 from bedload.grid import Grid
 from bedload.scenes._ibm_common import coupled_model
 
@@ -94,3 +95,24 @@ def test_the_loop_drawn_in_docs_coupling_calls_the_fluid_as_the_code_does():
     drawing = (ROOT / "docs" / "coupling.md").read_text(encoding="utf-8").split("```")[1]
     calls = re.compile(r"fluid\.(\w+)\(")
     assert calls.findall(drawing) == calls.findall(inspect.getsource(CoupledModel.time_step))
+
+
+def test_the_pressure_only_stresslet_leaves_out_the_shells_viscous_stress():
+    """``stresslet_inner = "pressure"``: the reported stresslet less ∫α_p η(∇u + ∇uᵀ) dv. In a
+    linear shear u = Γ̇ y the difference is V_α η Γ̇ (e_x e_y + e_y e_x), V_α = Σ α_p h³; the
+    isotropic part (the pressure) is the same in both."""
+    n, shear, eta = 16, 0.7, 0.3
+    grid = Grid((n, n, n), 1.0 / 4, (True, False, True))
+    model = coupled_model(grid, eta, CouplingParameters(), [1.0], np.array([[2.0, 2.0, 2.0]]),
+                          ["fixed"], walls_y=True)
+    model.place_markers()
+    u = model.fluid.velocity[0]  # x faces, ghost layers included: y at the cell centres
+    y = (np.arange(u.shape[1]) - (u.shape[1] - n) // 2 + 0.5) * grid.dx
+    u[...] = shear * y[None, :, None]
+    difference = model.stresslets("stress") - model.stresslets("pressure")
+    volume = model.ibm.alpha[3].sum() * grid.dx**3
+    expected = np.zeros((3, 3))
+    expected[0, 1] = expected[1, 0] = volume * eta * shear
+    assert np.allclose(difference[0], expected, rtol=1e-10, atol=1e-12)
+    with pytest.raises(ConfigError, match="stresslet_inner"):
+        CouplingParameters(stresslet_inner="viscous")

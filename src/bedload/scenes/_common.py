@@ -12,6 +12,7 @@ from bedload.coupling import (
     FORCING_SCHEMES,
     INCREMENTS,
     MASS_SOURCES,
+    STRESSLET_INNER,
     CouplingParameters,
 )
 from bedload.schema import Key, Section
@@ -35,6 +36,10 @@ FORCING_KEYS = (
     Key("hydro_virtual_mass", float, 0.0, "", "C_h of the hydrodynamic virtual mass: the "
         "grains hold their hydrodynamic load relaxed with weight C_h/(r + C_h) towards the "
         "last substep's (docs/coupling.md \"Stability\"; 0 = off)", low=0),
+    Key("stresslet_inner", str, "stress", "", "inner stress of the reported stresslet: "
+        "'stress' (∫α σ dv, viscous part included: the volume form as derived) or 'pressure' "
+        "(−∫α p dv I only: the rigid inside of the sharp limit; equals the flow's stresslet, "
+        "docs/ibm.md \"The stresslet the flow carries\")", choices=STRESSLET_INNER),
     Key("radius_shift", float, 0.0, "Δx", "optional hydrodynamic-radius correction of the α "
         f"profile (0 = the paper's method; the converged forcing's validated retraction is "
         f"{-CONVERGED_RETRACTION:g}, docs/ibm.md)"),

@@ -98,9 +98,10 @@ def stokes_stresslet(model) -> float:
     return 10.0 / 3.0 * math.pi * model.fluid.viscosity * 0.125
 
 
-def stresslet_ratio(model) -> float:
-    """S_xy/((10/3)π η a³ Γ̇) of the symmetric traceless stresslet (a = 1/2)."""
-    return float(symmetric_traceless(model.stresslets()[0])[0, 1]) / stokes_stresslet(model)
+def stresslet_ratio(model, inner: str | None = None) -> float:
+    """S_xy/((10/3)π η a³ Γ̇) of the symmetric traceless stresslet (a = 1/2), its inner stress
+    ``inner`` (``CoupledModel.stresslets``)."""
+    return float(symmetric_traceless(model.stresslets(inner)[0])[0, 1]) / stokes_stresslet(model)
 
 
 def flow_stresslet_ratio(model, cells_outside: float) -> float:

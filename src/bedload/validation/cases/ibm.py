@@ -185,7 +185,9 @@ FLOW_STRESSLET_SCHEMES = {"paper": CouplingParameters(), "bedload": BEDLOAD_SCHE
 )
 def flow_stresslet(form: Mapping[str, Any]) -> list[Record]:
     """Per scheme and d/Δx: the shear sphere at steady state (``FLOW_STRESSLET_STEADY``), its
-    reported S_xy over the flow's S_xy through r = a + 3Δx, and the flow's over theory."""
+    reported S_xy over the flow's S_xy through r = a + 3Δx, and the flow's over theory; and
+    the reported S_xy with the inner stress reduced to its pressure (``stresslet_inner =
+    "pressure"``) over the flow's, against the same 2 %."""
     source = "Batchelor (1970), J. Fluid Mech. 41, 545, eq. (2.13); Batchelor & Green (1972)"
     records = []
     for cells in form["cells_per_d"]:
@@ -194,10 +196,12 @@ def flow_stresslet(form: Mapping[str, Any]) -> list[Record]:
                                                FLOW_STRESSLET_SCHEMES[scheme],
                                                tolerance=FLOW_STRESSLET_STEADY, max_steps=20000)
             reported = stresslet_ratio(model)
+            pressure_only = stresslet_ratio(model, inner="pressure")
             flow = [flow_stresslet_ratio(model, k) for k in FLOW_STRESSLET_CELLS]
             common = dict(resolution=cells, wall_s=result.wall_s, parameters={
                 "scheme": scheme, "box_d": [4.0, 5.0, 4.0], "steps": result.steps,
                 "converged": result.converged, "reported/theory": reported,
+                "reported (inner pressure only)/theory": pressure_only,
                 "omega/(shear/2)": omega_ratio(model),
                 **{f"flow/theory at r = a + {k:g} dx": v
                    for k, v in zip(FLOW_STRESSLET_CELLS, flow, strict=True)}})
@@ -208,6 +212,10 @@ def flow_stresslet(form: Mapping[str, Any]) -> list[Record]:
                                    f"S_xy of the flow/((20/3) pi eta a^3 E), {scheme}", "relative",
                                    flow[0], 1.0, SHEAR_TOLERANCE[cells]["stresslet"], source,
                                    **common))
+            records.append(compare("ibm_flow_stresslet",
+                                   f"S_xy reported with the inner pressure only / S_xy of the "
+                                   f"flow, {scheme}", "relative", pressure_only / flow[0], 1.0,
+                                   FLOW_STRESSLET_TOLERANCE, source, **common))
     return records
 
 
