@@ -88,36 +88,29 @@ def flux_time_step(form: Mapping[str, Any]) -> list[Record]:
     return flux_records(CASE, form)
 
 
-@validation_case(
-    LUBRICATED_CASE,
-    title="Grain flux of the demo bed against Δt with the resolved-gap lubrication: the "
-    "converged forcing against itself at the smallest Δt",
-    reference_source=SOURCE,
-    tolerance_note=TOLERANCE_NOTE,
-    topic="coupling",
-    quick={"schemes": [CAPPED_HYDRO], "time_steps": [0.01, 0.02], "duration": 1.0,
-           "dem": LUBRICATION},
-    full={"schemes": [CAPPED_HYDRO], "time_steps": list(TIME_STEPS), "duration": 50.0,
-          "dem": LUBRICATION},
-)
-def flux_time_step_lubricated(form: Mapping[str, Any]) -> list[Record]:
-    return flux_records(LUBRICATED_CASE, form)
+def register_converged_variant(case: str, what: str, quick_duration: float,
+                               **settings: dict[str, Any]) -> None:
+    """Register ``case``: the flux case for ``CAPPED_HYDRO_SCHEME`` alone with ``settings``
+    (``dem``: ``[dem]`` settings; ``ibm``: overrides of the scheme's ``[ibm]`` ones), ``what``
+    saying what differs."""
+    validation_case(
+        case,
+        title=f"Grain flux of the demo bed against Δt {what}: the converged forcing against "
+        "itself at the smallest Δt",
+        reference_source=SOURCE,
+        tolerance_note=TOLERANCE_NOTE,
+        topic="coupling",
+        quick={"schemes": [CAPPED_HYDRO], "time_steps": [0.01, 0.02],
+               "duration": quick_duration, **settings},
+        full={"schemes": [CAPPED_HYDRO], "time_steps": list(TIME_STEPS), "duration": 50.0,
+              **settings},
+    )(lambda form: flux_records(case, form))
 
 
-@validation_case(
-    MARKERS_ONCE_CASE,
-    title="Grain flux of the demo bed against Δt with the markers placed once per fluid step: "
-    "the converged forcing against itself at the smallest Δt",
-    reference_source=SOURCE,
-    tolerance_note=TOLERANCE_NOTE,
-    topic="coupling",
-    quick={"schemes": [CAPPED_HYDRO], "time_steps": [0.01, 0.02], "duration": 2.0,
-           "ibm": MARKERS_ONCE},
-    full={"schemes": [CAPPED_HYDRO], "time_steps": list(TIME_STEPS), "duration": 50.0,
-          "ibm": MARKERS_ONCE},
-)
-def flux_time_step_markers_once(form: Mapping[str, Any]) -> list[Record]:
-    return flux_records(MARKERS_ONCE_CASE, form)
+register_converged_variant(LUBRICATED_CASE, "with the resolved-gap lubrication", 1.0,
+                           dem=LUBRICATION)
+register_converged_variant(MARKERS_ONCE_CASE, "with the markers placed once per fluid step", 2.0,
+                           ibm=MARKERS_ONCE)
 
 
 def flux_records(case: str, form: Mapping[str, Any]) -> list[Record]:
