@@ -211,6 +211,20 @@ CASES = {
             "Reference case at d/Δx = 5 with the converged forcing of rep1_theta067_dx5_converged "
             "and the resolved-gap lubrication below one cell",
             beside="rep1_theta067_dx5_converged",
+            readings={
+                "phi_c": "As in the other d/Δx = 5 runs: φ_c and b, both free, rise together and "
+                "their 95 % intervals span most of the physical range; φ_m (below) is between "
+                "the unlubricated converged run's and the bedload scheme's.",
+                "mu2": "Just outside the band; its 95 % interval contains the paper's μ₂ and it "
+                "agrees with the unlubricated run's (the comparison below), which is inside: "
+                "this run's μ(K) does not fix μ₂ to the band's width.",
+                "max |zeta_b^{f,y}| / (rho_f g) away from the walls": "Higher than in the "
+                "unlubricated runs, as are the other balance errors below, the particle phase's "
+                "in x most. The lubrication forces act between grains but are not contacts: the "
+                "run file's contact moment, from which the particle stress is upscaled, does "
+                "not carry them, so the particle balance misses their stress; how much of the "
+                "fluid balance's error follows from the same omission is not separated.",
+            },
         ),
         ReproductionCase(
             "rep1_theta067_dx10_from_dx5", "configs/reproduction/rep1_theta067_dx10_from_dx5.toml",
