@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from bedload.dem.lubrication import PAIR_SKIN, CandidatePairs, Lubrication
+from bedload.dem.lubrication import PAIR_SKIN, CandidatePairs, Lubrication, pair_contacts
 from bedload.dem.particles import FREE
 from bedload.dem.system import DemSystem
 from bedload.errors import ConfigError
@@ -613,6 +613,11 @@ class CoupledModel:
         """Particles (state, loads, stresslet, contact moment), contacts and the planes now."""
         fluid, p, grid = self.fluid, self.dem.particles, self.fluid.grid
         moment, contacts = self.dem.contact_moment()
+        if self.lubrication is not None:  # forces between grains: in the particle stress too
+            film_moment, film = pair_contacts(self.lubrication, p.position, p.velocity, p.radius,
+                                              self._lubrication_pairs.pairs(p.position, p.radius))
+            moment = moment + film_moment
+            contacts = {k: np.concatenate([contacts[k], film[k]]) for k in contacts}
         planes = fluid_plane_means(grid, fluid.velocity, self.total_pressure(),
                                    fluid.viscosity, self.ibm.alpha[3])
         out = {

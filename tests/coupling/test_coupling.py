@@ -116,3 +116,22 @@ def test_the_pressure_only_stresslet_leaves_out_the_shells_viscous_stress():
     assert np.allclose(difference[0], expected, rtol=1e-10, atol=1e-12)
     with pytest.raises(ConfigError, match="stresslet_inner"):
         CouplingParameters(stresslet_inner="viscous")
+
+
+def test_a_snapshot_lists_the_lubrication_between_grains_as_contacts():
+    """With lubrication on, two close grains that are not touching appear in the snapshot's
+    contact list and contact moment (the particle stress of the upscaling reads them)."""
+    grid = Grid((12, 16, 12), 1.0 / 4, (True, False, True))
+    positions = np.array([[1.5, 2.0, 1.5], [1.5, 3.05, 1.5]])  # gap 0.05 d
+    velocities = np.array([[0.0, 0.2, 0.0], [0.0, -0.2, 0.0]])
+    snapshots = []
+    for lubrication in (False, True):
+        model = coupled_model(grid, 0.5, CouplingParameters(lubrication=lubrication), [1.0, 1.0],
+                              positions, ["free", "free"], density_ratio=2.0,
+                              gravity=(0.0, -1.0, 0.0), walls_y=True, velocity=velocities)
+        snapshots.append(model.snapshot())
+    dry, wet = snapshots
+    assert dry["contacts/pairs"].shape[0] == 0 and not dry["particles/contact_moment"].any()
+    assert wet["contacts/pairs"].tolist() == [[0, 1]]
+    assert wet["contacts/force"][0, 1] < 0.0  # the approach is resisted
+    assert wet["particles/contact_moment"][0, 1, 1] < 0.0

@@ -109,3 +109,28 @@ def test_compiled_lubricated_subcycles_match_python_steps_bit_for_bit(cutoff, vi
     assert candidates[0].builds == candidates[1].builds > 1
     lub = lubrication.forces(compiled.position, compiled.velocity, compiled.radius)
     assert np.any(lub != 0.0)  # grains came within the lubrication range
+
+
+def test_lubrication_pairs_enter_the_contact_list_at_the_middle_of_the_gap():
+    """``pair_contacts``: each pair in range is one contact, its force the law's on the first
+    grain (summing to ``Lubrication.forces``), its moment f ⊗ (R_p + δ/2) n on either grain;
+    pairs out of range are not listed."""
+    from bedload.dem.lubrication import pair_contacts
+
+    eta, box = 0.7, (10.0, 10.0, 10.0)
+    lub = Lubrication(eta, box=box, periodic=(True, False, True), cutoff=0.1)
+    radii = np.array([0.5, 0.45, 0.5])
+    gap = 0.04
+    positions = np.array([[1.0, 5.0, 1.0], [1.0, 5.0 + 0.95 + gap, 1.0], [9.5, 5.0, 1.0]])
+    velocities = np.array([[0.0, 0.3, 0.1], [0.0, -0.2, 0.0], [0.0, 0.0, 0.0]])
+    pairs = np.array([[0, 1], [0, 2], [1, 2]])  # 0-2: a periodic gap of 0.5, out of range
+    moment, contacts = pair_contacts(lub, positions, velocities, radii, pairs)
+    assert contacts["pairs"].tolist() == [[0, 1]]
+    f = contacts["force"][0]
+    assert np.allclose(f, lub.forces(positions, velocities, radii)[0])
+    assert f[1] < 0.0  # the approaching grain above pushes grain 0 down
+    n = np.array([0.0, 1.0, 0.0])
+    assert np.allclose(contacts["branch"][0], (0.95 + gap) * n)
+    assert np.allclose(moment[0], np.outer(f, (0.5 + gap / 2) * n))
+    assert np.allclose(moment[1], np.outer(f, (0.45 + gap / 2) * n))
+    assert not moment[2].any()

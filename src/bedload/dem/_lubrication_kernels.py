@@ -30,6 +30,30 @@ def _film_resistance(gap, roughness, cutoff, subtract):
     return value
 
 
+@njit(cache=True, inline="always")
+def _pair_law(positions, velocities, radii, i, j, viscosity, roughness, box, periodic, cutoff,
+              subtract, d):
+    """Eq. (D1) on grain i from grain j: (in range, magnitude along n, |d|), with d = x_j − x_i
+    (minimum image on the periodic axes) written into ``d`` and n = d/|d|."""
+    for a in range(3):
+        d[a] = positions[j, a] - positions[i, a]
+        if periodic[a]:
+            d[a] -= box[a] * round(d[a] / box[a])
+    dist = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    mean_r = 0.5 * (radii[i] + radii[j])
+    gap = dist - radii[i] - radii[j]
+    limit = cutoff if cutoff > 0.0 else 0.5 * mean_r
+    if gap < 0.0 or gap > limit or dist == 0.0:
+        return False, 0.0, dist
+    reduced = radii[i] * radii[j] / (radii[i] + radii[j])
+    approach = 0.0
+    for a in range(3):
+        approach += (velocities[i, a] - velocities[j, a]) * d[a] / dist
+    magnitude = -6.0 * math.pi * viscosity * approach * reduced * reduced * _film_resistance(
+        gap, roughness * mean_r, limit, subtract)
+    return True, magnitude, dist
+
+
 @njit(cache=True)
 def lubrication_forces(positions, velocities, radii, pairs, viscosity, roughness, box, periodic,
                        cutoff, subtract, force):
@@ -48,26 +72,30 @@ def lubrication_forces(positions, velocities, radii, pairs, viscosity, roughness
     d = np.empty(3)  # one buffer for every pair: an allocation per pair costs more than the law
     for m in range(pairs.shape[0]):
         i, j = pairs[m, 0], pairs[m, 1]
-        for a in range(3):
-            d[a] = positions[j, a] - positions[i, a]
-            if periodic[a]:
-                d[a] -= box[a] * round(d[a] / box[a])
-        dist = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-        mean_r = 0.5 * (radii[i] + radii[j])
-        gap = dist - radii[i] - radii[j]
-        limit = cutoff if cutoff > 0.0 else 0.5 * mean_r
-        if gap < 0.0 or gap > limit or dist == 0.0:
+        active, magnitude, dist = _pair_law(positions, velocities, radii, i, j, viscosity,
+                                            roughness, box, periodic, cutoff, subtract, d)
+        if not active:
             continue
-        reduced = radii[i] * radii[j] / (radii[i] + radii[j])
-        approach = 0.0
-        for a in range(3):
-            approach += (velocities[i, a] - velocities[j, a]) * d[a] / dist
-        magnitude = -6.0 * math.pi * viscosity * approach * reduced * reduced * _film_resistance(
-            gap, roughness * mean_r, limit, subtract)
         for a in range(3):
             f = magnitude * d[a] / dist
             force[i, a] += f
             force[j, a] -= f
+
+
+@njit(cache=True)
+def lubrication_pair_forces(positions, velocities, radii, pairs, viscosity, roughness, box,
+                            periodic, cutoff, subtract, active, force, branch):
+    """Eq. (D1) pair by pair over ``pairs`` (M, 2), as ``lubrication_forces`` sums it:
+    ``active`` (M,) whether the pair is in the law's range, ``force`` (M, 3) the force on the
+    first grain, ``branch`` (M, 3) x_j − x_i (minimum image)."""
+    d = np.empty(3)
+    for m in range(pairs.shape[0]):
+        active[m], magnitude, dist = _pair_law(positions, velocities, radii, pairs[m, 0],
+                                               pairs[m, 1], viscosity, roughness, box, periodic,
+                                               cutoff, subtract, d)
+        for a in range(3):
+            branch[m, a] = d[a]
+            force[m, a] = magnitude * d[a] / dist if active[m] else 0.0
 
 
 @njit(cache=True)

@@ -78,6 +78,34 @@ class Lubrication:
         return out
 
 
+def pair_contacts(lubrication: Lubrication, positions: np.ndarray, velocities: np.ndarray,
+                  radii: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The lubrication pairs in range as contacts of the DEM's contact list
+    (``DemSystem.contact_moment``): their per-grain moment (N, 3, 3), M_p = Σ f ⊗ a_p n with
+    the force acting at the middle of the gap (a_p = R_p + δ/2 along n from grain p), and the
+    list ``pairs`` (K, 2), ``force`` (K, 3) on the first grain, ``branch`` (K, 3) x_j − x_i.
+    The walls' lubrication is not listed."""
+    count = pairs.shape[0]
+    active = np.zeros(count, dtype=np.bool_)
+    force, branch = np.zeros((count, 3)), np.zeros((count, 3))
+    law = lubrication.kernel_arguments()
+    del law["lub_walls"], law["lub_sides"]
+    _kernels.lubrication_pair_forces(
+        positions=positions, velocities=velocities, radii=radii,
+        pairs=np.ascontiguousarray(pairs, dtype=np.int64), active=active, force=force,
+        branch=branch, **law)
+    pairs, force, branch = pairs[active], force[active], branch[active]
+    dist = np.linalg.norm(branch, axis=1)
+    normal = branch / dist[:, None]
+    i, j = pairs[:, 0], pairs[:, 1]
+    half_gap = 0.5 * (dist - radii[i] - radii[j])
+    moment = np.zeros((positions.shape[0], 3, 3))
+    for grain, arm in ((i, radii[i] + half_gap), (j, radii[j] + half_gap)):
+        # grain j: (−f) ⊗ (−a_j n)
+        np.add.at(moment, grain, force[:, :, None] * (arm[:, None] * normal)[:, None, :])
+    return moment, {"pairs": pairs, "force": force, "branch": branch}
+
+
 class CandidatePairs:
     """The pairs a ``Lubrication`` can act on, as a Verlet list: every pair whose surface gap is
     below ``reach + skin`` when the list is built, rebuilt once a grain has moved more than

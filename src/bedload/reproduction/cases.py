@@ -220,10 +220,11 @@ CASES = {
                 "this run's μ(K) does not fix μ₂ to the band's width.",
                 "max |zeta_b^{f,y}| / (rho_f g) away from the walls": "Higher than in the "
                 "unlubricated runs, as are the other balance errors below, the particle phase's "
-                "in x most. The lubrication forces act between grains but are not contacts: the "
-                "run file's contact moment, from which the particle stress is upscaled, does "
-                "not carry them, so the particle balance misses their stress; how much of the "
-                "fluid balance's error follows from the same omission is not separated.",
+                "in x most. This run's file has the lubrication forces, which act between "
+                "grains, in neither its contact list nor its contact moment, from which the "
+                "particle stress is upscaled (snapshots now list them, docs/hdf5.md), so the "
+                "particle balance misses their stress; how much of the fluid balance's error "
+                "follows from the same omission is not separated.",
             },
         ),
         ReproductionCase(
