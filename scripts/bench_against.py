@@ -31,14 +31,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 CHILD = """
 import json, statistics, sys, time
-from dataclasses import replace
 from bedload.bench.coupled import reference_model
 from bedload.coupling import CouplingParameters
 cells_per_d, steps, scheme = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
-if scheme == "converged":
-    from bedload.coupling import CAPPED_HYDRO_SCHEME
-    model = reference_model(cells_per_d, viscous="factored", cfl=1.0,
-                            params=replace(CAPPED_HYDRO_SCHEME, markers_every_substep=False))
+if scheme == "converged":  # this checkout only: the base has no converged forcing
+    from bedload.bench.coupled import CAPPED_HYDRO_ONCE
+    model = reference_model(cells_per_d, viscous="factored", cfl=1.0, params=CAPPED_HYDRO_ONCE)
 else:
     model = reference_model(cells_per_d, params=CouplingParameters(forcing_subloops=3,
                                                                     subloop_projection=True))

@@ -43,16 +43,21 @@ class Lubrication:
         """The largest surface gap at which the force acts: δ_c, or R/2 of the largest grains."""
         return float(self.cutoff) if self.cutoff is not None else 0.5 * float(np.max(radii))
 
-    def kernel_arguments(self) -> dict[str, object]:
-        """The law's keyword arguments of ``_lubrication_kernels.advance_lubricated``."""
+    def law_arguments(self) -> dict[str, object]:
+        """The law's keyword arguments of the pair kernels (``_lubrication_kernels``)."""
         # the kernels read cutoff <= 0 as the paper's range R/2 (without subtraction)
         cutoff, subtract = (0.0, False) if self.cutoff is None else (float(self.cutoff), True)
-        walls = () if self.walls is None else tuple(float(w) for w in self.walls)
         return dict(
             viscosity=self.viscosity, roughness=self.roughness, box=np.asarray(self.box, float),
             periodic=np.asarray(self.periodic, np.bool_), cutoff=cutoff, subtract=subtract,
-            lub_walls=np.asarray(walls, float), lub_sides=np.asarray((1, -1)[:len(walls)], np.int64),
         )
+
+    def wall_arguments(self) -> dict[str, np.ndarray]:
+        """The walls' keyword arguments of ``_lubrication_kernels.advance_lubricated``: their y
+        and sides (+1 the bottom, −1 the top)."""
+        walls = () if self.walls is None else tuple(float(w) for w in self.walls)
+        return dict(lub_walls=np.asarray(walls, float),
+                    lub_sides=np.asarray((1, -1)[:len(walls)], np.int64))
 
     def forces(self, positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray,
                pairs: np.ndarray | None = None) -> np.ndarray:
@@ -61,14 +66,14 @@ class Lubrication:
         if pairs is None:
             i, j = np.triu_indices(count, 1)
             pairs = np.stack([i, j], axis=1).astype(np.int64)
-        law = self.kernel_arguments()
-        walls, sides = law.pop("lub_walls"), law.pop("lub_sides")
+        law = self.law_arguments()
         out = np.zeros((count, 3))
         _kernels.lubrication_forces(
             positions=positions, velocities=velocities, radii=radii,
             pairs=np.ascontiguousarray(pairs, dtype=np.int64), force=out, **law,
         )
-        for wall, side in zip(walls, sides, strict=True):
+        walls = self.wall_arguments()
+        for wall, side in zip(walls["lub_walls"], walls["lub_sides"], strict=True):
             _kernels.wall_lubrication_forces(
                 positions=positions, velocities=velocities, radii=radii, axis=1,
                 wall=float(wall), side=int(side), viscosity=law["viscosity"],
@@ -88,12 +93,10 @@ def pair_contacts(lubrication: Lubrication, positions: np.ndarray, velocities: n
     count = pairs.shape[0]
     active = np.zeros(count, dtype=np.bool_)
     force, branch = np.zeros((count, 3)), np.zeros((count, 3))
-    law = lubrication.kernel_arguments()
-    del law["lub_walls"], law["lub_sides"]
     _kernels.lubrication_pair_forces(
         positions=positions, velocities=velocities, radii=radii,
         pairs=np.ascontiguousarray(pairs, dtype=np.int64), active=active, force=force,
-        branch=branch, **law)
+        branch=branch, **lubrication.law_arguments())
     pairs, force, branch = pairs[active], force[active], branch[active]
     dist = np.linalg.norm(branch, axis=1)
     normal = branch / dist[:, None]

@@ -263,7 +263,7 @@ class DemSystem:
                 damping=self.damping, dt_dem=self.dt_dem, duration=remaining,
                 predicted=predicted, clock=self._clock, counters=self.counters, pairs=pairs,
                 listed_at=candidates.listed_at, half_skin=0.5 * candidates.skin,
-                **lubrication.kernel_arguments(), lub=work[1],
+                **lubrication.law_arguments(), **lubrication.wall_arguments(), lub=work[1],
             )
             if status == K.STATUS_OK:
                 return
