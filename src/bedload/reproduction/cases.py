@@ -222,7 +222,7 @@ CASES = {
                 "unlubricated runs, as are the other balance errors below, the particle phase's "
                 "in x most. This run's file has the lubrication forces, which act between "
                 "grains, in neither its contact list nor its contact moment, from which the "
-                "particle stress is upscaled (snapshots now list them, docs/hdf5.md), so the "
+                "particle stress is upscaled (a file of this version lists them, docs/hdf5.md), so the "
                 "particle balance misses their stress; how much of the fluid balance's error "
                 "follows from the same omission is not separated.",
             },
